@@ -13,5 +13,8 @@ pub mod local;
 pub mod output;
 pub mod passes;
 pub mod plot;
+pub mod progress;
 pub mod results;
 pub mod scenario;
+pub mod snapshots;
+pub mod vtk;

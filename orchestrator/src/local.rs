@@ -3,6 +3,7 @@
 //!
 //! This is the reference the co-simulation over shared memory must equal.
 
+use crate::cli::CliError;
 use crate::cosim::SoilLoad;
 use crate::passes::PassLoads;
 use soil::{Simulation, WheelLoad};
@@ -40,17 +41,21 @@ pub fn wheel_loads_at(loads: &PassLoads, i: usize, rule: &LoadRule) -> Vec<Wheel
 
 /// Runs one pass on `sim` (which the caller has reset or not), one coupling
 /// window per vehicle time step, the loads interpolated linearly in time
-/// inside each window.
+/// inside each window; `after_window` sees the ground after every window
+/// (snapshots, progress).
 pub fn run_pass(
     sim: &mut Simulation,
     loads: &PassLoads,
     rule: &LoadRule,
-) -> Result<(), soil::BlowUp> {
+    after_window: &mut dyn FnMut(&Simulation) -> Result<(), CliError>,
+) -> Result<(), CliError> {
     let n = sim.substeps_per_window();
     let mut start = wheel_loads_at(loads, 0, rule);
     for i in 1..loads.time_s.len() {
         let end = wheel_loads_at(loads, i, rule);
-        sim.advance_window(&start, &end, n)?;
+        sim.advance_window(&start, &end, n)
+            .map_err(|e| CliError::Failed(format!("the ground model blew up: {e}")))?;
+        after_window(sim)?;
         start = end;
     }
     Ok(())

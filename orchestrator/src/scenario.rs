@@ -67,6 +67,54 @@ pub struct ScenarioFile {
     /// How results are assessed against limits (default: DIN 4150-3 class 2).
     #[serde(default)]
     pub assessment: AssessmentSpec,
+    /// Field snapshots and VTK files a run writes besides the standard
+    /// results.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// Most snapshots a pass may ask for (each is a surface map; with
+/// `vtk_volume` each is also a volume file of 12 bytes per cell).
+pub const MAX_SNAPSHOTS: usize = 32;
+
+/// `[output]`: snapshots of the surface velocity while the wheels cross the
+/// obstacles, and ParaView (VTK) files.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Number of surface vz snapshots per pass, spread evenly from the
+    /// first front axle reaching the first obstacle to 0.2 s after the last
+    /// rear axle leaves the last one (over the whole pass on a road without
+    /// obstacles); 0 for none. Default 4.
+    #[serde(default = "default_snapshots")]
+    pub snapshots: usize,
+    /// Explicit snapshot times (s from the start of each pass) instead of
+    /// `snapshots`.
+    #[serde(default)]
+    pub snapshot_times_s: Option<Vec<f64>>,
+    /// Also write the snapshots and the peak map as legacy VTK files
+    /// (`<pass>/vtk/`, readable by ParaView). Default false.
+    #[serde(default)]
+    pub vtk: bool,
+    /// Also write the velocity of the whole physical volume at each snapshot
+    /// as a binary VTK file (12 bytes per cell each). Default false.
+    #[serde(default)]
+    pub vtk_volume: bool,
+}
+
+fn default_snapshots() -> usize {
+    4
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            snapshots: default_snapshots(),
+            snapshot_times_s: None,
+            vtk: false,
+            vtk_volume: false,
+        }
+    }
 }
 
 /// `[assessment]`: the limits the PPV is checked against.
@@ -282,6 +330,7 @@ impl Scenario {
         if let Some(l) = file.assessment.user_limit_mm_s {
             check_range("assessment.user_limit_mm_s", l, 0.0, 1000.0, "mm/s").map_err(bad)?;
         }
+        validate_output(&file.output).map_err(bad)?;
 
         if file.passes.is_empty() {
             return Err(bad(
@@ -441,6 +490,34 @@ fn validate_simulation(s: &SimulationSpec) -> Result<(), String> {
 }
 
 /// A value in the open-closed range (lo, hi].
+fn validate_output(o: &OutputSpec) -> Result<(), String> {
+    if o.snapshots > MAX_SNAPSHOTS {
+        return Err(format!(
+            "key `output.snapshots` = {}: must be from 0 to {MAX_SNAPSHOTS}",
+            o.snapshots
+        ));
+    }
+    if let Some(times) = &o.snapshot_times_s {
+        if times.len() > MAX_SNAPSHOTS {
+            return Err(format!(
+                "key `output.snapshot_times_s`: {} times; at most {MAX_SNAPSHOTS}",
+                times.len()
+            ));
+        }
+        for (k, &t) in times.iter().enumerate() {
+            if !(t.is_finite() && (0.0..=3600.0).contains(&t)) {
+                return Err(format!(
+                    "key `output.snapshot_times_s[{k}]` = {t}: must be from 0 to 3600 s"
+                ));
+            }
+        }
+        if times.windows(2).any(|w| w[1] <= w[0]) {
+            return Err("key `output.snapshot_times_s`: the times must increase strictly".into());
+        }
+    }
+    Ok(())
+}
+
 fn check_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
     if v.is_finite() && v > lo && v <= hi {
         Ok(())

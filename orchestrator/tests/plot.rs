@@ -226,6 +226,7 @@ fn field_map_png() {
             y_m: &y,
             values: &values,
             value_label: "peak |vz| (mm/s)",
+            signed: false,
         },
         &[
             Outline {
@@ -251,6 +252,7 @@ fn field_map_png() {
         y_m: &y,
         values: &values[..5],
         value_label: "v",
+        signed: false,
     };
     assert!(field_map(&p, "x", &bad, &[]).is_err());
 }
@@ -332,6 +334,7 @@ fn unwritable_path_is_an_error_not_a_panic() {
         y_m: &[0.0],
         values: &[2.0],
         value_label: "v (mm/s)",
+        signed: false,
     };
     let bad = Outline {
         label: "nan",

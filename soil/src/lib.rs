@@ -51,7 +51,9 @@ mod tests;
 
 pub use load::{PointSource, WheelLoad};
 pub use model::{LayerReport, Plan};
-pub use solver::{BlowUp, Simulation, SurfaceMotion, SurfacePeaks, Trace};
+pub use solver::{
+    BlowUp, Simulation, SurfaceField, SurfaceMotion, SurfacePeaks, Trace, VolumeField,
+};
 pub use spec::{
     Absorbing, Bottom, DampingKind, DampingSpec, Domain, Lateral, LayerSpec, Material,
     PavementSpec, ReceiverSpec, SoilSpec, SpecError,

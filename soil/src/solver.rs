@@ -103,6 +103,41 @@ pub struct SurfacePeaks {
     pub peak_vz_m_s: Vec<f64>,
 }
 
+/// The vertical surface velocity at one instant on the surface grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceField {
+    /// Simulated time since the last reset (s).
+    pub time_s: f64,
+    /// x of the columns (m).
+    pub x_m: Vec<f64>,
+    /// y of the rows (m).
+    pub y_m: Vec<f64>,
+    /// Vertical velocity (m/s, z up), row-major `[iy * x_m.len() + ix]`.
+    pub vz_m_s: Vec<f64>,
+}
+
+/// The velocity at one instant in the physical volume, on a uniform grid.
+#[derive(Debug, Clone)]
+pub struct VolumeField {
+    /// Simulated time since the last reset (s).
+    pub time_s: f64,
+    /// Grid spacing (m).
+    pub h_m: f64,
+    /// x of the first column (m).
+    pub x0_m: f64,
+    /// y of the first row (m).
+    pub y0_m: f64,
+    /// Points along x.
+    pub nx: usize,
+    /// Points along y.
+    pub ny: usize,
+    /// Points in depth; the surface is the last.
+    pub nz: usize,
+    /// (vx, vy, vz) in m/s, z up; index `(kz * ny + iy) * nx + ix` with
+    /// `kz = 0` at depth `(nz - 1) h` and `kz = nz - 1` at the surface.
+    pub v_m_s: Vec<[f32; 3]>,
+}
+
 enum Exec {
     Seq,
     Pool(rayon::ThreadPool),
@@ -1105,24 +1140,32 @@ impl Simulation {
             .collect()
     }
 
-    /// Peak surface |v| and |vz| since the last reset (physical part only;
-    /// nodes of the top vz row, x at (i + 1/2) h, y at j h).
-    pub fn surface_peak_velocity(&self) -> SurfacePeaks {
+    /// Column and row indices of the physical surface grid: the top vz
+    /// row's nodes, x at (i + 1/2) h, y at j h, inside the physical extent.
+    fn surface_indices(&self) -> (Vec<usize>, Vec<usize>) {
         let g = &self.geo;
         let (xr, yr) = (self.plan.x_range_m, self.plan.y_range_m);
         let tol = 1e-9 * g.h;
-        let is: Vec<usize> = (0..g.nx)
+        let is = (0..g.nx)
             .filter(|&i| {
                 let x = g.x_of(i as f64 + 0.5);
                 x >= xr.0 - tol && x <= xr.1 + tol
             })
             .collect();
-        let js: Vec<usize> = (0..g.ny)
+        let js = (0..g.ny)
             .filter(|&j| {
                 let y = g.y_of(j as f64);
                 y >= yr.0 - tol && y <= yr.1 + tol
             })
             .collect();
+        (is, js)
+    }
+
+    /// Peak surface |v| and |vz| since the last reset (physical part only;
+    /// nodes of the top vz row, x at (i + 1/2) h, y at j h).
+    pub fn surface_peak_velocity(&self) -> SurfacePeaks {
+        let g = &self.geo;
+        let (is, js) = self.surface_indices();
         let mut pv = vec![];
         let mut pz = vec![];
         for &j in &js {
@@ -1136,6 +1179,67 @@ impl Simulation {
             y_m: js.iter().map(|&j| g.y_of(j as f64)).collect(),
             peak_speed_m_s: pv,
             peak_vz_m_s: pz,
+        }
+    }
+
+    /// The vertical surface velocity now (m/s, z up), on the grid of
+    /// [`Self::surface_peak_velocity`].
+    pub fn surface_vz(&self) -> SurfaceField {
+        let g = &self.geo;
+        let (is, js) = self.surface_indices();
+        let vz = &self.st.v[2];
+        let mut v = Vec::with_capacity(is.len() * js.len());
+        for &j in &js {
+            for &i in &is {
+                v.push(grid_to_z_up(vz[g.idx(i as isize, j as isize, 0)] as f64));
+            }
+        }
+        SurfaceField {
+            time_s: self.time_s(),
+            x_m: is.iter().map(|&i| g.x_of(i as f64 + 0.5)).collect(),
+            y_m: js.iter().map(|&j| g.y_of(j as f64)).collect(),
+            vz_m_s: v,
+        }
+    }
+
+    /// The velocity now in the physical volume (m/s; x, y, z with z up),
+    /// the three components averaged to the normal-stress nodes (x at
+    /// (i + 1/2) h, y at j h, depth k h; at the surface row the top vz row
+    /// is used, as for the receivers).
+    pub fn volume_velocity(&self) -> VolumeField {
+        let g = &self.geo;
+        let (is, js) = self.surface_indices();
+        let tol = 1e-9 * g.h;
+        let nk = (0..g.nz)
+            .take_while(|&k| k as f64 * g.h <= self.plan.depth_m + tol)
+            .count();
+        let [vx, vy, vz] = &self.st.v;
+        let mut v = Vec::with_capacity(is.len() * js.len() * nk);
+        // VTK order: x fastest, then y, then z from the deepest row up.
+        for k in (0..nk as isize).rev() {
+            for &j in &js {
+                for &i in &is {
+                    let id = g.idx(i as isize, j as isize, k);
+                    let ux = 0.5 * (vx[id] + vx[id + 1]);
+                    let uy = 0.5 * (vy[id] + vy[g.idx(i as isize, j as isize - 1, k)]);
+                    let uz = if k == 0 {
+                        vz[id]
+                    } else {
+                        0.5 * (vz[id] + vz[g.idx(i as isize, j as isize, k - 1)])
+                    };
+                    v.push([ux, uy, grid_to_z_up(uz as f64) as f32]);
+                }
+            }
+        }
+        VolumeField {
+            time_s: self.time_s(),
+            h_m: g.h,
+            x0_m: g.x_of(is.first().map_or(0.0, |&i| i as f64 + 0.5)),
+            y0_m: g.y_of(js.first().map_or(0.0, |&j| j as f64)),
+            nx: is.len(),
+            ny: js.len(),
+            nz: nk,
+            v_m_s: v,
         }
     }
 

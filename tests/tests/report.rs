@@ -14,12 +14,13 @@ const PASS_FILES: [&str; 5] = [
     "third_octaves.csv",
     "assessment.json",
 ];
-const PASS_PLOTS: [&str; 5] = [
+const PASS_PLOTS: [&str; 6] = [
     "axle_loads.png",
     "axle_load_spectrum.png",
     "velocities.png",
     "third_octaves.png",
     "surface_peaks.png",
+    "surface_vz_000.png",
 ];
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 

@@ -15,7 +15,9 @@ use crate::input::InputError;
 use crate::local::{self, LoadRule};
 use crate::output::OutputDir;
 use crate::passes::{simulate_pass, write_axle_loads_csv};
+use crate::progress::Progress;
 use crate::scenario::{Coupling, Scenario};
+use crate::snapshots::{Recorder, SnapshotPlan};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -169,6 +171,15 @@ fn run_cosim(
         let mut v = pass_summary(scn, pass, &out.join(&pass.name), o.error.as_deref())?;
         v["wall_s"] = json!(o.wall_s);
         v["soil_pid"] = json!(outcome.soil_pid);
+        // The soil server's account of the pass: kernel time against the
+        // time it waited for the vehicles' next windows (the coupling cost).
+        let timing = out.join(&pass.name).join("soil_timing.json");
+        if let Some(t) = std::fs::read_to_string(&timing)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        {
+            v["timing"] = t;
+        }
         passes.push(v);
     }
     Ok((passes, "co-simulation"))
@@ -200,21 +211,26 @@ fn run_in_process(
         if !pass.continue_previous {
             sim.reset();
         }
-        local::run_pass(&mut sim, &loads, &rule).map_err(|e| {
-            CliError::Failed(format!(
-                "pass {:?}: the ground model blew up: {e}",
-                pass.name
-            ))
-        })?;
         let pdir = out.join(&pass.name);
         std::fs::create_dir_all(&pdir)
             .map_err(|e| CliError::Failed(format!("{}: {e}", pdir.display())))?;
+        let mut snaps = Recorder::new(SnapshotPlan::for_pass(scn, pass), sim.time_s());
+        let mut progress = Progress::new(
+            &pass.name,
+            crate::passes::duration_of(scn, pass),
+            sim.plan(),
+        );
+        local::run_pass(&mut sim, &loads, &rule, &mut |s| {
+            progress.update(s.time_s() - snaps.start_s());
+            snaps.after_window(s, &pdir)
+        })
+        .map_err(|e| CliError::Failed(format!("pass {:?}: {e}", pass.name)))?;
+        progress.finish();
         write_axle_loads_csv(&pdir.join("axle_loads.csv"), &loads)?;
         crate::cosim::write_receivers_csv(&pdir.join("receivers.csv"), sim.traces())?;
-        crate::cosim::write_surface_peaks_csv(
-            &pdir.join("surface_peaks.csv"),
-            &sim.surface_peak_velocity(),
-        )?;
+        let peaks = sim.surface_peak_velocity();
+        crate::cosim::write_surface_peaks_csv(&pdir.join("surface_peaks.csv"), &peaks)?;
+        snaps.write(&pdir, &peaks)?;
         let mut v = pass_summary(scn, pass, &pdir, None)?;
         v["wall_s"] = json!(t0.elapsed().as_secs_f64());
         passes.push(v);

@@ -229,10 +229,24 @@ fn run_inner(
         // Wait for the pass's vehicles, watching the soil and Ctrl-C.
         let mut error = None;
         let mut running = vehicles.len();
+        let mut progress = scn.soil_plan.as_ref().map(|plan| {
+            crate::progress::Progress::new(&pass.name, crate::passes::duration_of(scn, pass), plan)
+        });
+        let pass_start_s = ctl_time(&mut ctl)?;
+        let mut last_ping = Instant::now();
         while running > 0 {
             interrupted()?;
             if let Some(e) = soil_died(&mut soil) {
                 return Err(e);
+            }
+            // The soil answers a ping between two windows, so asking costs
+            // it nothing measurable; ask only when the display wants it.
+            if let Some(p) = progress.as_mut()
+                && last_ping.elapsed() >= PROGRESS_PING
+                && p.wants_update(PROGRESS_PING)
+            {
+                last_ping = Instant::now();
+                p.update(ctl_time(&mut ctl)? - pass_start_s);
             }
             for (child, log) in vehicles.iter_mut() {
                 if let Some(s) = child.try_wait() {
@@ -248,6 +262,10 @@ fn run_inner(
                 }
             }
             std::thread::sleep(Duration::from_millis(20));
+        }
+        if let Some(p) = progress.as_mut() {
+            p.update(ctl_time(&mut ctl)? - pass_start_s);
+            p.finish();
         }
         if error.is_none() {
             command(&mut ctl, control_kind::FLUSH_RECEIVERS, p, 0.0)?;
@@ -273,6 +291,18 @@ fn run_inner(
         soil_pid,
         token,
     })
+}
+
+/// How often the orchestrator asks the soil for its time to show progress.
+const PROGRESS_PING: Duration = Duration::from_millis(500);
+
+/// The soil's simulated time since its last reset (s), from a plain ping.
+fn ctl_time(ctl: &mut VehicleEndpoint) -> Result<f64, CliError> {
+    let c: Control = ctl.command(control_kind::PING);
+    let r = ctl
+        .control(&c)
+        .map_err(|e| CliError::Failed(format!("soil server, ping: {e}")))?;
+    Ok(r.soil_time_s)
 }
 
 /// Removes what earlier runs left behind when their orchestrator died

@@ -10,12 +10,13 @@
 use crate::cli::CliError;
 use crate::cosim::{parent_alive, write_receivers_csv};
 use crate::scenario::Scenario;
+use crate::snapshots::{Recorder, SnapshotPlan};
 use protocol::transport::{RunConfig, SoilEndpoint, SoilEvent, SoilOptions, WindowCall};
 use protocol::wire::{ControlReply, MAX_WHEELS, WindowReply, control_kind, run_on_mode, status};
 use soil::{Simulation, WheelLoad};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// An attached vehicle as the soil sees it.
 #[derive(Debug, Clone, Copy)]
@@ -38,6 +39,27 @@ struct Server {
     windows: u64,
     /// Vehicles to wait for before advancing the next window.
     expected: usize,
+    /// The pass being served (from the last reset or armed ping).
+    pass: Option<usize>,
+    /// Snapshots of the pass being served.
+    recorder: Option<Recorder>,
+    /// Where the soil's time of the pass went.
+    timing: Timing,
+    scenario: Scenario,
+}
+
+/// Where the soil server's wall time of one pass went, s.
+#[derive(Debug, Clone, Copy, Default)]
+struct Timing {
+    /// Windows advanced with vehicle loads.
+    windows: u64,
+    /// Advancing windows (kernel substeps and the surface motion).
+    compute_s: f64,
+    /// Between the end of a window and the moment every vehicle's next
+    /// request was there: IPC round trip plus the vehicles' own step.
+    wait_s: f64,
+    /// When the last window was finished (its replies sent).
+    last_end: Option<Instant>,
 }
 
 /// Runs the soil server for `scenario` on the run `token`; flushed receivers
@@ -69,16 +91,21 @@ pub fn serve(
         .map_err(|e| CliError::Usage(format!("soil serve: --run {token}: {e}")))?;
     let mut endpoint = SoilEndpoint::new(&run, SoilOptions::default())
         .map_err(|e| CliError::Failed(format!("soil serve: {e}")))?;
+    let footprint = (spec.footprint_x_m, spec.footprint_y_m);
     let mut server = Server {
         sim,
         pass_names: scn.file.passes.iter().map(|p| p.name.clone()).collect(),
         out: out.to_path_buf(),
         window_s,
-        footprint: (spec.footprint_x_m, spec.footprint_y_m),
+        footprint,
         members: BTreeMap::new(),
         pending: BTreeMap::new(),
         windows: 0,
         expected: 0,
+        pass: None,
+        recorder: None,
+        timing: Timing::default(),
+        scenario: scn,
     };
     let mut events = Vec::new();
     while !endpoint.shutdown_requested() {
@@ -144,11 +171,13 @@ impl Server {
                 self.windows = 0;
                 self.pending.clear();
                 self.expected = req.value_f64.max(0.0) as usize;
+                self.begin_pass(req.pass_index as usize);
             }
             // An armed ping: hold the next window until that many vehicles
             // have attached (a pass continuing without reset).
             control_kind::PING if req.value_f64 > 0.0 => {
                 self.expected = req.value_f64 as usize;
+                self.begin_pass(req.pass_index as usize);
             }
             control_kind::RUN_ON => {
                 match self.run_on(req.run_on_mode, req.until_s, req.decay_threshold_m_s) {
@@ -176,6 +205,30 @@ impl Server {
             .map_err(|e| CliError::Failed(format!("soil serve: reply: {e}")))
     }
 
+    /// Starts serving pass `p`: its snapshot plan and fresh timing.
+    fn begin_pass(&mut self, p: usize) {
+        self.pass = Some(p);
+        self.timing = Timing::default();
+        self.recorder = self.scenario.file.passes.get(p).map(|pass| {
+            Recorder::new(
+                SnapshotPlan::for_pass(&self.scenario, pass),
+                self.sim.time_s(),
+            )
+        });
+    }
+
+    /// Takes the snapshots due after a window.
+    fn after_window(&mut self) -> Result<(), String> {
+        let (Some(rec), Some(p)) = (self.recorder.as_mut(), self.pass) else {
+            return Ok(());
+        };
+        let Some(name) = self.pass_names.get(p) else {
+            return Ok(());
+        };
+        rec.after_window(&self.sim, &self.out.join(name))
+            .map_err(|e| e.to_string())
+    }
+
     /// Advances without loads; returns the largest receiver speed (m/s) of
     /// the last window.
     fn run_on(&mut self, mode: u32, until_s: f64, threshold: f64) -> Result<f64, String> {
@@ -187,6 +240,7 @@ impl Server {
                 .advance_window(&[], &[], n)
                 .map_err(|e| e.to_string())?;
             self.windows += 1;
+            self.after_window()?;
             last = self
                 .sim
                 .traces()
@@ -204,7 +258,7 @@ impl Server {
         Ok(if last.is_finite() { last } else { 0.0 })
     }
 
-    fn flush(&self, pass: usize) -> Result<(), String> {
+    fn flush(&mut self, pass: usize) -> Result<(), String> {
         let name = self
             .pass_names
             .get(pass)
@@ -213,11 +267,47 @@ impl Server {
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         write_receivers_csv(&dir.join("receivers.csv"), self.sim.traces())
             .map_err(|e| e.to_string())?;
-        crate::cosim::write_surface_peaks_csv(
-            &dir.join("surface_peaks.csv"),
-            &self.sim.surface_peak_velocity(),
-        )
-        .map_err(|e| e.to_string())
+        let peaks = self.sim.surface_peak_velocity();
+        crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &peaks)
+            .map_err(|e| e.to_string())?;
+        if let Some(rec) = &self.recorder
+            && self.pass == Some(pass)
+        {
+            rec.write(&dir, &peaks).map_err(|e| e.to_string())?;
+        }
+        let t = self.timing;
+        let plan = self.sim.plan();
+        let per_window = |s: f64| {
+            if t.windows > 0 {
+                s / t.windows as f64
+            } else {
+                0.0
+            }
+        };
+        let timing = serde_json::json!({
+            "windows": t.windows,
+            "substeps_per_window": plan.substeps_per_window,
+            "cells": plan.cells,
+            "soil_compute_s": t.compute_s,
+            "soil_wait_s": t.wait_s,
+            "compute_per_window_ms": 1e3 * per_window(t.compute_s),
+            "wait_per_window_us": 1e6 * per_window(t.wait_s),
+            "coupling_share": if t.compute_s + t.wait_s > 0.0 {
+                t.wait_s / (t.compute_s + t.wait_s)
+            } else {
+                0.0
+            },
+            "mcell_per_s": if t.compute_s > 0.0 {
+                (t.windows * plan.substeps_per_window as u64) as f64 * plan.cells as f64
+                    / t.compute_s
+                    / 1e6
+            } else {
+                0.0
+            },
+        });
+        let path = dir.join("soil_timing.json");
+        std::fs::write(&path, format!("{timing:#}\n"))
+            .map_err(|e| format!("{}: {e}", path.display()))
     }
 
     /// Advances every window that all attached vehicles have sent.
@@ -253,6 +343,10 @@ impl Server {
                     points.push((b.x_m, b.y_m));
                 }
             }
+            let began = Instant::now();
+            if let Some(last) = self.timing.last_end {
+                self.timing.wait_s += began.duration_since(last).as_secs_f64();
+            }
             let result = match bad {
                 Some(m) => Err(m),
                 None => self
@@ -260,9 +354,11 @@ impl Server {
                     .advance_window(&start, &end, self.sim.substeps_per_window())
                     .map_err(|e| e.to_string()),
             };
+            let result = result.and_then(|()| self.after_window());
             let motion = match &result {
                 Ok(()) => {
                     self.windows += 1;
+                    self.timing.windows += 1;
                     self.sim.surface_motion(&points)
                 }
                 Err(e) => {
@@ -290,6 +386,9 @@ impl Server {
                     .reply_window(call, &reply)
                     .map_err(|e| CliError::Failed(format!("soil serve: reply: {e}")))?;
             }
+            let end = Instant::now();
+            self.timing.compute_s += end.duration_since(began).as_secs_f64();
+            self.timing.last_end = Some(end);
         }
     }
 

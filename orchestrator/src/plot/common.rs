@@ -78,19 +78,38 @@ pub(crate) fn colormap(t: f64) -> RGBColor {
         (94.0, 201.0, 98.0),
         (253.0, 231.0, 37.0),
     ];
+    interpolate(&A, t)
+}
+
+/// Diverging blue-white-red colour for `t` in [0, 1] (clamped): white at
+/// 1/2, for signed fields drawn on a symmetric range.
+pub(crate) fn colormap_diverging(t: f64) -> RGBColor {
+    const A: [(f64, f64, f64); 5] = [
+        (33.0, 102.0, 172.0),
+        (146.0, 197.0, 222.0),
+        (247.0, 247.0, 247.0),
+        (244.0, 165.0, 130.0),
+        (178.0, 24.0, 43.0),
+    ];
+    interpolate(&A, t)
+}
+
+/// Linear interpolation between equally spaced colour anchors.
+fn interpolate(a: &[(f64, f64, f64); 5], t: f64) -> RGBColor {
+    const A_LEN: usize = 5;
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let s = t * (A.len() - 1) as f64;
-    let i = (s.floor() as usize).min(A.len() - 2);
+    let s = t * (A_LEN - 1) as f64;
+    let i = (s.floor() as usize).min(A_LEN - 2);
     let f = s - i as f64;
     let mix = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
     RGBColor(
-        mix(A[i].0, A[i + 1].0),
-        mix(A[i].1, A[i + 1].1),
-        mix(A[i].2, A[i + 1].2),
+        mix(a[i].0, a[i + 1].0),
+        mix(a[i].1, a[i + 1].1),
+        mix(a[i].2, a[i + 1].2),
     )
 }
 

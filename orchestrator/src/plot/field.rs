@@ -4,7 +4,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::common::{FAMILY, PlotError, colormap, colour, draw_err, ensure_font, finite_range};
+use super::common::{
+    FAMILY, PlotError, colormap, colormap_diverging, colour, draw_err, ensure_font, finite_range,
+};
 
 /// A field sampled on a rectilinear grid: `values[j * x_m.len() + i]` is the
 /// value at `(x_m[i], y_m[j])`. The grid coordinates must be increasing.
@@ -19,6 +21,9 @@ pub struct FieldMap<'a> {
     pub values: &'a [f64],
     /// Colour-bar label with unit, e.g. `"peak vz (mm/s)"`.
     pub value_label: &'a str,
+    /// A signed field: drawn with a diverging palette on a range symmetric
+    /// about zero (white = 0); otherwise viridis over the data range.
+    pub signed: bool,
 }
 
 /// A rectangle outline drawn over the map (road strip, obstacle, ...).
@@ -75,6 +80,17 @@ pub fn field_map(
     }
     let (vmin, vmax) =
         finite_range(field.values, false).ok_or_else(|| PlotError::NoData(title.into()))?;
+    let (vmin, vmax) = if field.signed {
+        let m = vmin.abs().max(vmax.abs());
+        (-m, m)
+    } else {
+        (vmin, vmax)
+    };
+    let palette = if field.signed {
+        colormap_diverging
+    } else {
+        colormap
+    };
     let span = if vmax > vmin { vmax - vmin } else { 1.0 };
     let (ex, ey) = (edges(field.x_m), edges(field.y_m));
     let (x0, x1) = (ex[0], ex[nx]);
@@ -107,7 +123,7 @@ pub fn field_map(
             v.is_finite().then(|| {
                 Rectangle::new(
                     [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
-                    colormap((v - vmin) / span).filled(),
+                    palette((v - vmin) / span).filled(),
                 )
             })
         });
@@ -119,12 +135,13 @@ pub fn field_map(
     };
     for (k, o) in outlines.iter().filter(finite).enumerate() {
         // Outline colours from the end of the palette to contrast viridis.
-        let c = [
-            RGBColor(255, 255, 255),
-            RGBColor(255, 0, 0),
-            colour(1),
-            colour(6),
-        ][k % 4];
+        // (White would vanish on the diverging palette's zero.)
+        let first = if field.signed {
+            RGBColor(0, 0, 0)
+        } else {
+            RGBColor(255, 255, 255)
+        };
+        let c = [first, RGBColor(255, 0, 0), colour(1), colour(6)][k % 4];
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(o.x0_m, o.y0_m), (o.x1_m, o.y1_m)],
@@ -171,7 +188,7 @@ pub fn field_map(
         let lo = b0 + (b1 - b0) * s as f64 / steps as f64;
         let hi = b0 + (b1 - b0) * (s + 1) as f64 / steps as f64;
         let t = (s as f64 + 0.5) / steps as f64;
-        Rectangle::new([(0.0, lo), (1.0, hi)], colormap(t).filled())
+        Rectangle::new([(0.0, lo), (1.0, hi)], palette(t).filled())
     }))
     .map_err(draw_err)?;
     root.present().map_err(draw_err)?;

@@ -58,7 +58,7 @@ pub(crate) struct PassResult {
     pub assessment_note: Option<String>,
     pub assessments: Vec<ReceiverAssessment>,
     /// (file name, Ok or why it was not drawn).
-    pub plots: Vec<(&'static str, Result<(), String>)>,
+    pub plots: Vec<(String, Result<(), String>)>,
 }
 
 /// Shortest round-trip text of `v` (negative zero written as 0).
@@ -364,18 +364,18 @@ pub(crate) fn process(
     write_text(pdir.join("assessment.json"), &(aj + "\n"), written)?;
 
     // Plots.
-    let mut plots: Vec<(&'static str, Result<(), String>)> = Vec::new();
-    let mut draw =
-        |file: &'static str, r: Result<(), plot::PlotError>, written: &mut Vec<PathBuf>| match r {
-            Ok(()) => {
-                written.push(pdir.join(file));
-                plots.push((file, Ok(())));
-            }
-            Err(e) => {
-                eprintln!("warning: {}: {e}", pdir.join(file).display());
-                plots.push((file, Err(e.to_string())));
-            }
-        };
+    let mut plots: Vec<(String, Result<(), String>)> = Vec::new();
+    let mut draw = |file: &str, r: Result<(), plot::PlotError>, written: &mut Vec<PathBuf>| match r
+    {
+        Ok(()) => {
+            written.push(pdir.join(file));
+            plots.push((file.to_string(), Ok(())));
+        }
+        Err(e) => {
+            eprintln!("warning: {}: {e}", pdir.join(file).display());
+            plots.push((file.to_string(), Err(e.to_string())));
+        }
+    };
     let time_a = axles.cols[0].clone();
     let loads: Vec<plot::AxleLoad<'_>> = axle_list
         .iter()
@@ -506,6 +506,18 @@ pub(crate) fn process(
     );
     let surface_plot = surface_peaks_plot(&pdir, &name, summary);
     draw("surface_peaks.png", surface_plot, written);
+    // Snapshots are optional (`[output] snapshots = 0`, or a run made
+    // before they existed): no file, no plots.
+    if pdir.join("surface_snapshots.csv").exists() {
+        match snapshot_plots(&pdir, &name, summary) {
+            Ok(list) => {
+                for (file, r) in list {
+                    draw(&file, r, written);
+                }
+            }
+            Err(e) => draw("surface_vz_snapshots", Err(e), written),
+        }
+    }
 
     Ok(PassResult {
         name,
@@ -540,6 +552,126 @@ fn obstacle_length_m(o: &Value) -> Option<f64> {
     }
 }
 
+/// A field on the surface grid read from columns of a CSV table.
+struct SurfaceGrid {
+    x_m: Vec<f64>,
+    y_m: Vec<f64>,
+    /// Row-major in y; NaN where the table has no row.
+    values: Vec<f64>,
+}
+
+impl SurfaceGrid {
+    /// The grid of the rows `rows` of `x`, `y`, `v`.
+    fn from_rows(x: &[f64], y: &[f64], v: &[f64], rows: std::ops::Range<usize>) -> Self {
+        let xs = distinct(&x[rows.clone()]);
+        let ys = distinct(&y[rows.clone()]);
+        let mut values = vec![f64::NAN; xs.len() * ys.len()];
+        for r in rows {
+            if let (Ok(i), Ok(j)) = (
+                xs.binary_search_by(|a| a.total_cmp(&x[r])),
+                ys.binary_search_by(|a| a.total_cmp(&y[r])),
+            ) {
+                values[j * xs.len() + i] = v[r];
+            }
+        }
+        SurfaceGrid {
+            x_m: xs,
+            y_m: ys,
+            values,
+        }
+    }
+
+    /// Draws the grid as a map with the road and the obstacles outlined.
+    fn draw(
+        &self,
+        path: &Path,
+        title: &str,
+        value_label: &str,
+        signed: bool,
+        summary: &Value,
+    ) -> Result<(), plot::PlotError> {
+        let (xs, ys) = (&self.x_m, &self.y_m);
+        let (Some(&xmin), Some(&xmax), Some(&ymin), Some(&ymax)) =
+            (xs.first(), xs.last(), ys.first(), ys.last())
+        else {
+            return Err(plot::PlotError::NoData(title.into()));
+        };
+        // Grid edges (half a spacing beyond the outer points).
+        let edge = |c: &[f64], lo: f64, hi: f64| match c {
+            [a, b, .., y, z] => (lo - (b - a) / 2.0, hi + (z - y) / 2.0),
+            _ => (lo, hi),
+        };
+        let (xmin, xmax) = edge(xs, xmin, xmax);
+        let (ymin, ymax) = edge(ys, ymin, ymax);
+        let rects = road_outlines(summary, (xmin, xmax), (ymin, ymax));
+        let outlines: Vec<plot::Outline<'_>> = rects
+            .iter()
+            .map(|(l, x0, x1, y0, y1)| plot::Outline {
+                label: l,
+                x0_m: *x0,
+                x1_m: *x1,
+                y0_m: *y0,
+                y1_m: *y1,
+            })
+            .collect();
+        plot::field_map(
+            path,
+            title,
+            &plot::FieldMap {
+                x_m: xs,
+                y_m: ys,
+                values: &self.values,
+                value_label,
+                signed,
+            },
+            &outlines,
+        )
+    }
+}
+
+/// The road strip and each obstacle as (label, x0, x1, y0, y1) in m,
+/// clipped to the map's x range, from the run's configuration.
+fn road_outlines(
+    summary: &Value,
+    (xmin, xmax): (f64, f64),
+    (ymin, ymax): (f64, f64),
+) -> Vec<(String, f64, f64, f64, f64)> {
+    let half = summary
+        .pointer("/configuration/scenario/soil/pavement/width_m")
+        .and_then(Value::as_f64)
+        .map(|w| w / 2.0);
+    let mut rects = Vec::new();
+    let Some(h) = half else {
+        return rects;
+    };
+    let (x0, x1) = ((-h).max(xmin), h.min(xmax));
+    if x1 <= x0 {
+        return rects;
+    }
+    rects.push((format!("road |x| <= {h} m"), x0, x1, ymin, ymax));
+    let empty = Vec::new();
+    let obstacles = summary
+        .pointer("/configuration/scenario/road/obstacle")
+        .and_then(Value::as_array)
+        .unwrap_or(&empty);
+    for (k, o) in obstacles.iter().enumerate() {
+        let (Some(s), Some(len)) = (
+            o.get("start_m").and_then(Value::as_f64),
+            obstacle_length_m(o),
+        ) else {
+            continue;
+        };
+        rects.push((
+            format!("obstacle {} ({})", k + 1, text(o, "kind")),
+            x0,
+            x1,
+            s,
+            s + len,
+        ));
+    }
+    rects
+}
+
 fn surface_peaks_plot(pdir: &Path, name: &str, summary: &Value) -> Result<(), plot::PlotError> {
     let path = pdir.join("surface_peaks.csv");
     let t = Table::read(&path).map_err(|e| plot::PlotError::Draw(e.to_string()))?;
@@ -549,80 +681,53 @@ fn surface_peaks_plot(pdir: &Path, name: &str, summary: &Value) -> Result<(), pl
             path.display()
         )));
     };
-    let (xs, ys) = (distinct(x), distinct(y));
-    let mut values = vec![f64::NAN; xs.len() * ys.len()];
-    for r in 0..t.rows() {
-        if let (Ok(i), Ok(j)) = (
-            xs.binary_search_by(|a| a.total_cmp(&x[r])),
-            ys.binary_search_by(|a| a.total_cmp(&y[r])),
-        ) {
-            values[j * xs.len() + i] = v[r];
-        }
-    }
-    let (Some(&xmin), Some(&xmax), Some(&ymin), Some(&ymax)) =
-        (xs.first(), xs.last(), ys.first(), ys.last())
-    else {
-        return Err(plot::PlotError::NoData(name.into()));
-    };
-    // Grid edges (half a spacing beyond the outer points).
-    let edge = |c: &[f64], lo: f64, hi: f64| match c {
-        [a, b, .., y, z] => (lo - (b - a) / 2.0, hi + (z - y) / 2.0),
-        _ => (lo, hi),
-    };
-    let (xmin, xmax) = edge(&xs, xmin, xmax);
-    let (ymin, ymax) = edge(&ys, ymin, ymax);
-    let half = summary
-        .pointer("/configuration/scenario/soil/pavement/width_m")
-        .and_then(Value::as_f64)
-        .map(|w| w / 2.0);
-    let mut rects: Vec<(String, f64, f64, f64, f64)> = Vec::new();
-    if let Some(h) = half {
-        let (x0, x1) = ((-h).max(xmin), h.min(xmax));
-        if x1 > x0 {
-            rects.push((format!("road |x| <= {h} m"), x0, x1, ymin, ymax));
-            let empty = Vec::new();
-            let obstacles = summary
-                .pointer("/configuration/scenario/road/obstacle")
-                .and_then(Value::as_array)
-                .unwrap_or(&empty);
-            for (k, o) in obstacles.iter().enumerate() {
-                let (Some(s), Some(len)) = (
-                    o.get("start_m").and_then(Value::as_f64),
-                    obstacle_length_m(o),
-                ) else {
-                    continue;
-                };
-                rects.push((
-                    format!("obstacle {} ({})", k + 1, text(o, "kind")),
-                    x0,
-                    x1,
-                    s,
-                    s + len,
-                ));
-            }
-        }
-    }
-    let outlines: Vec<plot::Outline<'_>> = rects
-        .iter()
-        .map(|(l, x0, x1, y0, y1)| plot::Outline {
-            label: l,
-            x0_m: *x0,
-            x1_m: *x1,
-            y0_m: *y0,
-            y1_m: *y1,
-        })
-        .collect();
-    plot::field_map(
+    SurfaceGrid::from_rows(x, y, v, 0..t.rows()).draw(
         &pdir.join("surface_peaks.png"),
         &format!("{name}: peak surface speed"),
-        &plot::FieldMap {
-            x_m: &xs,
-            y_m: &ys,
-            values: &values,
-            value_label: "peak speed |v| (mm/s)",
-        },
-        &outlines,
+        "peak speed |v| (mm/s)",
+        false,
+        summary,
     )
+}
+
+/// `surface_vz_NNN.png`, one per snapshot of `surface_snapshots.csv`: the
+/// file names with each drawing's result.
+#[allow(clippy::type_complexity)]
+fn snapshot_plots(
+    pdir: &Path,
+    name: &str,
+    summary: &Value,
+) -> Result<Vec<(String, Result<(), plot::PlotError>)>, plot::PlotError> {
+    let path = pdir.join("surface_snapshots.csv");
+    let t = Table::read(&path).map_err(|e| plot::PlotError::Draw(e.to_string()))?;
+    let (Some(k), Some(time), Some(x), Some(y), Some(v)) = (
+        t.col("snapshot"),
+        t.col("time_s"),
+        t.col("x_m"),
+        t.col("y_m"),
+        t.col("vz_mm_s"),
+    ) else {
+        return Err(plot::PlotError::Draw(format!(
+            "{}: needs columns snapshot, time_s, x_m, y_m, vz_mm_s",
+            path.display()
+        )));
+    };
+    let mut out = Vec::new();
+    let mut r0 = 0;
+    while r0 < t.rows() {
+        let r1 = (r0..t.rows()).find(|&r| k[r] != k[r0]).unwrap_or(t.rows());
+        let file = format!("surface_vz_{:03}.png", k[r0] as usize);
+        let drawn = SurfaceGrid::from_rows(x, y, v, r0..r1).draw(
+            &pdir.join(&file),
+            &format!("{name}: surface vz at t = {:.3} s", time[r0]),
+            "vz, positive up (mm/s)",
+            true,
+            summary,
+        );
+        out.push((file, drawn));
+        r0 = r1;
+    }
+    Ok(out)
 }
 
 /// `DIR/ppv_vs_distance.png`: vz PPV of the surface receivers per pass with
