@@ -5,6 +5,7 @@ use soil::layered::{
     LayeredGround, ThinLayerOptions, WheelHistories, WheelHistory, receiver_velocities,
 };
 use soil::{LayerSpec, Material, ReceiverSpec};
+use num_complex::Complex64;
 use std::f64::consts::PI;
 
 fn mat(vs: f64, nu: f64, rho: f64) -> Material {
@@ -64,40 +65,85 @@ fn line_wheel(
     }
 }
 
+/// The engine's damping law (documented in `soil::layered`): moduli times
+/// `(1 + 2 i xi) (f / f_ref)^(2 gamma)`, `tan(pi gamma) = 2 xi`, for f > 0.
+fn modulus_factor(xi: f64, f: f64, f_ref: f64) -> Complex64 {
+    let two_gamma = 2.0 * (2.0 * xi).atan() / PI;
+    Complex64::new(1.0, 2.0 * xi) * (f / f_ref).powf(two_gamma)
+}
+
 #[test]
-#[ignore = "known failure: 17% relative RMS against the Boussinesq derivative (tolerance 5%); under investigation"]
 fn slow_load_gives_the_boussinesq_quasi_static_response() {
-    let (vs, rho, nu) = (200.0, 2000.0, 0.25);
+    let (vs, rho, nu, xi) = (200.0, 2000.0, 0.25, 0.02);
     let mu = rho * vs * vs;
-    let g = LayeredGround::new(
-        &[mat(vs, nu, rho)],
-        &[],
-        &[0.02],
-        ThinLayerOptions::default(),
-    )
-    .unwrap();
-    let (dt, n, v, p) = (0.005, 2001usize, 5.0, 1.0e4);
+    let opts = ThinLayerOptions::default();
+    let f_ref = opts.damping_reference_hz.unwrap();
+    let g = LayeredGround::new(&[mat(vs, nu, rho)], &[], &[xi], opts).unwrap();
+    let (dt, n, v, p, f_max) = (0.005, 2001usize, 5.0, 1.0e4, 10.0);
     let w = line_wheel(0.0, -25.0, v, p, dt, n, 0.0, 2.0);
     let wheels = WheelHistories {
         wheels: vec![w.clone()],
     };
     let t = std::time::Instant::now();
-    let tr = receiver_velocities(&g, &wheels, &[rec("r5", 5.0, 0.0)], dt, 10.0).unwrap();
+    let tr = receiver_velocities(&g, &wheels, &[rec("r5", 5.0, 0.0)], dt, f_max).unwrap();
     println!("quasi-static run: {:?}", t.elapsed());
-    // Reference: vz = d/dt [ -F(t) (1 - nu) / (2 pi mu r(t)) ] (z up).
+    // Reference: vz = d/dt [ -F(t) (1 - nu) / (2 pi mu r(t)) ] (z up), the
+    // elastic Boussinesq solution, made viscoelastic by the correspondence
+    // principle: lambda and mu carry the same complex factor D(omega), nu
+    // is unchanged, so the quasi-static spectrum is the elastic one over
+    // D(omega) (D is about 1 + 2 i xi: comparing with the elastic solution
+    // alone would leave a 2 xi = 4% Hilbert-transform difference). Both are
+    // band-limited the same way: the engine's cosine taper over the top 20%
+    // below f_max (immaterial here, the response lies below 3 Hz).
     let c = (1.0 - nu) / (2.0 * PI * mu);
-    let uz = |i: usize| -w.force_n[i] * c / (5.0f64).hypot(w.y_m[i]);
-    let (mut num, mut den) = (0.0, 0.0);
+    let uz = |i: usize| {
+        if i >= n {
+            0.0
+        } else {
+            -w.force_n[i] * c / (5.0f64).hypot(w.y_m[i])
+        }
+    };
+    let nfft = 8 * 4096; // long padding: the periodic extension plays no part
+    let mut spec: Vec<Complex64> = (0..nfft)
+        .map(|i| {
+            let prev = if i == 0 { 0.0 } else { uz(i - 1) };
+            Complex64::new((uz(i + 1) - prev) / (2.0 * dt), 0.0)
+        })
+        .collect();
+    let mut planner = rustfft::FftPlanner::<f64>::new();
+    planner.plan_fft_forward(nfft).process(&mut spec);
+    let df = 1.0 / (nfft as f64 * dt);
+    spec[0] = Complex64::default();
+    for m in 1..=nfft / 2 {
+        let f = m as f64 * df;
+        let taper = if f <= 0.8 * f_max {
+            1.0
+        } else if f < f_max {
+            0.5 * (1.0 + (PI * (f - 0.8 * f_max) / (0.2 * f_max)).cos())
+        } else {
+            0.0
+        };
+        let d = modulus_factor(xi, f, f_ref);
+        spec[m] *= taper / d;
+        if nfft - m != m {
+            spec[nfft - m] *= taper / d.conj();
+        }
+    }
+    planner.plan_fft_inverse(nfft).process(&mut spec);
+    let reference: Vec<f64> = spec.iter().map(|z| z.re / nfft as f64).collect();
+    let (mut num, mut den, mut num_el) = (0.0, 0.0, 0.0);
     for i in (3.0 / dt) as usize..(7.0 / dt) as usize {
-        let reference = (uz(i + 1) - uz(i - 1)) / (2.0 * dt);
-        num += (tr[0].vz[i] - reference).powi(2);
-        den += reference * reference;
+        let elastic = (uz(i + 1) - uz(i - 1)) / (2.0 * dt);
+        num += (tr[0].vz[i] - reference[i]).powi(2);
+        num_el += (tr[0].vz[i] - elastic).powi(2);
+        den += reference[i] * reference[i];
     }
     let rel = (num / den).sqrt();
     let peak = tr[0].vz.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     println!(
-        "quasi-static vz vs Boussinesq derivative: relative RMS {:.2}% (peak {peak:.3e} m/s)",
-        100.0 * rel
+        "quasi-static vz vs viscoelastic Boussinesq derivative: relative RMS {:.2}% (against the elastic one {:.2}%; peak {peak:.3e} m/s)",
+        100.0 * rel,
+        100.0 * (num_el / den).sqrt()
     );
     assert!(rel < 0.05, "{rel}");
 }

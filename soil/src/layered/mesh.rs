@@ -20,6 +20,21 @@ pub(crate) struct Sublayer {
     pub pml: bool,
 }
 
+/// Complex modulus factor at frequency `f` (Hz, > 0) for damping ratio
+/// `xi`: `(1 + 2 i xi) (f / f_ref)^(2 gamma)`, `tan(pi gamma) = 2 xi`
+/// (causal constant Q, Kjartansson 1979), or `1 + 2 i xi` (hysteretic)
+/// without a reference frequency.
+pub(crate) fn damping_factor(xi: f64, f: f64, f_ref: Option<f64>) -> Complex64 {
+    let hysteretic = Complex64::new(1.0, 2.0 * xi);
+    match f_ref {
+        Some(fr) if xi > 0.0 => {
+            let two_gamma = 2.0 * (2.0 * xi).atan() / std::f64::consts::PI;
+            hysteretic * (f / fr).powf(two_gamma)
+        }
+        _ => hysteretic,
+    }
+}
+
 /// Sublayers from the surface down, for frequency `f` (Hz, > 0). The node
 /// under the last sublayer is fixed (end of the PML).
 pub(crate) fn sublayers(ground: &LayeredGround, f: f64) -> Vec<Sublayer> {
@@ -33,7 +48,7 @@ pub(crate) fn sublayers(ground: &LayeredGround, f: f64) -> Vec<Sublayer> {
         by_wave.min(by_near)
     };
     for (i, l) in ground.layers.iter().enumerate() {
-        let cplx = Complex64::new(1.0, 2.0 * l.damping_ratio);
+        let cplx = damping_factor(l.damping_ratio, f, o.damping_reference_hz);
         let lambda = l.material.lambda * cplx;
         let mu = l.material.mu * cplx;
         let rho = l.material.rho;

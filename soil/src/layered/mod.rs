@@ -8,8 +8,16 @@
 //! * Time factor `exp(i omega t)`; plane waves `exp(i (omega t - k x))`;
 //!   outgoing cylindrical waves `H_n^(2)(k r)`; every wavenumber on the branch
 //!   `Im k <= 0` (decaying away from the source).
-//! * Hysteretic damping: `mu (1 + 2 i xi)`, `lambda (1 + 2 i xi)` for
-//!   `omega > 0` (negative frequencies by conjugate symmetry).
+//! * Causal constant-Q damping (Kjartansson 1979): `mu (1 + 2 i xi) (f /
+//!   f_ref)^(2 gamma)`, the same factor on `lambda`, for `omega > 0`
+//!   (negative frequencies by conjugate symmetry), with `tan(pi gamma) = 2
+//!   xi` and `f_ref = ThinLayerOptions::damping_reference_hz`. The loss
+//!   factor is `2 xi` at every frequency, as for hysteretic damping, and the
+//!   moduli are the given ones at `f_ref`; the slow rise of the modulus with
+//!   frequency is what makes the response causal (frequency-independent
+//!   hysteretic damping `mu (1 + 2 i xi)` answers before the load acts, by
+//!   about `2 xi / pi` of the response over the time since the load changed).
+//!   `damping_reference_hz = None` selects the hysteretic model.
 //! * Public results in the physics.md axes: z up; a load `P >= 0` pushes
 //!   down. Internally depth is positive down.
 //!
@@ -43,7 +51,8 @@ pub mod tlm;
 
 pub use ground::{DispersionCurve, FrequencyResponse, LayeredGround, Mode, SurfaceGreen, WaveType};
 pub use moving::{
-    MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities, receiver_velocities_with,
+    MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities, receiver_velocities_cases,
+    receiver_velocities_with,
 };
 
 use num_complex::Complex64;
@@ -104,6 +113,11 @@ pub struct ThinLayerOptions {
     /// Complex stretch of the PML sublayer thickness, `alpha - i beta`
     /// (default 1 - 1.5 i; `Im < 0` absorbs for `exp(i omega t)`).
     pub pml_stretch: Complex64,
+    /// Reference frequency (Hz) of the causal constant-Q damping: the
+    /// moduli are the given ones, times `1 + 2 i xi`, at this frequency
+    /// (default 10 Hz, the middle of the band of road-traffic vibration).
+    /// `None`: frequency-independent hysteretic damping, which is not causal.
+    pub damping_reference_hz: Option<f64>,
 }
 
 impl Default for ThinLayerOptions {
@@ -116,6 +130,7 @@ impl Default for ThinLayerOptions {
             pml_sublayers: 10,
             pml_depth_factor: 1.0,
             pml_stretch: Complex64::new(1.0, -1.5),
+            damping_reference_hz: Some(10.0),
         }
     }
 }
@@ -134,6 +149,9 @@ impl ThinLayerOptions {
         pos("near_field_growth", self.near_field_growth)?;
         pos("max_depth_factor", self.max_depth_factor)?;
         pos("pml_depth_factor", self.pml_depth_factor)?;
+        if let Some(f) = self.damping_reference_hz {
+            pos("damping_reference_hz", f)?;
+        }
         if self.pml_sublayers == 0 {
             return Err(LayeredError::input("pml_sublayers", 0, "must be >= 1"));
         }

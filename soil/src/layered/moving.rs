@@ -1,15 +1,24 @@
 //! Receiver velocities under moving wheel loads, by superposition of point
 //! Green's functions in the frequency domain.
 //!
-//! Each wheel's path is cut into points `path_spacing_m` apart (along its
-//! arc length). While the wheel is between two path points its force is
-//! shared linearly between them, so each path point carries a short force
-//! history. The spectrum of each path point's force times the Green's
-//! function at its distance to the receiver is summed over path points;
-//! velocity = `i omega` displacement; an inverse FFT (zero-padded by a tail
-//! long enough for the waves to leave, so that wrap-around is negligible)
-//! gives the time history. Frequencies above `f_max_hz` are dropped, with a
-//! cosine taper over the top `taper_fraction` of the band.
+//! The displacement spectrum at a receiver is the Fourier integral of the
+//! force times the Green's function at the wheel's current distance,
+//! `u(omega) = sum_n F_n G(r_n, omega) exp(-i omega n dt)` summed over the
+//! wheels: the load is applied where the wheel is at each sample (no
+//! lumping of the path into points, whose stepping would add the spurious
+//! frequencies `v / spacing` and their harmonics). Velocity = `i omega`
+//! displacement; an inverse FFT (zero-padded by a tail long enough for the
+//! waves to leave, so that wrap-around is negligible) gives the time
+//! history. Frequencies above `f_max_hz` are dropped, with a cosine taper
+//! over the top `taper_fraction` of the band (a band-limited response rings
+//! for about `1 / (taper_fraction f_max)` on either side of a sudden change).
+//!
+//! The Green's functions come from a table in r per frequency, computed
+//! once and shared by all wheels, receivers and load cases (see
+//! [`receiver_velocities_cases`]: a speed sweep pays for the thin-layer
+//! eigenproblems once). The table nodes depend only on the frequency and the
+//! options, never on the loads, so the result is linear in the loads to
+//! round-off.
 //!
 //! The force at the first sample appears suddenly (as if the vehicle
 //! appeared there): start the histories with the vehicle far from the
@@ -46,14 +55,16 @@ pub struct WheelHistories {
 /// Options of [`receiver_velocities_with`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct MovingLoadOptions {
-    /// Spacing of the path points (m); default a tenth of the shortest
-    /// Rayleigh wavelength at f_max (0.085 vs_min / f_max).
-    pub path_spacing_m: Option<f64>,
     /// Zero padding after the record (s); default `2 r_max / vs_min + 1`.
     pub tail_s: Option<f64>,
-    /// Green's function table: points per shortest wavelength (default 24;
-    /// cubic interpolation in r).
+    /// Green's function table: nodes per shortest wavelength
+    /// (`0.85 vs_min / f`) where that is the finer condition (default 24;
+    /// cubic interpolation of `r G(r)`).
     pub table_points_per_wavelength: f64,
+    /// Green's function table: nodes per unit of `ln r` where that is the
+    /// finer condition, i.e. node spacing at most `r / n` near the load
+    /// (default 8).
+    pub table_points_per_log_distance: f64,
     /// Fraction of the band below f_max with a cosine taper (default 0.2).
     pub taper_fraction: f64,
 }
@@ -61,9 +72,9 @@ pub struct MovingLoadOptions {
 impl Default for MovingLoadOptions {
     fn default() -> Self {
         Self {
-            path_spacing_m: None,
             tail_s: None,
             table_points_per_wavelength: 24.0,
+            table_points_per_log_distance: 8.0,
             taper_fraction: 0.2,
         }
     }
@@ -87,81 +98,6 @@ pub fn receiver_velocities(
     )
 }
 
-/// A path point with its force history (samples `start..start + f.len()`).
-struct PathPoint {
-    x: f64,
-    y: f64,
-    start: usize,
-    f: Vec<f64>,
-}
-
-fn path_points(w: &WheelHistory, ds: f64) -> Vec<PathPoint> {
-    let n = w.force_n.len();
-    let mut s = vec![0.0; n];
-    for i in 1..n {
-        s[i] = s[i - 1] + (w.x_m[i] - w.x_m[i - 1]).hypot(w.y_m[i] - w.y_m[i - 1]);
-    }
-    let total = s[n - 1];
-    let npts = (total / ds).floor() as usize + 2;
-    // Position of arc length a.
-    let mut pts: Vec<PathPoint> = Vec::with_capacity(npts);
-    let mut seg = 0usize;
-    for m in 0..npts {
-        let a = m as f64 * ds;
-        while seg + 2 < n && s[seg + 1] < a {
-            seg += 1;
-        }
-        let (x, y) = if n == 1 || s[n - 1] == 0.0 {
-            (w.x_m[0], w.y_m[0])
-        } else {
-            let (s0, s1) = (s[seg], s[seg + 1]);
-            let t = if s1 > s0 {
-                ((a - s0) / (s1 - s0)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let t = if a > s[n - 1] {
-                1.0 + (a - s[n - 1]) / (s1 - s0).max(1e-300)
-            } else {
-                t
-            };
-            (
-                w.x_m[seg] + t * (w.x_m[seg + 1] - w.x_m[seg]),
-                w.y_m[seg] + t * (w.y_m[seg + 1] - w.y_m[seg]),
-            )
-        };
-        pts.push(PathPoint {
-            x,
-            y,
-            start: usize::MAX,
-            f: Vec::new(),
-        });
-    }
-    // Shares.
-    let add = |p: &mut PathPoint, i: usize, v: f64| {
-        if v == 0.0 {
-            return;
-        }
-        if p.start == usize::MAX {
-            p.start = i;
-        }
-        let idx = i - p.start;
-        if idx >= p.f.len() {
-            p.f.resize(idx + 1, 0.0);
-        }
-        p.f[idx] += v;
-    };
-    for (i, &si) in s.iter().enumerate() {
-        let u = si / ds;
-        let m = (u.floor() as usize).min(npts - 2);
-        let frac = u - m as f64;
-        add(&mut pts[m], i, (1.0 - frac) * w.force_n[i]);
-        add(&mut pts[m + 1], i, frac * w.force_n[i]);
-    }
-    pts.retain(|p| p.start != usize::MAX);
-    pts
-}
-
 fn smooth_len(n: usize) -> usize {
     let mut best = n.next_power_of_two();
     for m in [3usize, 5, 9, 15] {
@@ -174,17 +110,64 @@ fn smooth_len(n: usize) -> usize {
     best
 }
 
-/// Cubic (4-point Lagrange) interpolation table of the Green's function in r.
+/// Map of the distance r to the table coordinate s (nodes at integer s):
+/// `s = a r` beyond `r_c = b / a`, `s = b (1 + ln(r / r_c))` inside, with
+/// `a` nodes per metre and `b` nodes per unit of ln r (continuous with its
+/// slope at `r_c`).
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    a: f64,
+    b: f64,
+    rc: f64,
+}
+
+impl Grid {
+    fn new(a: f64, b: f64) -> Self {
+        Self { a, b, rc: b / a }
+    }
+    fn s(&self, r: f64) -> f64 {
+        if r >= self.rc {
+            self.a * r
+        } else {
+            self.b * (1.0 + (r / self.rc).ln())
+        }
+    }
+    fn r(&self, s: f64) -> f64 {
+        if s >= self.b {
+            s / self.a
+        } else {
+            self.rc * (s / self.b - 1.0).exp()
+        }
+    }
+}
+
+/// Cubic (4-point Lagrange) interpolation table of `r G(r)` in the grid
+/// coordinate; node `i` (integer) at `r = grid.r(i)`.
 struct Table {
-    r0: f64,
-    dr: f64,
-    g: Vec<SurfaceGreen>,
+    grid: Grid,
+    i0: i64,
+    rg: Vec<SurfaceGreen>,
 }
 
 impl Table {
+    fn new(resp: &FrequencyResponse, grid: Grid, rmin: f64, rmax: f64) -> Self {
+        let i0 = grid.s(rmin).floor() as i64 - 1;
+        let i1 = grid.s(rmax).ceil() as i64 + 2;
+        let rg = (i0..=i1)
+            .map(|i| {
+                let r = grid.r(i as f64);
+                let g = resp.at(r);
+                SurfaceGreen {
+                    uz: g.uz * r,
+                    ur: g.ur * r,
+                }
+            })
+            .collect();
+        Self { grid, i0, rg }
+    }
     fn at(&self, r: f64) -> SurfaceGreen {
-        let u = (r - self.r0) / self.dr;
-        let i = (u.floor() as isize).clamp(1, self.g.len() as isize - 3) as usize;
+        let u = self.grid.s(r) - self.i0 as f64;
+        let i = (u.floor() as isize).clamp(1, self.rg.len() as isize - 3) as usize;
         let t = u - i as f64;
         let w = [
             -t * (t - 1.0) * (t - 2.0) / 6.0,
@@ -195,10 +178,13 @@ impl Table {
         let mut uz = Complex64::default();
         let mut ur = Complex64::default();
         for (q, wq) in w.iter().enumerate() {
-            uz += self.g[i - 1 + q].uz * wq;
-            ur += self.g[i - 1 + q].ur * wq;
+            uz += self.rg[i - 1 + q].uz * wq;
+            ur += self.rg[i - 1 + q].ur * wq;
         }
-        SurfaceGreen { uz, ur }
+        SurfaceGreen {
+            uz: uz / r,
+            ur: ur / r,
+        }
     }
 }
 
@@ -213,28 +199,30 @@ pub fn receiver_velocities_with(
     f_max_hz: f64,
     opts: &MovingLoadOptions,
 ) -> Result<Vec<Trace>, LayeredError> {
-    if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err(LayeredError::input(
-            "dt_s",
-            dt_s,
-            "must be a finite number > 0",
-        ));
-    }
-    if !(f_max_hz.is_finite() && f_max_hz > 0.0 && f_max_hz <= 0.5 / dt_s) {
-        return Err(LayeredError::input(
-            "f_max_hz",
-            f_max_hz,
-            format!("must be in (0, {}] (Nyquist)", 0.5 / dt_s),
-        ));
-    }
+    let mut out = receiver_velocities_cases(
+        ground,
+        std::slice::from_ref(wheels),
+        receivers,
+        dt_s,
+        f_max_hz,
+        opts,
+    )?;
+    Ok(out.pop().unwrap_or_default())
+}
+
+fn check_case(c: usize, wheels: &WheelHistories) -> Result<usize, LayeredError> {
     if wheels.wheels.is_empty() {
-        return Err(LayeredError::input("wheels", "[]", "at least one wheel"));
+        return Err(LayeredError::input(
+            format!("cases[{c}].wheels"),
+            "[]",
+            "at least one wheel",
+        ));
     }
     let nt = wheels.wheels[0].force_n.len();
     for (i, w) in wheels.wheels.iter().enumerate() {
         if w.force_n.len() != nt || w.x_m.len() != nt || w.y_m.len() != nt || nt == 0 {
             return Err(LayeredError::input(
-                format!("wheels[{i}]"),
+                format!("cases[{c}].wheels[{i}]"),
                 format!(
                     "{}/{}/{} samples",
                     w.x_m.len(),
@@ -251,12 +239,81 @@ pub fn receiver_velocities_with(
             .any(|v| !v.is_finite())
         {
             return Err(LayeredError::input(
-                format!("wheels[{i}]"),
+                format!("cases[{c}].wheels[{i}]"),
                 "non-finite",
                 "finite samples",
             ));
         }
     }
+    Ok(nt)
+}
+
+/// One loaded sample of one wheel: sample index, force (N), and per
+/// receiver the distance (m) and the unit vector from the load (x, y).
+struct Loaded {
+    n: usize,
+    f: f64,
+    geo: Vec<(f64, f64, f64)>,
+}
+
+/// [`receiver_velocities_with`] for several load cases (e.g. the passes of
+/// a speed sweep) on the same ground and receivers: the thin-layer
+/// eigenproblem and the Green's function table of each frequency are
+/// computed once and used for every case, wheel, sample and receiver. All
+/// cases share `dt_s`, `f_max_hz` and one FFT length (that of the longest
+/// record plus the tail); each case's traces have its own record length.
+/// Returns one `Vec<Trace>` per case, in order.
+pub fn receiver_velocities_cases(
+    ground: &LayeredGround,
+    cases: &[WheelHistories],
+    receivers: &[ReceiverSpec],
+    dt_s: f64,
+    f_max_hz: f64,
+    opts: &MovingLoadOptions,
+) -> Result<Vec<Vec<Trace>>, LayeredError> {
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(LayeredError::input(
+            "dt_s",
+            dt_s,
+            "must be a finite number > 0",
+        ));
+    }
+    if !(f_max_hz.is_finite() && f_max_hz > 0.0 && f_max_hz <= 0.5 / dt_s) {
+        return Err(LayeredError::input(
+            "f_max_hz",
+            f_max_hz,
+            format!("must be in (0, {}] (Nyquist)", 0.5 / dt_s),
+        ));
+    }
+    if cases.is_empty() {
+        return Err(LayeredError::input("cases", "[]", "at least one load case"));
+    }
+    for (name, v) in [
+        (
+            "table_points_per_wavelength",
+            opts.table_points_per_wavelength,
+        ),
+        (
+            "table_points_per_log_distance",
+            opts.table_points_per_log_distance,
+        ),
+    ] {
+        if !(v.is_finite() && v >= 4.0) {
+            return Err(LayeredError::input(name, v, "must be a finite number >= 4"));
+        }
+    }
+    if !(opts.taper_fraction.is_finite() && (0.0..=1.0).contains(&opts.taper_fraction)) {
+        return Err(LayeredError::input(
+            "taper_fraction",
+            opts.taper_fraction,
+            "must be in [0, 1]",
+        ));
+    }
+    let nts: Vec<usize> = cases
+        .iter()
+        .enumerate()
+        .map(|(c, w)| check_case(c, w))
+        .collect::<Result<_, _>>()?;
     for r in receivers {
         if r.depth_m != 0.0 || !r.x_m.is_finite() || !r.y_m.is_finite() {
             return Err(LayeredError::input(
@@ -267,43 +324,55 @@ pub fn receiver_velocities_with(
         }
     }
     let vs_min = ground.min_shear_speed();
-    let lambda_min = 0.85 * vs_min / f_max_hz;
-    let ds = opts.path_spacing_m.unwrap_or(lambda_min / 10.0);
-    if !(ds.is_finite() && ds > 0.0) {
+    let nr = receivers.len();
+    // Loaded samples of every wheel of every case, with their geometry.
+    let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
+    let loaded: Vec<Vec<Loaded>> = cases
+        .iter()
+        .map(|case| {
+            let mut v = Vec::new();
+            for w in &case.wheels {
+                for (n, &f) in w.force_n.iter().enumerate() {
+                    if f == 0.0 {
+                        continue;
+                    }
+                    let geo = receivers
+                        .iter()
+                        .map(|q| {
+                            let (dx, dy) = (q.x_m - w.x_m[n], q.y_m - w.y_m[n]);
+                            let r = dx.hypot(dy).max(1e-3);
+                            rmin = rmin.min(r);
+                            rmax = rmax.max(r);
+                            (r, dx / r, dy / r)
+                        })
+                        .collect();
+                    v.push(Loaded { n, f, geo });
+                }
+            }
+            v
+        })
+        .collect();
+    if !rmin.is_finite() {
+        (rmin, rmax) = (1.0, 1.0);
+    }
+    let nt_max = nts.iter().copied().max().unwrap_or(1);
+    let tail = opts.tail_s.unwrap_or(2.0 * rmax / vs_min + 1.0);
+    if !(tail.is_finite() && tail >= 0.0) {
         return Err(LayeredError::input(
-            "path_spacing_m",
-            ds,
-            "must be a finite number > 0",
+            "tail_s",
+            tail,
+            "must be a finite number >= 0",
         ));
     }
-    let points: Vec<PathPoint> = wheels
-        .wheels
-        .iter()
-        .flat_map(|w| path_points(w, ds))
-        .collect();
-    // Distances.
-    let nr = receivers.len();
-    let mut dist = Vec::with_capacity(points.len() * nr);
-    let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
-    for p in &points {
-        for q in receivers {
-            let (dx, dy) = (q.x_m - p.x, q.y_m - p.y);
-            let r = dx.hypot(dy).max(1e-3);
-            rmin = rmin.min(r);
-            rmax = rmax.max(r);
-            dist.push((r, dx / r, dy / r));
-        }
-    }
-    let tail = opts.tail_s.unwrap_or(2.0 * rmax / vs_min + 1.0);
-    let nfft = smooth_len(nt + (tail / dt_s).ceil() as usize);
+    let nfft = smooth_len(nt_max + (tail / dt_s).ceil() as usize);
     let df = 1.0 / (nfft as f64 * dt_s);
     let nf = ((f_max_hz / df).floor() as usize).min(nfft / 2);
     let f_taper = (1.0 - opts.taper_fraction) * f_max_hz;
 
-    // Per frequency: velocity spectra (vx, vy, vz) per receiver.
-    let spectra: Vec<Vec<[Complex64; 3]>> = (1..=nf)
+    // Per frequency: velocity spectra (vx, vy, vz) per case and receiver.
+    let spectra: Vec<Vec<Vec<[Complex64; 3]>>> = (1..=nf)
         .into_par_iter()
-        .map(|m| -> Result<Vec<[Complex64; 3]>, LayeredError> {
+        .map(|m| -> Result<Vec<Vec<[Complex64; 3]>>, LayeredError> {
             let f = m as f64 * df;
             let w = 2.0 * PI * f;
             let taper = if f <= f_taper {
@@ -312,78 +381,80 @@ pub fn receiver_velocities_with(
                 0.5 * (1.0 + (PI * (f - f_taper) / (f_max_hz - f_taper)).cos())
             };
             let resp: FrequencyResponse = ground.response(f)?;
-            let dr =
-                (0.85 * vs_min / f / opts.table_points_per_wavelength).min(rmin.max(0.5) / 8.0);
-            let n_tab = ((rmax - rmin) / dr).ceil() as usize + 4;
-            let table = (n_tab < dist.len()).then(|| {
-                let r0 = rmin - dr;
-                Table {
-                    r0,
-                    dr,
-                    g: (0..n_tab + 1)
-                        .map(|i| resp.at(r0 + i as f64 * dr))
-                        .collect(),
-                }
-            });
+            let grid = Grid::new(
+                opts.table_points_per_wavelength * f / (0.85 * vs_min),
+                opts.table_points_per_log_distance,
+            );
+            let table = Table::new(&resp, grid, rmin, rmax);
             let rot = Complex64::from_polar(1.0, -w * dt_s);
-            let mut out = vec![[Complex64::default(); 3]; nr];
-            for (ip, p) in points.iter().enumerate() {
-                let mut ph = Complex64::from_polar(1.0, -w * dt_s * p.start as f64);
-                let mut fp = Complex64::default();
-                for &v in &p.f {
-                    fp += ph * v;
-                    ph *= rot;
-                }
-                for (iq, o) in out.iter_mut().enumerate() {
-                    let (r, ex, ey) = dist[ip * nr + iq];
-                    let g = match &table {
-                        Some(t) => t.at(r),
-                        None => resp.at(r),
-                    };
-                    o[0] += fp * g.ur * ex;
-                    o[1] += fp * g.ur * ey;
-                    o[2] += fp * g.uz;
-                }
-            }
             let iw = Complex64::new(0.0, w * taper);
-            for o in &mut out {
-                for c in o.iter_mut() {
-                    *c *= iw;
+            let mut per_case = Vec::with_capacity(cases.len());
+            for samples in &loaded {
+                let mut out = vec![[Complex64::default(); 3]; nr];
+                // exp(-i w n dt) by recurrence, re-anchored at every wheel.
+                let mut last_n = usize::MAX;
+                let mut ph = Complex64::default();
+                for s in samples {
+                    ph = if s.n == last_n.wrapping_add(1) {
+                        ph * rot
+                    } else {
+                        Complex64::from_polar(1.0, -w * dt_s * s.n as f64)
+                    };
+                    last_n = s.n;
+                    let fp = ph * s.f;
+                    for (o, &(r, ex, ey)) in out.iter_mut().zip(&s.geo) {
+                        let g = table.at(r);
+                        let gr = fp * g.ur;
+                        o[0] += gr * ex;
+                        o[1] += gr * ey;
+                        o[2] += fp * g.uz;
+                    }
                 }
+                for o in &mut out {
+                    for c in o.iter_mut() {
+                        *c *= iw;
+                    }
+                }
+                per_case.push(out);
             }
-            Ok(out)
+            Ok(per_case)
         })
         .collect::<Result<_, _>>()?;
 
     let mut planner = FftPlanner::<f64>::new();
     let ifft = planner.plan_fft_inverse(nfft);
-    let mut traces = Vec::with_capacity(nr);
-    let time_s: Vec<f64> = (0..nt).map(|n| n as f64 * dt_s).collect();
-    for (iq, q) in receivers.iter().enumerate() {
-        let mut comps: [Vec<f64>; 3] = Default::default();
-        for (c, comp) in comps.iter_mut().enumerate() {
-            let mut buf = vec![Complex64::default(); nfft];
-            for m in 1..=nf {
-                let v = spectra[m - 1][iq][c];
-                buf[m] = v;
-                if nfft - m != m {
-                    buf[nfft - m] = v.conj();
+    let mut all = Vec::with_capacity(cases.len());
+    let mut buf = vec![Complex64::default(); nfft];
+    for (c, &nt) in nts.iter().enumerate() {
+        let time_s: Vec<f64> = (0..nt).map(|n| n as f64 * dt_s).collect();
+        let mut traces = Vec::with_capacity(nr);
+        for (iq, q) in receivers.iter().enumerate() {
+            let mut comps: [Vec<f64>; 3] = Default::default();
+            for (k, comp) in comps.iter_mut().enumerate() {
+                buf.fill(Complex64::default());
+                for m in 1..=nf {
+                    let v = spectra[m - 1][c][iq][k];
+                    buf[m] = v;
+                    if nfft - m != m {
+                        buf[nfft - m] = v.conj();
+                    }
                 }
+                ifft.process(&mut buf);
+                *comp = buf[..nt].iter().map(|v| v.re / nfft as f64).collect();
             }
-            ifft.process(&mut buf);
-            *comp = buf[..nt].iter().map(|v| v.re / nfft as f64).collect();
+            let [vx, vy, vz] = comps;
+            traces.push(Trace {
+                name: q.name.clone(),
+                x_m: q.x_m,
+                y_m: q.y_m,
+                depth_m: 0.0,
+                time_s: time_s.clone(),
+                vx,
+                vy,
+                vz,
+            });
         }
-        let [vx, vy, vz] = comps;
-        traces.push(Trace {
-            name: q.name.clone(),
-            x_m: q.x_m,
-            y_m: q.y_m,
-            depth_m: 0.0,
-            time_s: time_s.clone(),
-            vx,
-            vy,
-            vz,
-        });
+        all.push(traces);
     }
-    Ok(traces)
+    Ok(all)
 }
