@@ -1,11 +1,12 @@
 //! Moving loads on the thin-layer ground: quasi-static limit (Boussinesq),
 //! superposition, a 30 km/h pass on the subgrade (finite, causal), timing.
 
+use num_complex::Complex64;
 use soil::layered::{
-    LayeredGround, ThinLayerOptions, WheelHistories, WheelHistory, receiver_velocities,
+    LayeredGround, MovingLoadOptions, ThinLayerOptions, WheelHistories, WheelHistory,
+    receiver_velocities, receiver_velocities_cases,
 };
 use soil::{LayerSpec, Material, ReceiverSpec};
-use num_complex::Complex64;
 use std::f64::consts::PI;
 
 fn mat(vs: f64, nu: f64, rho: f64) -> Material {
@@ -132,11 +133,17 @@ fn slow_load_gives_the_boussinesq_quasi_static_response() {
     planner.plan_fft_inverse(nfft).process(&mut spec);
     let reference: Vec<f64> = spec.iter().map(|z| z.re / nfft as f64).collect();
     let (mut num, mut den, mut num_el) = (0.0, 0.0, 0.0);
-    for i in (3.0 / dt) as usize..(7.0 / dt) as usize {
+    let window = (3.0 / dt) as usize..(7.0 / dt) as usize;
+    for (i, (v, r)) in tr[0].vz[window.clone()]
+        .iter()
+        .zip(&reference[window.clone()])
+        .enumerate()
+    {
+        let i = i + window.start;
         let elastic = (uz(i + 1) - uz(i - 1)) / (2.0 * dt);
-        num += (tr[0].vz[i] - reference[i]).powi(2);
-        num_el += (tr[0].vz[i] - elastic).powi(2);
-        den += reference[i] * reference[i];
+        num += (v - r).powi(2);
+        num_el += (v - elastic).powi(2);
+        den += r * r;
     }
     let rel = (num / den).sqrt();
     let peak = tr[0].vz.iter().fold(0.0f64, |a, b| a.max(b.abs()));
@@ -248,5 +255,81 @@ fn pass_at_30_km_h_is_finite_causal_and_linear() {
         assert!(peak > 0.0);
         assert!(early < 1e-2 * peak, "not causal: {early} vs {peak}");
         assert!(sup < 1e-9 * peak);
+    }
+}
+
+/// The speed sweep of the validation case (physics.md sections 5 and 6): a
+/// two-axle truck (static axle loads 29.2 kN front, 68.9 kN rear, track
+/// 2.0 m, wheelbase 5.21 m) with a synthetic dynamic load (body mode 2 Hz,
+/// 10%; axle hop 11 Hz, 5%) on the subgrade at 15, 30, 45 and 60 km/h,
+/// front axle from y = -25 m to 25 m, receivers 4 to 24 m from the road
+/// centre line, f_max 40 Hz. The issue requires under a minute on 2 cores;
+/// this prints the time (no timing assertion).
+#[test]
+#[ignore = "timing: run with --ignored --nocapture"]
+fn speed_sweep_of_the_validation_case_timing() {
+    let g = subgrade();
+    let dt = 0.002;
+    let (wheelbase, half_track) = (5.21f64, 1.0);
+    let cases: Vec<WheelHistories> = [15.0, 30.0, 45.0, 60.0]
+        .iter()
+        .map(|&kmh| {
+            let v = kmh / 3.6;
+            let n = ((50.0f64 + wheelbase) / v / dt).ceil() as usize + 1;
+            let t_end = (n - 1) as f64 * dt;
+            let mut wheels = Vec::new();
+            for (axle, y0) in [(29.2e3, -25.0), (68.9e3, -25.0 - wheelbase)] {
+                for x in [-half_track, half_track] {
+                    wheels.push(WheelHistory {
+                        x_m: vec![x; n],
+                        y_m: (0..n).map(|i| y0 + v * i as f64 * dt).collect(),
+                        force_n: (0..n)
+                            .map(|i| {
+                                let t = i as f64 * dt;
+                                let dynamic = 1.0
+                                    + 0.1 * (2.0 * PI * 2.0 * t).sin()
+                                    + 0.05 * (2.0 * PI * 11.0 * t).sin();
+                                0.5 * axle * dynamic * envelope(t, 0.0, 0.3, t_end)
+                            })
+                            .collect(),
+                    });
+                }
+            }
+            WheelHistories { wheels }
+        })
+        .collect();
+    let receivers: Vec<ReceiverSpec> = [4.0, 8.0, 12.0, 16.0, 20.0, 24.0]
+        .iter()
+        .map(|&x| rec(&format!("X{x}"), x, 0.0))
+        .collect();
+    let t = std::time::Instant::now();
+    let out = receiver_velocities_cases(
+        &g,
+        &cases,
+        &receivers,
+        dt,
+        40.0,
+        &MovingLoadOptions::default(),
+    )
+    .unwrap();
+    let elapsed = t.elapsed();
+    println!(
+        "speed sweep (4 speeds x 4 wheels x 6 receivers, f_max 40 Hz, {} threads): {elapsed:?}",
+        rayon::current_num_threads()
+    );
+    for (kmh, traces) in [15, 30, 45, 60].iter().zip(&out) {
+        let peaks: Vec<String> = traces
+            .iter()
+            .map(|tr| {
+                let p = tr.vz.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                format!("{} {:.3}", tr.name, 1e3 * p)
+            })
+            .collect();
+        println!(
+            "  {kmh} km/h ({} samples): peak vz (mm/s) {}",
+            traces[0].vz.len(),
+            peaks.join(", ")
+        );
+        assert!(traces.iter().all(|tr| tr.vz.iter().all(|x| x.is_finite())));
     }
 }

@@ -51,8 +51,8 @@ pub mod tlm;
 
 pub use ground::{DispersionCurve, FrequencyResponse, LayeredGround, Mode, SurfaceGreen, WaveType};
 pub use moving::{
-    MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities, receiver_velocities_cases,
-    receiver_velocities_with,
+    MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities,
+    receiver_velocities_cases, receiver_velocities_with,
 };
 
 use num_complex::Complex64;
