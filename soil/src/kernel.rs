@@ -461,10 +461,6 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
                 }
             }
             szz[lo..][..n].fill(0.0);
-            if D > 0 {
-                finish::<F, D>(sxx, t0, 0, lo, prev, mem, dm, acc);
-                finish::<F, D>(syy, t1, 1, lo, prev, mem, dm, acc);
-            }
         } else {
             let szz = &mut szz[lo..][..n];
             let tz = taps(vz, g0, sz, n, false);
@@ -487,11 +483,6 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
                     syy[i] += b;
                     szz[i] += e;
                 }
-            }
-            if D > 0 {
-                finish::<F, D>(sxx, t0, 0, lo, prev, mem, dm, acc);
-                finish::<F, D>(syy, t1, 1, lo, prev, mem, dm, acc);
-                finish::<F, D>(szz, t2, 2, lo, prev, mem, dm, acc);
             }
         }
     }
@@ -519,19 +510,83 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
                 syz[i] += e;
             }
         }
-        if D > 0 {
-            finish::<F, D>(sxy, t3, 3, lo, prev, mem, dm, acc);
-            finish::<F, D>(sxz, t4, 4, lo, prev, mem, dm, acc);
-            finish::<F, D>(syz, t5, 5, lo, prev, mem, dm, acc);
-        }
     }
-    let [sxx, syy, szz, sxy, sxz, syz] = s;
+    // The CPML corrections complete the strain rate in the stretched
+    // coordinates. With damping they go into the increments, so that the
+    // damping (constant-Q memory variables, Rayleigh's beta term) acts on
+    // the whole stretched strain rate: applied to the unstretched part only,
+    // the relaxation makes the layer non-passive (measured: a constant-Q
+    // pass grew without bound in the bottom PML after 0.7 s).
+    if D > 0 {
+        stress_pml::<F, O4>(
+            g,
+            c,
+            v,
+            j,
+            k,
+            [
+                &mut *t0, &mut *t1, &mut *t2, &mut *t3, &mut *t4, &mut *t5,
+            ],
+            regs,
+        );
+        let [sxx, syy, szz, sxy, sxz, syz] = s;
+        finish::<F, D>(&mut sxx[lo..][..n], t0, 0, lo, prev, mem, dm, acc);
+        finish::<F, D>(&mut syy[lo..][..n], t1, 1, lo, prev, mem, dm, acc);
+        if k > 0 {
+            finish::<F, D>(&mut szz[lo..][..n], t2, 2, lo, prev, mem, dm, acc);
+        }
+        finish::<F, D>(&mut sxy[lo..][..n], t3, 3, lo, prev, mem, dm, acc);
+        finish::<F, D>(&mut sxz[lo..][..n], t4, 4, lo, prev, mem, dm, acc);
+        finish::<F, D>(&mut syz[lo..][..n], t5, 5, lo, prev, mem, dm, acc);
+    } else {
+        let [sxx, syy, szz, sxy, sxz, syz] = s;
+        stress_pml::<F, O4>(
+            g,
+            c,
+            v,
+            j,
+            k,
+            [
+                &mut sxx[lo..][..n],
+                &mut syy[lo..][..n],
+                &mut szz[lo..][..n],
+                &mut sxy[lo..][..n],
+                &mut sxz[lo..][..n],
+                &mut syz[lo..][..n],
+            ],
+            regs,
+        );
+    }
+}
+
+/// The CPML corrections of stress row k of plane j, added to `out` (the
+/// six components' rows, index 0 at the row's first node: the stresses
+/// themselves, or their increments when damping follows).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stress_pml<const F: bool, const O4: bool>(
+    g: &Grid,
+    c: &Coefs,
+    v: &[&[f32]; 3],
+    j: usize,
+    k: usize,
+    out: [&mut [f32]; 6],
+    regs: &mut Regs<'_>,
+) {
+    let n = g.nx;
+    let lo = (k + HALO) * g.px + HALO;
+    let g0 = (j + HALO) * g.pl + lo;
+    let rw = k * g.nx;
+    let (sy, sz) = (g.pl as isize, g.px as isize);
+    let (c1, c2) = (g.c1, g.c2);
+    let [vx, vy, vz] = *v;
+    let [sxx, syy, szz, sxy, sxz, syz] = out;
     for (info, [p0, p1, p2]) in regs.iter_mut() {
         match info.axis {
             Axis::X => {
                 let m = info.count;
                 let i0 = info.start;
-                let (l2, h2, r2, pr) = (lo + i0, g0 + i0, rw + i0, k * m);
+                let (l2, h2, r2, pr) = (i0, g0 + i0, rw + i0, k * m);
                 let (l, mm) = if k == 0 {
                     (&c.cl_ps[i0..], &c.cm_ps[i0..])
                 } else {
@@ -567,15 +622,15 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
                 );
                 let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
                 psi::<F, O4, _>(q0, ai, bi, taps(vy, g0, sy, n, false), c1, c2);
-                axpy::<F>(&mut sxx[lo..], l, q0);
-                axpy::<F>(&mut syy[lo..], mm, q0);
+                axpy::<F>(&mut sxx[..], l, q0);
+                axpy::<F>(&mut syy[..], mm, q0);
                 if k > 0 {
-                    axpy::<F>(&mut szz[lo..], l, q0);
+                    axpy::<F>(&mut szz[..], l, q0);
                 }
                 psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sy, n, true), c1, c2);
-                axpy::<F>(&mut sxy[lo..], &c.cmxy[rw..], q1);
+                axpy::<F>(&mut sxy[..], &c.cmxy[rw..], q1);
                 psi::<F, O4, _>(q2, ah, bh, taps(vz, g0, sy, n, true), c1, c2);
-                axpy::<F>(&mut syz[lo..], &c.cmyz[rw..], q2);
+                axpy::<F>(&mut syz[..], &c.cmyz[rw..], q2);
             }
             Axis::Z => {
                 if k < info.start {
@@ -592,13 +647,13 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
                 );
                 let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
                 psi::<F, O4, _>(q0, ai, bi, taps(vz, g0, sz, n, false), c1, c2);
-                axpy::<F>(&mut sxx[lo..], l, q0);
-                axpy::<F>(&mut syy[lo..], l, q0);
-                axpy::<F>(&mut szz[lo..], mm, q0);
+                axpy::<F>(&mut sxx[..], l, q0);
+                axpy::<F>(&mut syy[..], l, q0);
+                axpy::<F>(&mut szz[..], mm, q0);
                 psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sz, n, true), c1, c2);
-                axpy::<F>(&mut sxz[lo..], &c.cmxz[rw..], q1);
+                axpy::<F>(&mut sxz[..], &c.cmxz[rw..], q1);
                 psi::<F, O4, _>(q2, ah, bh, taps(vy, g0, sz, n, true), c1, c2);
-                axpy::<F>(&mut syz[lo..], &c.cmyz[rw..], q2);
+                axpy::<F>(&mut syz[..], &c.cmyz[rw..], q2);
             }
         }
     }
