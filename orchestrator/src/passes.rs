@@ -52,9 +52,9 @@ pub fn pass_duration_s(
     let mut t_leave = f64::INFINITY;
     for pv in &pass.vehicles {
         let v = kmh_to_m_s(pv.speed_kmh);
-        let y0 = start_y_m(scn, pv);
+        let y0 = start_y_m(scn, pass, pv);
         let (front, _) = axle_offsets_m(scn.vehicle(pv));
-        let (_, t_cross) = obstacle_crossing_s(scn, pv);
+        let (_, t_cross) = obstacle_crossing_s(scn, pass, pv);
         t = t.max(t_cross + scn.file.simulation.settle_s);
         if let Some(y_end) = y_end_m {
             t_leave = t_leave.min((y_end - margin_m - (y0 + front)) / v);
@@ -65,9 +65,9 @@ pub fn pass_duration_s(
 
 /// The start (first obstacle's start) and end (last obstacle's end) of the
 /// road's local obstacles along y, in m; (0, 0) for a road without any.
-pub fn obstacle_span(scn: &Scenario) -> (f64, f64) {
+pub fn obstacle_span(scn: &Scenario, pass: &PassSpec) -> (f64, f64) {
     let mut span: Option<(f64, f64)> = None;
-    for o in scn.road.obstacles() {
+    for o in scn.road_of(pass).obstacles() {
         let (u0, u1) = o.shape.extent();
         let (a, b) = (o.start_m + u0, o.start_m + u1);
         span = Some(span.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b))));
@@ -78,10 +78,10 @@ pub fn obstacle_span(scn: &Scenario) -> (f64, f64) {
 /// When a vehicle crosses the road's obstacles, in s from the start of the
 /// pass: its front axle reaches the first obstacle's start, and its rear
 /// axle leaves the last obstacle's end.
-pub fn obstacle_crossing_s(scn: &Scenario, pv: &PassVehicleSpec) -> (f64, f64) {
-    let (start, end) = obstacle_span(scn);
+pub fn obstacle_crossing_s(scn: &Scenario, pass: &PassSpec, pv: &PassVehicleSpec) -> (f64, f64) {
+    let (start, end) = obstacle_span(scn, pass);
     let v = kmh_to_m_s(pv.speed_kmh);
-    let y0 = start_y_m(scn, pv);
+    let y0 = start_y_m(scn, pass, pv);
     let (front, rear) = axle_offsets_m(scn.vehicle(pv));
     ((start - (y0 + front)) / v, (end - (y0 + rear)) / v)
 }
@@ -96,10 +96,10 @@ pub fn axle_offsets_m(v: &vehicle::Vehicle) -> (f64, f64) {
 }
 
 /// Position along the road (m) of the vehicle's centre of gravity at t = 0.
-pub fn start_y_m(scn: &Scenario, pv: &PassVehicleSpec) -> f64 {
+pub fn start_y_m(scn: &Scenario, pass: &PassSpec, pv: &PassVehicleSpec) -> f64 {
     let v = kmh_to_m_s(pv.speed_kmh);
     let at_entry = pv.start_y_m.unwrap_or_else(|| {
-        let (first, _) = obstacle_span(scn);
+        let (first, _) = obstacle_span(scn, pass);
         first - DEFAULT_APPROACH_M - axle_offsets_m(scn.vehicle(pv)).0
     });
     at_entry - v * pv.entry_time_s
@@ -121,7 +121,7 @@ pub fn pass_input(scn: &Scenario, pass: &PassSpec, pv: &PassVehicleSpec) -> Pass
     PassInput {
         speed_m_s: kmh_to_m_s(pv.speed_kmh),
         lane_offset_m: pv.lane_offset_m,
-        start_y_m: start_y_m(scn, pv),
+        start_y_m: start_y_m(scn, pass, pv),
         duration_s: duration_of(scn, pass),
         dt_s: scn.file.simulation.window_s,
         contact: pv.contact.or(pass.contact).unwrap_or(veh.default_contact()),
@@ -135,7 +135,7 @@ pub fn simulate_pass(scn: &Scenario, pass: &PassSpec) -> Result<PassLoads, CliEr
     for pv in &pass.vehicles {
         let veh = scn.vehicle(pv);
         let input = pass_input(scn, pass, pv);
-        let result = simulate(veh, &scn.road, &input).map_err(|e| {
+        let result = simulate(veh, scn.road_of(pass), &input).map_err(|e| {
             CliError::Failed(format!(
                 "pass {:?}, vehicle {:?}: {e}",
                 pass.name,

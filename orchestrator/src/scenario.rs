@@ -209,6 +209,11 @@ pub struct PassSpec {
     /// Simulated time of this pass in s (overrides `simulation.duration_s`).
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// This pass's road instead of the scenario's `[road]`: another speed
+    /// reducer on the same ground and the same soil process (a comparison of
+    /// designs in one run).
+    #[serde(default)]
+    pub road: Option<RoadSpec>,
     /// `"one-way"` (default, the seed's: the road under the tyre is the
     /// profile) or `"two-way"` (the ground's surface displacement under each
     /// wheel is added to the profile in the next window).
@@ -300,8 +305,11 @@ pub struct Scenario {
     pub name: String,
     /// The file as parsed.
     pub file: ScenarioFile,
-    /// The built road.
+    /// The built road of `[road]`.
     pub road: Road,
+    /// The built roads of the passes that have their own (`[pass.road]`),
+    /// by pass name.
+    pub pass_roads: BTreeMap<String, Road>,
     /// Vehicle models by the path given in the scenario.
     pub vehicles: BTreeMap<PathBuf, Vehicle>,
     /// The ground model's derived numbers (grid, time step, resolution),
@@ -320,6 +328,17 @@ impl Scenario {
 
         file.road.validate().map_err(|e| bad(format!("{e}")))?;
         let road = Road::build(&file.road, base).map_err(|e| bad(format!("{e}")))?;
+        let mut pass_roads = BTreeMap::new();
+        for (p, pass) in file.passes.iter().enumerate() {
+            if let Some(spec) = &pass.road {
+                // The road's messages name keys from `road.`; this road is
+                // the pass's.
+                let at = |e: String| bad(e.replace("road.", &format!("pass[{p}].road.")));
+                spec.validate().map_err(|e| at(format!("{e}")))?;
+                let built = Road::build(spec, base).map_err(|e| at(format!("{e}")))?;
+                pass_roads.insert(pass.name.clone(), built);
+            }
+        }
         validate_simulation(&file.simulation).map_err(bad)?;
         if !(1..=3).contains(&file.assessment.din4150_class) {
             return Err(bad(format!(
@@ -428,9 +447,20 @@ impl Scenario {
             name,
             file,
             road,
+            pass_roads,
             vehicles,
             soil_plan,
         })
+    }
+
+    /// The road `pass` runs on: its own `[pass.road]` or the scenario's.
+    pub fn road_of(&self, pass: &PassSpec) -> &Road {
+        self.pass_roads.get(&pass.name).unwrap_or(&self.road)
+    }
+
+    /// The road specification `pass` runs on.
+    pub fn road_spec_of<'a>(&'a self, pass: &'a PassSpec) -> &'a RoadSpec {
+        pass.road.as_ref().unwrap_or(&self.file.road)
     }
 
     /// The vehicle model of a pass vehicle.

@@ -41,11 +41,11 @@ impl SnapshotPlan {
                 let (mut t0, mut t1) = pass
                     .vehicles
                     .iter()
-                    .map(|pv| crate::passes::obstacle_crossing_s(scn, pv))
+                    .map(|pv| crate::passes::obstacle_crossing_s(scn, pass, pv))
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (s, e)| {
                         (a.min(s), b.max(e))
                     });
-                if scn.road.obstacles().is_empty() || !(t0.is_finite() && t1 > t0) {
+                if scn.road_of(pass).obstacles().is_empty() || !(t0.is_finite() && t1 > t0) {
                     (t0, t1) = (0.0, duration);
                 } else {
                     t1 = (t1 + AFTER_CROSSING_S).min(duration);

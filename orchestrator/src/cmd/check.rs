@@ -30,7 +30,6 @@ const RAYLEIGH_OVER_SHEAR_MIN: f64 = 0.874;
 pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
     let mut r = CheckReport::default();
     let f = &scn.file;
-    let (obs_start, obs_end) = obstacle_span(scn);
     // Vehicles: modes, static loads, crossing times.
     let mut vehicles = Vec::new();
     for (path, v) in &scn.vehicles {
@@ -47,7 +46,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
         let duration = duration_of(scn, pass);
         let mut pv_info = Vec::new();
         for pv in &pass.vehicles {
-            let (t_front_on, t_rear_off) = obstacle_crossing_s(scn, pv);
+            let (t_front_on, t_rear_off) = obstacle_crossing_s(scn, pass, pv);
             pv_info.push(json!({
                 "name": scn.vehicle_name(pv), "speed_kmh": pv.speed_kmh,
                 "front_axle_reaches_obstacle_s": t_front_on, "rear_axle_leaves_obstacle_s": t_rear_off,
@@ -75,7 +74,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
                     ));
                 }
                 let rear = axle_offsets_m(scn.vehicle(pv)).1;
-                let y_back = start_y_m(scn, pv) + rear - 0.5 * s.footprint_y_m;
+                let y_back = start_y_m(scn, pass, pv) + rear - 0.5 * s.footprint_y_m;
                 if y_back < s.y_min_m {
                     r.errors.push(format!(
                         "pass {:?}: vehicle {:?} starts with its rear axle at y = {y_back:.2} m, outside the ground model (soil.y_min_m = {})",
@@ -91,36 +90,53 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
     }
     // Road: asymmetric obstacles on a half domain, short obstacles with point contact.
     let tyre_len = f.soil.as_ref().map(|s| s.footprint_y_m).unwrap_or(0.25);
-    for (i, o) in scn.road.obstacles().iter().enumerate() {
-        let (u0, u1) = o.shape.extent();
-        let point = f
-            .passes
+    let roads = std::iter::once(("road".to_string(), &scn.road)).chain(
+        f.passes
             .iter()
-            .flat_map(|p| &p.vehicles)
-            .any(|pv| pv.tyre.unwrap_or_default() == vehicle::road::TyreContact::Point);
-        if point && u1 - u0 < tyre_len {
-            r.warnings.push(format!(
-                "road.obstacle[{i}] is {:.2} m long, shorter than the tyre footprint ({tyre_len} m), and a vehicle uses point contact: a real tyre envelopes it (consider tyre = {{ footprint_m = {tyre_len} }})",
+            .enumerate()
+            .filter(|(_, p)| p.road.is_some())
+            .map(|(k, p)| (format!("pass[{k}].road"), scn.road_of(p))),
+    );
+    for (key, road) in roads {
+        for (i, o) in road.obstacles().iter().enumerate() {
+            let (u0, u1) = o.shape.extent();
+            let point = f
+                .passes
+                .iter()
+                .flat_map(|p| &p.vehicles)
+                .any(|pv| pv.tyre.unwrap_or_default() == vehicle::road::TyreContact::Point);
+            if point && u1 - u0 < tyre_len {
+                r.warnings.push(format!(
+                "{key}.obstacle[{i}] is {:.2} m long, shorter than the tyre footprint ({tyre_len} m), and a vehicle uses point contact: a real tyre envelopes it (consider tyre = {{ footprint_m = {tyre_len} }})",
                 u1 - u0
             ));
-        }
-        if let (Some(b), Some(s)) = (o.band, &f.soil)
-            && s.domain == soil::Domain::Half
-            && (b.x_min_m + b.x_max_m).abs() > 1e-9
-        {
-            r.errors.push(format!(
-                "road.obstacle[{i}] lies on the band x = {}..{} m only, but soil.domain = \"half\" assumes a road symmetric about x = 0 (use domain = \"full\")",
+            }
+            if let (Some(b), Some(s)) = (o.band, &f.soil)
+                && s.domain == soil::Domain::Half
+                && (b.x_min_m + b.x_max_m).abs() > 1e-9
+            {
+                r.errors.push(format!(
+                "{key}.obstacle[{i}] lies on the band x = {}..{} m only, but soil.domain = \"half\" assumes a road symmetric about x = 0 (use domain = \"full\")",
                 b.x_min_m, b.x_max_m
             ));
+            }
         }
     }
-    if let (Some(rough), Some(s)) = (&f.road.roughness, &f.soil)
-        && s.domain == soil::Domain::Half
-        && !rough.same_seed_both_tracks
-    {
-        r.errors.push(
-            "road.roughness has independent left and right tracks, but soil.domain = \"half\" assumes a road symmetric about x = 0 (use domain = \"full\" or same_seed_both_tracks = true)".into(),
-        );
+    let specs = std::iter::once(("road".to_string(), &f.road)).chain(
+        f.passes
+            .iter()
+            .enumerate()
+            .filter_map(|(k, p)| p.road.as_ref().map(|r| (format!("pass[{k}].road"), r))),
+    );
+    for (key, spec) in specs {
+        if let (Some(rough), Some(s)) = (&spec.roughness, &f.soil)
+            && s.domain == soil::Domain::Half
+            && !rough.same_seed_both_tracks
+        {
+            r.errors.push(format!(
+                "{key}.roughness has independent left and right tracks, but soil.domain = \"half\" assumes a road symmetric about x = 0 (use domain = \"full\" or same_seed_both_tracks = true)"
+            ));
+        }
     }
     // Ground: resolution, receivers near boundaries, wave travel time.
     let mut derived_soil = Value::Null;
@@ -168,13 +184,14 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
         let c_slow = RAYLEIGH_OVER_SHEAR_MIN * vs_min;
         for pass in &f.passes {
             let duration = duration_of(scn, pass);
+            let (obs_start, obs_end) = obstacle_span(scn, pass);
             for rc in &f.receivers {
                 let y_obs = 0.5 * (obs_start + obs_end);
                 let d = (rc.x_m.powi(2) + (rc.y_m - y_obs).powi(2) + rc.depth_m.powi(2)).sqrt();
                 let t_event = pass
                     .vehicles
                     .iter()
-                    .map(|pv| obstacle_crossing_s(scn, pv).1)
+                    .map(|pv| obstacle_crossing_s(scn, pass, pv).1)
                     .fold(0.0, f64::max);
                 if t_event + d / c_slow > duration {
                     r.warnings.push(format!(

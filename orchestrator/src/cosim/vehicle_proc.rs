@@ -47,7 +47,8 @@ pub fn run(
     let fail = |what: &str, e: &dyn std::fmt::Display| {
         CliError::Failed(format!("vehicle {name} (pass {}): {what}: {e}", p.name))
     };
-    let mut driver = VehicleDriver::new(model, &scn.road, &input).map_err(|e| fail("model", &e))?;
+    let road = scn.road_of(p);
+    let mut driver = VehicleDriver::new(model, road, &input).map_err(|e| fail("model", &e))?;
     let n_wheels = driver.wheel_count();
     if n_wheels > MAX_WHEELS {
         return Err(CliError::Usage(format!(
@@ -100,7 +101,7 @@ pub fn run(
         for w in 0..n_wheels {
             req.wheels_start[w] = force(&driver, w, t0);
         }
-        driver.step(&scn.road, two_way.then_some(uz.as_slice()));
+        driver.step(road, two_way.then_some(uz.as_slice()));
         let t1 = driver.time_s();
         for w in 0..n_wheels {
             req.wheels_end[w] = force(&driver, w, t1);

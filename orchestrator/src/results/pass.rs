@@ -582,9 +582,11 @@ impl SurfaceGrid {
     }
 
     /// Draws the grid as a map with the road and the obstacles outlined.
+    #[allow(clippy::too_many_arguments)]
     fn draw(
         &self,
         path: &Path,
+        pass: &str,
         title: &str,
         value_label: &str,
         signed: bool,
@@ -603,7 +605,7 @@ impl SurfaceGrid {
         };
         let (xmin, xmax) = edge(xs, xmin, xmax);
         let (ymin, ymax) = edge(ys, ymin, ymax);
-        let rects = road_outlines(summary, (xmin, xmax), (ymin, ymax));
+        let rects = road_outlines(summary, pass, (xmin, xmax), (ymin, ymax));
         let outlines: Vec<plot::Outline<'_>> = rects
             .iter()
             .map(|(l, x0, x1, y0, y1)| plot::Outline {
@@ -630,9 +632,10 @@ impl SurfaceGrid {
 }
 
 /// The road strip and each obstacle as (label, x0, x1, y0, y1) in m,
-/// clipped to the map's x range, from the run's configuration.
+/// clipped to the map's x range, from the run's configuration of `pass`.
 fn road_outlines(
     summary: &Value,
+    pass: &str,
     (xmin, xmax): (f64, f64),
     (ymin, ymax): (f64, f64),
 ) -> Vec<(String, f64, f64, f64, f64)> {
@@ -650,10 +653,19 @@ fn road_outlines(
     }
     rects.push((format!("road |x| <= {h} m"), x0, x1, ymin, ymax));
     let empty = Vec::new();
-    let obstacles = summary
-        .pointer("/configuration/scenario/road/obstacle")
+    // The pass's own road if it has one, else the scenario's.
+    let own = summary
+        .pointer("/configuration/scenario/pass")
         .and_then(Value::as_array)
-        .unwrap_or(&empty);
+        .and_then(|ps| ps.iter().find(|p| text(p, "name") == pass))
+        .and_then(|p| p.get("road"))
+        .filter(|r| !r.is_null());
+    let obstacles = match own {
+        Some(r) => r.get("obstacle"),
+        None => summary.pointer("/configuration/scenario/road/obstacle"),
+    }
+    .and_then(Value::as_array)
+    .unwrap_or(&empty);
     for (k, o) in obstacles.iter().enumerate() {
         let (Some(s), Some(len)) = (
             o.get("start_m").and_then(Value::as_f64),
@@ -683,6 +695,7 @@ fn surface_peaks_plot(pdir: &Path, name: &str, summary: &Value) -> Result<(), pl
     };
     SurfaceGrid::from_rows(x, y, v, 0..t.rows()).draw(
         &pdir.join("surface_peaks.png"),
+        name,
         &format!("{name}: peak surface speed"),
         "peak speed |v| (mm/s)",
         false,
@@ -719,6 +732,7 @@ fn snapshot_plots(
         let file = format!("surface_vz_{:03}.png", k[r0] as usize);
         let drawn = SurfaceGrid::from_rows(x, y, v, r0..r1).draw(
             &pdir.join(&file),
+            name,
             &format!("{name}: surface vz at t = {:.3} s", time[r0]),
             "vz, positive up (mm/s)",
             true,

@@ -1,0 +1,225 @@
+//! A coarse version of the seed's validation case (issue 8), run in CI: the
+//! Volvo FL6 over the traffic plateau at 30 and 60 km/h on the ground of
+//! `scenarios/lombaert2003-plateau.toml`, with the grid coarsened to h =
+//! 0.5 m for 20 Hz (the same points per wavelength as the validation grid
+//! at 40 Hz) and the domain cut to receivers up to 16 m (5 m from the
+//! lateral PML). Before the CPML fix of the damped stress update, this
+//! case blew up in the bottom PML at 0.7 s: it is also that regression test. It checks
+//! physics-level properties, not stored numbers: PPV rises with speed at
+//! every distance and falls with distance at every speed, the exponential
+//! attenuation law fits the validation pass (r^2 > 0.9), and the front
+//! axle load's dominant
+//! frequency is one of the truck's own modes (from its eigenvalue problem,
+//! an independent computation).
+//!
+//! Also the speed-reducer study at vehicle level (`scenarios/speed-reducers.toml`,
+//! each pass on its own road): the short hump gives the highest axle loads,
+//! dominated by axle hop, the cushion and the trapezoidal plateau are
+//! dominated by body modes (physics.md section 6).
+
+use roadvib_tests::*;
+use serde_json::Value;
+use std::path::Path;
+
+const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
+
+/// Distances of the coarse case's receivers from the road centre, m.
+const X_M: [f64; 4] = [4.0, 8.0, 12.0, 16.0];
+
+/// The coarse scenario text derived from the validation scenario.
+fn coarse_scenario() -> String {
+    let full = std::fs::read_to_string(repo_root().join("scenarios/lombaert2003-plateau.toml"))
+        .expect("read the validation scenario");
+    let vehicles = repo_root().join("scenarios/vehicles");
+    // Everything before the first pass (version, road) and the ground
+    // (from [soil] to the receivers), with the coarse settings.
+    let head = &full[..full.find("[[pass]]").expect("a pass")];
+    let soil =
+        &full[full.find("[soil]").expect("[soil]")..full.find("[[receiver]]").expect("receivers")];
+    let mut soil = soil.to_string();
+    for (from, to) in [
+        ("h_m = 0.25", "h_m = 0.5"),
+        ("f_max_hz = 40.0", "f_max_hz = 20.0"),
+        ("f2_hz = 40.0", "f2_hz = 20.0"),
+        ("x_extent_m = 26.0", "x_extent_m = 21.0"),
+        ("y_min_m = -14.0", "y_min_m = -11.0"),
+        ("y_max_m = 14.0", "y_max_m = 11.0"),
+        ("depth_m = 15.0", "depth_m = 10.0"),
+        ("pml_cells = 12", "pml_cells = 8"),
+    ] {
+        assert!(soil.contains(from), "the validation scenario has {from:?}");
+        soil = soil.replace(from, to);
+    }
+    let mut text = head.to_string();
+    for v in [30.0, 60.0] {
+        text.push_str(&format!(
+            "[[pass]]\nname = \"{v}kmh\"\ncontact = \"linear\"\n[[pass.vehicle]]\nfile = \"{}/volvo-fl6.toml\"\nspeed_kmh = {v}\n\n",
+            vehicles.display()
+        ));
+    }
+    text.push_str(&soil);
+    for x in X_M {
+        text.push_str(&format!(
+            "[[receiver]]\nname = \"x{x}\"\nx_m = {x}\ny_m = 0.95\n"
+        ));
+    }
+    text
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("read json")).expect("json")
+}
+
+/// The frequency (Hz) of the largest DFT amplitude of `x - mean(x)` between
+/// `f_lo` and `f_hi`, on a 0.02 Hz grid (a plain DFT: independent of the
+/// tool's FFT).
+fn dominant_hz(x: &[f64], dt: f64, f_lo: f64, f_hi: f64) -> f64 {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let mut best = (0.0, f_lo);
+    let mut f = f_lo;
+    while f <= f_hi {
+        let w = 2.0 * std::f64::consts::PI * f * dt;
+        let (mut re, mut im) = (0.0, 0.0);
+        for (n, v) in x.iter().enumerate() {
+            re += (v - mean) * (w * n as f64).cos();
+            im -= (v - mean) * (w * n as f64).sin();
+        }
+        let a = re.hypot(im);
+        if a > best.0 {
+            best = (a, f);
+        }
+        f += 0.02;
+    }
+    best.1
+}
+
+#[test]
+fn coarse_validation_case_shows_the_seed_trends() {
+    let dir = scratch("validation-coarse");
+    let scn = dir.join("coarse.toml");
+    std::fs::write(&scn, coarse_scenario()).expect("write scenario");
+    let out = dir.join("out");
+    let o = roadvib(
+        BIN,
+        &[
+            "run",
+            &scn.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = json(&out.join("summary.json"));
+    let ppv = |p: usize| -> Vec<f64> {
+        summary["passes"][p]["receivers"]
+            .as_array()
+            .expect("receivers")
+            .iter()
+            .map(|r| r["ppv_mm_s"]["z"].as_f64().expect("ppv z"))
+            .collect()
+    };
+    let (slow, fast) = (ppv(0), ppv(1));
+    println!("PPV z at {X_M:?} m: 30 km/h {slow:?}, 60 km/h {fast:?} mm/s");
+    for k in 0..X_M.len() {
+        assert!(fast[k] > slow[k], "PPV rises with speed at {} m", X_M[k]);
+    }
+    for p in [&slow, &fast] {
+        assert!(
+            p.windows(2).all(|w| w[1] < w[0]),
+            "PPV falls with distance: {p:?}"
+        );
+    }
+    for pass in ["30kmh", "60kmh"] {
+        let a = json(&out.join(pass).join("attenuation.json"));
+        let r2 = a["z"]["exponential"]["r2"].as_f64().expect("r2");
+        let rate = a["z"]["exponential"]["a"].as_f64().expect("a");
+        println!("{pass}: ln(PPV z) = {rate:.4} X + b, r^2 = {r2:.3}");
+        assert!(rate < 0.0, "{pass}: PPV decays with distance");
+        // The attenuation law is checked on the validation pass (30 km/h).
+        // At 60 km/h the 4 m point sits above the exponential (near field):
+        // the paper's own Table 4 gives r^2 = 0.90 there over 4-16 m, so
+        // the law is no sharper test at that speed than the decay above.
+        if pass == "30kmh" {
+            assert!(r2 > 0.9, "{pass}: r^2 {r2}");
+        }
+    }
+
+    // The front axle's dominant frequency is one of the truck's modes.
+    let modes: Vec<f64> = summary["passes"][0]["vehicles"][0]["undamped_hz"]
+        .as_array()
+        .expect("undamped_hz")
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    for pass in ["30kmh", "60kmh"] {
+        let (names, rows) = read_table(&out.join(pass).join("axle_loads.csv"));
+        let c = names
+            .iter()
+            .position(|n| n.ends_with("_axle1_n"))
+            .expect("front axle");
+        let dt = rows[1][0] - rows[0][0];
+        let front: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+        let f = dominant_hz(&front, dt, 0.5, 20.0);
+        let nearest = modes
+            .iter()
+            .map(|m| ((f - m) / m).abs())
+            .fold(f64::INFINITY, f64::min);
+        println!("{pass}: front axle dominant {f:.2} Hz; modes {modes:?}");
+        assert!(
+            nearest < 0.15,
+            "{pass}: {f} Hz is not near a mode of {modes:?}"
+        );
+    }
+}
+
+#[test]
+fn speed_reducers_rank_as_in_the_seed() {
+    let dir = scratch("speed-reducers");
+    let out = dir.join("out");
+    let o = roadvib(
+        BIN,
+        &[
+            "axle-loads",
+            "scenarios/speed-reducers.toml",
+            "--out",
+            &out.to_string_lossy(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let modes = roadvib(
+        BIN,
+        &["modes", "scenarios/vehicles/volvo-fl6.toml", "--json"],
+    );
+    let modes: Value = serde_json::from_str(&stdout(&modes)).expect("modes json");
+    let hz: Vec<f64> = modes["undamped_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    // Body modes (bounce, pitch) are the two lowest, axle hops the others.
+    let (body_max, hop_min) = (hz[1], hz[2]);
+    let mut peaks = Vec::new();
+    for pass in ["case1-cushion", "case2-short-hump", "case3-plateau"] {
+        let (names, rows) = read_table(&out.join(pass).join("axle_loads.csv"));
+        let c = names
+            .iter()
+            .position(|n| n.ends_with("_axle1_n"))
+            .expect("front axle");
+        let dt = rows[1][0] - rows[0][0];
+        let front: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+        let peak = front.iter().fold(0.0f64, |a, &b| a.max(b));
+        let f = dominant_hz(&front, dt, 0.5, 20.0);
+        println!(
+            "{pass}: front axle peak {:.1} kN, dominant {f:.2} Hz",
+            peak / 1e3
+        );
+        peaks.push(peak);
+        if pass == "case2-short-hump" {
+            assert!(f > 0.85 * hop_min, "{pass}: axle hop dominates ({f} Hz)");
+        } else {
+            assert!(f < 1.25 * body_max, "{pass}: body modes dominate ({f} Hz)");
+        }
+    }
+    assert!(peaks[1] > peaks[0] && peaks[1] > peaks[2], "{peaks:?}");
+}
