@@ -37,6 +37,27 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Rayleigh-mode dispersion curves (phase velocity against frequency,
+    /// 1-80 Hz) of the scenario's ground, with a PNG plot.
+    ///
+    /// Beside the road: the `[[soil.layer]]` subgrade; with --under-road the
+    /// pavement layers over it. Each mode is listed only at the frequencies
+    /// where it exists (higher modes start at their cut-off frequency).
+    Dispersion {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// The ground under the road: `[soil.pavement]` layers over the subgrade.
+        #[arg(long)]
+        under_road: bool,
+        /// Print one JSON object `{"modes": [{"mode", "freq_hz", "phase_velocity_m_s"}, ...]}`
+        /// (mode 0 the fundamental) instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// The PNG plot to write (default: dispersion.png, or
+        /// dispersion-under-road.png with --under-road, in the current folder).
+        #[arg(long, value_name = "FILE.png")]
+        out: Option<PathBuf>,
+    },
     /// Axle loads of every vehicle of every pass over the road alone (no soil).
     AxleLoads {
         /// Scenario file (TOML).
@@ -204,6 +225,12 @@ fn dispatch(command: Command) -> Result<(), CliError> {
     match command {
         Command::Modes { vehicle, json } => cmd::modes::run(&vehicle, json),
         Command::Check { scenario, json } => cmd::check::run(&scenario, json),
+        Command::Dispersion {
+            scenario,
+            under_road,
+            json,
+            out,
+        } => cmd::dispersion::run(&scenario, under_road, json, out),
         Command::AxleLoads {
             scenario,
             out,

@@ -4,8 +4,9 @@
 //! This is the reference the co-simulation over shared memory must equal.
 
 use crate::cosim::SoilLoad;
+use crate::ground::Ground;
 use crate::passes::PassLoads;
-use soil::{Simulation, WheelLoad};
+use soil::WheelLoad;
 
 /// How the tyre forces become ground loads: which part, the static ramp (s)
 /// and the footprint (m across, m along the road).
@@ -40,12 +41,8 @@ pub fn wheel_loads_at(loads: &PassLoads, i: usize, rule: &LoadRule) -> Vec<Wheel
 
 /// Runs one pass on `sim` (which the caller has reset or not), one coupling
 /// window per vehicle time step, the loads interpolated linearly in time
-/// inside each window.
-pub fn run_pass(
-    sim: &mut Simulation,
-    loads: &PassLoads,
-    rule: &LoadRule,
-) -> Result<(), soil::BlowUp> {
+/// inside each window. The error is the engine's (an FD blow-up).
+pub fn run_pass(sim: &mut Ground, loads: &PassLoads, rule: &LoadRule) -> Result<(), String> {
     let n = sim.substeps_per_window();
     let mut start = wheel_loads_at(loads, 0, rule);
     for i in 1..loads.time_s.len() {

@@ -257,7 +257,7 @@ pub struct Scenario {
     /// Vehicle models by the path given in the scenario.
     pub vehicles: BTreeMap<PathBuf, Vehicle>,
     /// The ground model's derived numbers (grid, time step, resolution),
-    /// when the scenario has a `[soil]` table.
+    /// when the scenario has a `[soil]` table with `engine = "fd"`.
     pub soil_plan: Option<soil::Plan>,
 }
 
@@ -358,6 +358,12 @@ impl Scenario {
             }
         }
         let soil_plan = match &file.soil {
+            // The layered engine has no grid: its own checks, no FD plan.
+            Some(spec) if spec.engine == soil::Engine::Layered => {
+                soil::layered::validate_layered(spec, &file.receivers, file.simulation.window_s)
+                    .map_err(|e| bad(format!("[soil]: {e}")))?;
+                None
+            }
             Some(spec) => Some(
                 soil::plan(spec, &file.receivers, file.simulation.window_s)
                     .map_err(|e| bad(format!("[soil]: {e}")))?,

@@ -102,6 +102,7 @@ pub fn run(cfg: &BenchConfig) -> BenchReport {
         cfg.nz.max(pml + 4),
     );
     let spec = SoilSpec {
+        engine: crate::Engine::Fd,
         h_m: 1.0,
         order: cfg.order,
         domain: crate::Domain::Full,

@@ -53,7 +53,7 @@ pub use load::{PointSource, WheelLoad};
 pub use model::{LayerReport, Plan};
 pub use solver::{BlowUp, Simulation, SurfaceMotion, SurfacePeaks, Trace};
 pub use spec::{
-    Absorbing, Bottom, DampingKind, DampingSpec, Domain, Lateral, LayerSpec, Material,
+    Absorbing, Bottom, DampingKind, DampingSpec, Domain, Engine, Lateral, LayerSpec, Material,
     PavementSpec, ReceiverSpec, SoilSpec, SpecError,
 };
 

@@ -82,6 +82,31 @@ pub enum Lateral {
     Rigid,
 }
 
+/// Which engine computes the ground (`[soil] engine`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The 3D finite-difference grid ([`crate::Simulation`]): the pavement
+    /// strip of finite width, boundaries, two-way coupling.
+    #[default]
+    Fd,
+    /// The thin-layer engine ([`crate::layered::LayeredEngine`]):
+    /// horizontally layered ground on a half-space, the pavement layers
+    /// spread across the whole surface, one-way coupling only, surface
+    /// receivers only.
+    Layered,
+}
+
+impl Engine {
+    /// The name used in scenario and result files (`fd`, `layered`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Engine::Fd => "fd",
+            Engine::Layered => "layered",
+        }
+    }
+}
+
 /// Damping model kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -167,6 +192,10 @@ pub struct PavementSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SoilSpec {
+    /// `"fd"` (default, finite differences) or `"layered"` (thin-layer
+    /// Green's functions; see [`Engine`]).
+    #[serde(default)]
+    pub engine: Engine,
     /// Grid spacing (m), cubic cells.
     pub h_m: f64,
     /// Spatial order of the staggered differences: 2 or 4 (default 4).

@@ -6,7 +6,7 @@
 use crate::cli::CliError;
 use crate::input::InputError;
 use crate::passes::{axle_offsets_m, duration_of, obstacle_crossing_s, obstacle_span, start_y_m};
-use crate::scenario::Scenario;
+use crate::scenario::{Coupling, Scenario};
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -210,11 +210,66 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             "total_steps": total_steps.round(),
             "points_per_wavelength": p.layers.iter().map(|l| json!({"layer": l.name, "vs_m_s": l.vs_m_s, "points_per_wavelength": l.points_per_wavelength})).collect::<Vec<_>>(),
             "f_max_hz": s.f_max_hz, "absorbing_cells": p.pml_cells, "cost": estimate,
+            "engine": "fd",
         });
+    }
+    if let Some(s) = f
+        .soil
+        .as_ref()
+        .filter(|s| s.engine == soil::Engine::Layered)
+    {
+        derived_soil = layered_derived(scn, s, calibrate, &mut r);
     }
     r.derived = json!({"scenario": scn.name, "vehicles": vehicles, "passes": passes, "soil": derived_soil,
                        "errors": r.errors, "warnings": r.warnings});
     r
+}
+
+/// The derived numbers of the layered engine (and its errors: two-way
+/// coupling).
+fn layered_derived(
+    scn: &Scenario,
+    s: &soil::SoilSpec,
+    calibrate: bool,
+    r: &mut CheckReport,
+) -> Value {
+    let f = &scn.file;
+    for pass in f.passes.iter().filter(|p| p.coupling == Coupling::TwoWay) {
+        r.errors.push(format!(
+            "pass {:?}: coupling = \"two-way\" needs soil.engine = \"fd\" (the layered engine is one-way only)",
+            pass.name
+        ));
+    }
+    let duration = f
+        .passes
+        .iter()
+        .map(|p| duration_of(scn, p))
+        .fold(0.0, f64::max);
+    let threads = f.simulation.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    match soil::layered::layered_cost(
+        s,
+        &f.receivers,
+        f.simulation.window_s,
+        duration,
+        calibrate.then_some(threads),
+    ) {
+        Ok(c) => json!({
+            "engine": "layered", "layers": c.layers, "sublayers_at_f_max": c.sublayers_at_f_max,
+            "frequencies": c.frequencies, "path_spacing_m": c.path_spacing_m,
+            "samples_per_wheel": c.samples, "f_max_hz": s.f_max_hz,
+            "pavement_spread_over_whole_surface": s.pavement.is_some(),
+            "damping_ratio_hysteretic": soil::layered::damping_ratio(s),
+            "cost": {"eigen_s_at_f_max": c.eigen_s_at_f_max, "estimated_soil_wall_s": c.estimated_wall_s},
+        }),
+        Err(e) => {
+            r.errors.push(format!("[soil] (layered engine): {e}"));
+            json!({"engine": "layered"})
+        }
+    }
 }
 
 /// Runs `roadvib check`.
@@ -266,7 +321,33 @@ fn print_report(r: &CheckReport) {
         }
     }
     let s = &d["soil"];
-    if !s.is_null() {
+    if s["engine"] == "layered" {
+        println!(
+            "  ground: layered engine (thin-layer Green's functions), {} layers on a half-space{}, hysteretic damping ratio {}",
+            s["layers"],
+            if s["pavement_spread_over_whole_surface"] == true {
+                ", the pavement spread over the whole surface"
+            } else {
+                ""
+            },
+            s["damping_ratio_hysteretic"]
+        );
+        println!(
+            "  cost: {} sublayers at f_max = {} Hz, about {} frequencies per pass (one eigenproblem each), wheel path points every {:.3} m, {} load samples per wheel",
+            s["sublayers_at_f_max"],
+            s["f_max_hz"],
+            s["frequencies"],
+            s["path_spacing_m"].as_f64().unwrap_or(0.0),
+            s["samples_per_wheel"]
+        );
+        if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {
+            println!(
+                "  estimated ground wall time {:.1} s per pass ({:.3} s per eigenproblem at f_max here)",
+                w,
+                s["cost"]["eigen_s_at_f_max"].as_f64().unwrap_or(0.0)
+            );
+        }
+    } else if !s.is_null() {
         println!(
             "  ground: {} nodes = {} cells (absorbing layers {}), {:.1} MB ({:.0} B per cell)",
             fmt_list(&s["grid_nodes"], 0),

@@ -90,10 +90,7 @@ pub fn run(
             .unwrap_or(1)
     });
     let plan = serde_json::to_value(&scn.soil_plan).map_err(|e| CliError::Failed(e.to_string()))?;
-    eprintln!(
-        "soil model: {} cells, h = {} m, dt = {} s, {} substeps per window",
-        plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
-    );
+    eprintln!("{}", crate::ground::describe(spec, &plan));
     let computed = if in_process {
         run_in_process(&scn, dir.path(), threads)
     } else {
@@ -127,7 +124,8 @@ pub fn run(
         "mode": mode,
         "failed_passes": failed,
         "solver": {
-            "engine": "fd",
+            "engine": spec.engine.as_str(),
+            "layered": crate::ground::summary(spec),
             "h_m": spec.h_m,
             "dt_s": plan["dt_s"],
             "cells": plan["cells"],
@@ -181,13 +179,7 @@ fn run_in_process(
 ) -> Result<(Vec<Value>, &'static str), CliError> {
     let spec = scn.file.soil.as_ref().expect("checked by the caller");
     let window = scn.file.simulation.window_s;
-    let mut sim = soil::Simulation::build(
-        spec,
-        &scn.file.receivers,
-        window,
-        soil::Parallelism::Rayon(threads),
-    )
-    .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+    let mut sim = crate::ground::Ground::build(spec, &scn.file.receivers, window, threads)?;
     let rule = LoadRule {
         part: scn.file.simulation.soil_load,
         ramp_s: scn.file.simulation.static_ramp_s,
@@ -210,11 +202,7 @@ fn run_in_process(
         std::fs::create_dir_all(&pdir)
             .map_err(|e| CliError::Failed(format!("{}: {e}", pdir.display())))?;
         write_axle_loads_csv(&pdir.join("axle_loads.csv"), &loads)?;
-        crate::cosim::write_receivers_csv(&pdir.join("receivers.csv"), sim.traces())?;
-        crate::cosim::write_surface_peaks_csv(
-            &pdir.join("surface_peaks.csv"),
-            &sim.surface_peak_velocity(),
-        )?;
+        sim.write_pass_outputs(&pdir)?;
         let mut v = pass_summary(scn, pass, &pdir, None)?;
         v["wall_s"] = json!(t0.elapsed().as_secs_f64());
         passes.push(v);

@@ -8,11 +8,12 @@
 //! its wheels in its own reply.
 
 use crate::cli::CliError;
-use crate::cosim::{parent_alive, write_receivers_csv};
+use crate::cosim::parent_alive;
+use crate::ground::Ground;
 use crate::scenario::Scenario;
 use protocol::transport::{RunConfig, SoilEndpoint, SoilEvent, SoilOptions, WindowCall};
 use protocol::wire::{ControlReply, MAX_WHEELS, WindowReply, control_kind, run_on_mode, status};
-use soil::{Simulation, WheelLoad};
+use soil::WheelLoad;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -27,7 +28,7 @@ struct Member {
 
 /// The soil server's state.
 struct Server {
-    sim: Simulation,
+    sim: Ground,
     pass_names: Vec<String>,
     out: PathBuf,
     window_s: f64,
@@ -58,13 +59,7 @@ pub fn serve(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let sim = Simulation::build(
-        spec,
-        &scn.file.receivers,
-        window_s,
-        soil::Parallelism::Rayon(threads),
-    )
-    .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+    let sim = Ground::build(spec, &scn.file.receivers, window_s, threads)?;
     let run = RunConfig::new(token)
         .map_err(|e| CliError::Usage(format!("soil serve: --run {token}: {e}")))?;
     let mut endpoint = SoilEndpoint::new(&run, SoilOptions::default())
@@ -204,20 +199,14 @@ impl Server {
         Ok(if last.is_finite() { last } else { 0.0 })
     }
 
-    fn flush(&self, pass: usize) -> Result<(), String> {
+    fn flush(&mut self, pass: usize) -> Result<(), String> {
         let name = self
             .pass_names
             .get(pass)
             .ok_or_else(|| format!("no pass {pass}"))?;
         let dir = self.out.join(name);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        write_receivers_csv(&dir.join("receivers.csv"), self.sim.traces())
-            .map_err(|e| e.to_string())?;
-        crate::cosim::write_surface_peaks_csv(
-            &dir.join("surface_peaks.csv"),
-            &self.sim.surface_peak_velocity(),
-        )
-        .map_err(|e| e.to_string())
+        self.sim.write_pass_outputs(&dir).map_err(|e| e.to_string())
     }
 
     /// Advances every window that all attached vehicles have sent.

@@ -11,6 +11,7 @@
 mod attenuation;
 mod axle;
 mod common;
+mod dispersion;
 mod field;
 mod octave;
 mod velocity;
@@ -18,6 +19,7 @@ mod velocity;
 pub use attenuation::{ExpCurve, PpvSeries, ppv_vs_distance};
 pub use axle::{AxleLoad, AxleSpectrum, Marker, axle_load_history, axle_load_spectrum};
 pub use common::PlotError;
+pub use dispersion::{ModeCurve, SpeedLine, dispersion_curves};
 pub use field::{FieldMap, Outline, field_map};
 pub use octave::{LevelCurve, third_octave_plot};
 pub use velocity::{ReceiverTrace, velocity_histories};

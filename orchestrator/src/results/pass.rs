@@ -504,8 +504,11 @@ pub(crate) fn process(
         ),
         written,
     );
-    let surface_plot = surface_peaks_plot(&pdir, &name, summary);
-    draw("surface_peaks.png", surface_plot, written);
+    // The layered engine writes no surface_peaks.csv.
+    if pdir.join("surface_peaks.csv").exists() {
+        let surface_plot = surface_peaks_plot(&pdir, &name, summary);
+        draw("surface_peaks.png", surface_plot, written);
+    }
 
     Ok(PassResult {
         name,

@@ -35,12 +35,17 @@
 //!
 //! with the residues `R_j`, `S_j` from the eigenvectors (see [`tlm`]).
 
+mod engine;
 mod ground;
 pub mod hankel;
 mod mesh;
 pub mod moving;
 pub mod tlm;
 
+pub use engine::{
+    LayeredCost, LayeredEngine, TRACK_JUMP_M, damping_ratio, frequency_grid, ground_of,
+    layered_cost, rayleigh_speed, validate_layered,
+};
 pub use ground::{DispersionCurve, FrequencyResponse, LayeredGround, Mode, SurfaceGreen, WaveType};
 pub use moving::{
     MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities, receiver_velocities_with,

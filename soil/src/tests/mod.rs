@@ -32,6 +32,7 @@ pub(crate) fn layer_e(t: f64, e: f64, nu: f64, rho: f64) -> LayerSpec {
 /// A homogeneous half-space spec.
 pub(crate) fn base(h: f64, vp: f64, vs: f64, rho: f64, f_max: f64) -> SoilSpec {
     SoilSpec {
+        engine: Default::default(),
         h_m: h,
         order: 4,
         domain: Domain::Half,
