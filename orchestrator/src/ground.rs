@@ -153,7 +153,7 @@ pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
             plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
         ),
         Engine::Layered => format!(
-            "soil model: layered engine, {} layers{} on a half-space, f_max = {} Hz",
+            "soil model: layered engine, {} layers (the last a half-space){}, f_max = {} Hz",
             spec.layers.len() + spec.pavement.as_ref().map_or(0, |p| p.layers.len()),
             if spec.pavement.is_some() {
                 " (pavement spread over the whole surface)"

@@ -323,7 +323,7 @@ fn print_report(r: &CheckReport) {
     let s = &d["soil"];
     if s["engine"] == "layered" {
         println!(
-            "  ground: layered engine (thin-layer Green's functions), {} layers on a half-space{}, hysteretic damping ratio {}",
+            "  ground: layered engine (thin-layer Green's functions), {} layers (the last a half-space){}, hysteretic damping ratio {}",
             s["layers"],
             if s["pavement_spread_over_whole_surface"] == true {
                 ", the pavement spread over the whole surface"
