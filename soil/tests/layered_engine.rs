@@ -1,0 +1,108 @@
+//! [`LayeredEngine`] bookkeeping: one load sample per window, wheel tracks
+//! matched by index and split on jumps, reset, validation; the traces equal
+//! a direct `receiver_velocities` call on the same histories.
+
+use soil::layered::{LayeredEngine, TRACK_JUMP_M, receiver_velocities};
+use soil::{LayerSpec, ReceiverSpec, SoilSpec, WheelLoad};
+
+fn spec() -> SoilSpec {
+    let layer = |t: f64, vs: f64| LayerSpec {
+        name: None,
+        thickness_m: t,
+        e_mpa: None,
+        poisson: None,
+        vp_m_s: Some(2.0 * vs),
+        vs_m_s: Some(vs),
+        density_kg_m3: 1900.0,
+    };
+    let mut s: SoilSpec = toml::from_str(
+        "engine = \"layered\"\nh_m = 0.5\nf_max_hz = 20.0\nx_extent_m = 10.0\ny_min_m = -10.0\ny_max_m = 10.0\ndepth_m = 5.0\nlayer = []\n",
+    )
+    .expect("spec");
+    s.layers = vec![layer(2.0, 150.0), layer(3.0, 250.0)];
+    s
+}
+
+fn rec(name: &str, x: f64, depth: f64) -> ReceiverSpec {
+    ReceiverSpec {
+        name: name.into(),
+        x_m: x,
+        y_m: 0.0,
+        depth_m: depth,
+    }
+}
+
+fn load(x: f64, y: f64, f: f64) -> WheelLoad {
+    WheelLoad {
+        x_m: x,
+        y_m: y,
+        force_n: f,
+        footprint_x_m: 0.3,
+        footprint_y_m: 0.3,
+    }
+}
+
+#[test]
+fn windows_become_samples_and_tracks() {
+    let dt = 0.001;
+    let mut e = LayeredEngine::build(&spec(), &[rec("r", 4.0, 0.0)], dt, 1).expect("build");
+    let v = 10.0;
+    // Window k: loads at k dt and (k + 1) dt; two wheels.
+    let at = |k: usize| {
+        let y = -5.0 + v * k as f64 * dt;
+        vec![load(-1.0, y, 1000.0), load(1.0, y, 2000.0)]
+    };
+    for k in 0..100 {
+        e.advance_window(&at(k), &at(k + 1)).unwrap();
+    }
+    assert!((e.time_s() - 0.1).abs() < 1e-12);
+    let h = e.wheel_histories();
+    assert_eq!(h.wheels.len(), 2);
+    assert_eq!(h.wheels[0].force_n.len(), 101);
+    assert_eq!(h.wheels[1].y_m[100], -5.0 + v * 0.1);
+    // The vehicle leaves; another one appears 8 m ahead at index 0: a new
+    // track, zero before; the old ones carry zero force from then on.
+    let far = vec![load(0.0, 3.0, 500.0)];
+    assert!(8.0 > TRACK_JUMP_M);
+    e.advance_window(&far, &far).unwrap();
+    let h = e.wheel_histories();
+    assert_eq!(h.wheels.len(), 3);
+    assert!(h.wheels.iter().all(|w| w.force_n.len() == 102));
+    assert_eq!(h.wheels[0].force_n[101], 0.0);
+    assert_eq!(h.wheels[1].force_n[101], 0.0);
+    assert_eq!(h.wheels[2].force_n[..101], [0.0; 101]);
+    assert_eq!(h.wheels[2].force_n[101], 500.0);
+
+    // The traces are those of the histories.
+    let direct =
+        receiver_velocities(e.ground(), &h, &[rec("r", 4.0, 0.0)], dt, spec().f_max_hz).unwrap();
+    let t = e.compute_traces().unwrap().to_vec();
+    assert_eq!(t.len(), 1);
+    assert_eq!(t[0].time_s.len(), 102);
+    assert_eq!(t[0].vz, direct[0].vz);
+    assert!(t[0].vz.iter().any(|v| *v != 0.0));
+
+    e.reset();
+    assert_eq!(e.time_s(), 0.0);
+    assert!(e.wheel_histories().wheels.is_empty());
+    assert!(e.traces()[0].vz.is_empty());
+    // No loads at all: zero traces, one sample per window.
+    e.advance_window(&[], &[]).unwrap();
+    let t = e.compute_traces().unwrap();
+    assert_eq!(t[0].vz, vec![0.0; 2]);
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let s = spec();
+    let err = LayeredEngine::build(&s, &[rec("deep", 4.0, 1.0)], 0.001, 1).unwrap_err();
+    assert!(err.key.contains("depth_m"), "{err}");
+    let err = LayeredEngine::build(&s, &[rec("r", 4.0, 0.0)], 0.05, 1).unwrap_err();
+    assert_eq!(err.key, "soil.f_max_hz", "{err}");
+    let mut e = LayeredEngine::build(&s, &[rec("r", 4.0, 0.0)], 0.001, 1).unwrap();
+    assert!(e.advance_window(&[load(0.0, 0.0, 1.0)], &[]).is_err());
+    assert!(
+        e.advance_window(&[load(0.0, f64::NAN, 1.0)], &[load(0.0, 0.0, 1.0)])
+            .is_err()
+    );
+}
