@@ -156,7 +156,7 @@ pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
             "soil model: layered engine, {} layers (the last a half-space){}, f_max = {} Hz",
             spec.layers.len() + spec.pavement.as_ref().map_or(0, |p| p.layers.len()),
             if spec.pavement.is_some() {
-                " (pavement spread over the whole surface)"
+                ", the pavement spread over the whole surface"
             } else {
                 ""
             },

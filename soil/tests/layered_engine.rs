@@ -63,7 +63,7 @@ fn windows_become_samples_and_tracks() {
     // The vehicle leaves; another one appears 8 m ahead at index 0: a new
     // track, zero before; the old ones carry zero force from then on.
     let far = vec![load(0.0, 3.0, 500.0)];
-    assert!(8.0 > TRACK_JUMP_M);
+    const { assert!(8.0 > TRACK_JUMP_M) };
     e.advance_window(&far, &far).unwrap();
     let h = e.wheel_histories();
     assert_eq!(h.wheels.len(), 3);

@@ -342,7 +342,7 @@ fn print_report(r: &CheckReport) {
         );
         if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {
             println!(
-                "  estimated ground wall time {:.1} s per pass ({:.3} s per eigenproblem at f_max here)",
+                "  estimated ground wall time {:.2} s per pass for the eigenproblems ({:.4} s each at f_max here)",
                 w,
                 s["cost"]["eigen_s_at_f_max"].as_f64().unwrap_or(0.0)
             );
