@@ -40,6 +40,15 @@ impl Ground {
         }
     }
 
+    /// The finite-difference model, if this is it (its fields feed the
+    /// snapshots and VTK files).
+    pub fn fd(&self) -> Option<&Simulation> {
+        match self {
+            Ground::Fd(s) => Some(s),
+            Ground::Layered(_) => None,
+        }
+    }
+
     /// `fd` or `layered`.
     pub fn engine(&self) -> Engine {
         match self {
@@ -139,7 +148,7 @@ pub fn summary(spec: &SoilSpec) -> Value {
                 "none"
             },
             "pavement_spread_over_whole_surface": spec.pavement.is_some(),
-            "damping_ratio_hysteretic": soil::layered::damping_ratio(spec),
+            "damping_ratio_constant_q": soil::layered::damping_ratio(spec),
             "outputs": "receivers.csv only (no surface_peaks.csv)",
         }),
     }

@@ -259,10 +259,10 @@ fn layered_derived(
     ) {
         Ok(c) => json!({
             "engine": "layered", "layers": c.layers, "sublayers_at_f_max": c.sublayers_at_f_max,
-            "frequencies": c.frequencies, "path_spacing_m": c.path_spacing_m,
+            "frequencies": c.frequencies,
             "samples_per_wheel": c.samples, "f_max_hz": s.f_max_hz,
             "pavement_spread_over_whole_surface": s.pavement.is_some(),
-            "damping_ratio_hysteretic": soil::layered::damping_ratio(s),
+            "damping_ratio_constant_q": soil::layered::damping_ratio(s),
             "cost": {"eigen_s_at_f_max": c.eigen_s_at_f_max, "estimated_soil_wall_s": c.estimated_wall_s},
         }),
         Err(e) => {
@@ -323,21 +323,20 @@ fn print_report(r: &CheckReport) {
     let s = &d["soil"];
     if s["engine"] == "layered" {
         println!(
-            "  ground: layered engine (thin-layer Green's functions), {} layers (the last a half-space){}, hysteretic damping ratio {}",
+            "  ground: layered engine (thin-layer Green's functions), {} layers (the last a half-space){}, constant-Q damping ratio {}",
             s["layers"],
             if s["pavement_spread_over_whole_surface"] == true {
                 ", the pavement spread over the whole surface"
             } else {
                 ""
             },
-            s["damping_ratio_hysteretic"]
+            s["damping_ratio_constant_q"]
         );
         println!(
-            "  cost: {} sublayers at f_max = {} Hz, about {} frequencies per pass (one eigenproblem each), wheel path points every {:.3} m, {} load samples per wheel",
+            "  cost: {} sublayers at f_max = {} Hz, about {} frequencies per pass (one eigenproblem each), {} load samples per wheel",
             s["sublayers_at_f_max"],
             s["f_max_hz"],
             s["frequencies"],
-            s["path_spacing_m"].as_f64().unwrap_or(0.0),
             s["samples_per_wheel"]
         );
         if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {

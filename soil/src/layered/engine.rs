@@ -6,8 +6,9 @@
 //!   subgrade layer). The pavement layers, when given, are spread across
 //!   the whole surface (a horizontally layered model cannot hold a strip of
 //!   finite width).
-//! * Damping: the `[soil.damping]` ratio as a hysteretic (frequency
-//!   independent) damping ratio in every layer, whatever its kind; 0 for
+//! * Damping: the `[soil.damping]` ratio as a causal constant-Q
+//!   (Kjartansson) damping ratio in every layer, moduli exact at
+//!   `ThinLayerOptions::damping_reference_hz`, whatever its kind; 0 for
 //!   `kind = "none"`.
 //! * Loads: one sample per coupling window (sample n at `n window_s`, the
 //!   load at the start of window n; the end load of the last window is the
@@ -38,7 +39,7 @@ use crate::spec::{DampingKind, Material, ReceiverSpec, SoilSpec, SpecError, vali
 /// wheel track (a different vehicle at the same index of the load list).
 pub const TRACK_JUMP_M: f64 = 1.0;
 
-/// The damping ratio the layered engine uses for `spec` (hysteretic).
+/// The damping ratio the layered engine uses for `spec` (constant Q).
 pub fn damping_ratio(spec: &SoilSpec) -> f64 {
     match spec.damping.kind {
         DampingKind::None => 0.0,
@@ -59,7 +60,7 @@ fn layered_err(e: LayeredError) -> SpecError {
 
 /// The layered ground of a (valid) spec: with `under_road` the pavement
 /// layers over the subgrade, else the subgrade alone; the last subgrade
-/// layer is the half-space. `damping_ratio` is hysteretic, in every layer.
+/// layer is the half-space. `damping_ratio` (constant Q) is the same in every layer.
 pub fn ground_of(
     spec: &SoilSpec,
     under_road: bool,
@@ -127,8 +128,6 @@ pub struct LayeredCost {
     /// Frequencies solved (one eigenproblem each), estimated from the pass
     /// duration and the zero-padded tail.
     pub frequencies: usize,
-    /// Wheel-path point spacing (m).
-    pub path_spacing_m: f64,
     /// Load samples per wheel (one per window).
     pub samples: usize,
     /// Wall time of one eigenproblem at `f_max_hz` (s), when calibrated.
@@ -156,9 +155,6 @@ pub fn layered_cost(
     )?;
     let vs_min = ground.min_shear_speed();
     let opts = MovingLoadOptions::default();
-    let ds = opts
-        .path_spacing_m
-        .unwrap_or(0.085 * vs_min / spec.f_max_hz);
     // Farthest receiver from the ends of the wheel paths (the model's y range).
     let rmax = receivers
         .iter()
@@ -188,7 +184,6 @@ pub fn layered_cost(
         layers: ground.layers.len(),
         sublayers_at_f_max: ground.sublayer_count(spec.f_max_hz),
         frequencies,
-        path_spacing_m: ds,
         samples: (duration_s / window_s).round() as usize + 1,
         eigen_s_at_f_max: eigen,
         estimated_wall_s: wall,
