@@ -5,8 +5,9 @@
 
 use crate::cli::CliError;
 use crate::cosim::SoilLoad;
+use crate::ground::Ground;
 use crate::passes::PassLoads;
-use soil::{Simulation, WheelLoad};
+use soil::WheelLoad;
 
 /// How the tyre forces become ground loads: which part, the static ramp (s)
 /// and the footprint (m across, m along the road).
@@ -44,17 +45,17 @@ pub fn wheel_loads_at(loads: &PassLoads, i: usize, rule: &LoadRule) -> Vec<Wheel
 /// inside each window; `after_window` sees the ground after every window
 /// (snapshots, progress).
 pub fn run_pass(
-    sim: &mut Simulation,
+    sim: &mut Ground,
     loads: &PassLoads,
     rule: &LoadRule,
-    after_window: &mut dyn FnMut(&Simulation) -> Result<(), CliError>,
+    after_window: &mut dyn FnMut(&Ground) -> Result<(), CliError>,
 ) -> Result<(), CliError> {
     let n = sim.substeps_per_window();
     let mut start = wheel_loads_at(loads, 0, rule);
     for i in 1..loads.time_s.len() {
         let end = wheel_loads_at(loads, i, rule);
         sim.advance_window(&start, &end, n)
-            .map_err(|e| CliError::Failed(format!("the ground model blew up: {e}")))?;
+            .map_err(|e| CliError::Failed(format!("the ground model failed: {e}")))?;
         after_window(sim)?;
         start = end;
     }

@@ -26,9 +26,9 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// Progress of pass `name`, `duration_s` of simulated time on the soil
-    /// model `plan`.
-    pub fn new(name: &str, duration_s: f64, plan: &soil::Plan) -> Progress {
+    /// Progress of pass `name`, `duration_s` of simulated time, on a soil
+    /// model of `cells` cells stepped by `dt_s` (0 cells: no Mcell/s).
+    pub fn new(name: &str, duration_s: f64, dt_s: f64, cells: usize) -> Progress {
         let enabled = std::env::var("ROADVIB_PROGRESS").map_or(true, |v| v != "off");
         let bar = (enabled && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::with_draw_target(
@@ -46,8 +46,8 @@ impl Progress {
         Progress {
             name: name.to_string(),
             duration_s,
-            dt_s: plan.dt_s,
-            cells: plan.cells as f64,
+            dt_s,
+            cells: cells as f64,
             started: Instant::now(),
             last_line: Instant::now(),
             bar,

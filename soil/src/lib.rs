@@ -55,7 +55,7 @@ pub use solver::{
     BlowUp, Simulation, SurfaceField, SurfaceMotion, SurfacePeaks, Trace, VolumeField,
 };
 pub use spec::{
-    Absorbing, Bottom, DampingKind, DampingSpec, Domain, Lateral, LayerSpec, Material,
+    Absorbing, Bottom, DampingKind, DampingSpec, Domain, Engine, Lateral, LayerSpec, Material,
     PavementSpec, ReceiverSpec, SoilSpec, SpecError,
 };
 

@@ -92,10 +92,7 @@ pub fn run(
             .unwrap_or(1)
     });
     let plan = serde_json::to_value(&scn.soil_plan).map_err(|e| CliError::Failed(e.to_string()))?;
-    eprintln!(
-        "soil model: {} cells, h = {} m, dt = {} s, {} substeps per window",
-        plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
-    );
+    eprintln!("{}", crate::ground::describe(spec, &plan));
     let computed = if in_process {
         run_in_process(&scn, dir.path(), threads)
     } else {
@@ -129,7 +126,8 @@ pub fn run(
         "mode": mode,
         "failed_passes": failed,
         "solver": {
-            "engine": "fd",
+            "engine": spec.engine.as_str(),
+            "layered": crate::ground::summary(spec),
             "h_m": spec.h_m,
             "dt_s": plan["dt_s"],
             "cells": plan["cells"],
@@ -192,13 +190,7 @@ fn run_in_process(
 ) -> Result<(Vec<Value>, &'static str), CliError> {
     let spec = scn.file.soil.as_ref().expect("checked by the caller");
     let window = scn.file.simulation.window_s;
-    let mut sim = soil::Simulation::build(
-        spec,
-        &scn.file.receivers,
-        window,
-        soil::Parallelism::Rayon(threads),
-    )
-    .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+    let mut sim = crate::ground::Ground::build(spec, &scn.file.receivers, window, threads)?;
     let rule = LoadRule {
         part: scn.file.simulation.soil_load,
         ramp_s: scn.file.simulation.static_ramp_s,
@@ -215,22 +207,29 @@ fn run_in_process(
         std::fs::create_dir_all(&pdir)
             .map_err(|e| CliError::Failed(format!("{}: {e}", pdir.display())))?;
         let mut snaps = Recorder::new(SnapshotPlan::for_pass(scn, pass), sim.time_s());
+        let (dt, cells) = sim
+            .fd()
+            .map_or((window, 0), |f| (f.plan().dt_s, f.plan().cells));
         let mut progress = Progress::new(
             &pass.name,
             crate::passes::duration_of(scn, pass),
-            sim.plan(),
+            dt,
+            cells,
         );
         local::run_pass(&mut sim, &loads, &rule, &mut |s| {
             progress.update(s.time_s() - snaps.start_s());
-            snaps.after_window(s, &pdir)
+            match s.fd() {
+                Some(fd) => snaps.after_window(fd, &pdir),
+                None => Ok(()),
+            }
         })
         .map_err(|e| CliError::Failed(format!("pass {:?}: {e}", pass.name)))?;
         progress.finish();
         write_axle_loads_csv(&pdir.join("axle_loads.csv"), &loads)?;
-        crate::cosim::write_receivers_csv(&pdir.join("receivers.csv"), sim.traces())?;
-        let peaks = sim.surface_peak_velocity();
-        crate::cosim::write_surface_peaks_csv(&pdir.join("surface_peaks.csv"), &peaks)?;
-        snaps.write(&pdir, &peaks)?;
+        sim.write_pass_outputs(&pdir)?;
+        if let Some(fd) = sim.fd() {
+            snaps.write(&pdir, &fd.surface_peak_velocity())?;
+        }
         let mut v = pass_summary(scn, pass, &pdir, None)?;
         v["wall_s"] = json!(t0.elapsed().as_secs_f64());
         passes.push(v);

@@ -230,7 +230,12 @@ fn run_inner(
         let mut error = None;
         let mut running = vehicles.len();
         let mut progress = scn.soil_plan.as_ref().map(|plan| {
-            crate::progress::Progress::new(&pass.name, crate::passes::duration_of(scn, pass), plan)
+            crate::progress::Progress::new(
+                &pass.name,
+                crate::passes::duration_of(scn, pass),
+                plan.dt_s,
+                plan.cells,
+            )
         });
         let pass_start_s = ctl_time(&mut ctl)?;
         let mut last_ping = Instant::now();

@@ -8,12 +8,13 @@
 //! its wheels in its own reply.
 
 use crate::cli::CliError;
-use crate::cosim::{parent_alive, write_receivers_csv};
+use crate::cosim::parent_alive;
+use crate::ground::Ground;
 use crate::scenario::Scenario;
 use crate::snapshots::{Recorder, SnapshotPlan};
 use protocol::transport::{RunConfig, SoilEndpoint, SoilEvent, SoilOptions, WindowCall};
 use protocol::wire::{ControlReply, MAX_WHEELS, WindowReply, control_kind, run_on_mode, status};
-use soil::{Simulation, WheelLoad};
+use soil::WheelLoad;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -28,7 +29,7 @@ struct Member {
 
 /// The soil server's state.
 struct Server {
-    sim: Simulation,
+    sim: Ground,
     pass_names: Vec<String>,
     out: PathBuf,
     window_s: f64,
@@ -80,13 +81,7 @@ pub fn serve(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let sim = Simulation::build(
-        spec,
-        &scn.file.receivers,
-        window_s,
-        soil::Parallelism::Rayon(threads),
-    )
-    .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+    let sim = Ground::build(spec, &scn.file.receivers, window_s, threads)?;
     let run = RunConfig::new(token)
         .map_err(|e| CliError::Usage(format!("soil serve: --run {token}: {e}")))?;
     let mut endpoint = SoilEndpoint::new(&run, SoilOptions::default())
@@ -225,7 +220,10 @@ impl Server {
         let Some(name) = self.pass_names.get(p) else {
             return Ok(());
         };
-        rec.after_window(&self.sim, &self.out.join(name))
+        let Some(fd) = self.sim.fd() else {
+            return Ok(());
+        };
+        rec.after_window(fd, &self.out.join(name))
             .map_err(|e| e.to_string())
     }
 
@@ -265,18 +263,22 @@ impl Server {
             .ok_or_else(|| format!("no pass {pass}"))?;
         let dir = self.out.join(name);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        write_receivers_csv(&dir.join("receivers.csv"), self.sim.traces())
+        self.sim
+            .write_pass_outputs(&dir)
             .map_err(|e| e.to_string())?;
-        let peaks = self.sim.surface_peak_velocity();
-        crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &peaks)
-            .map_err(|e| e.to_string())?;
-        if let Some(rec) = &self.recorder
+        // Snapshots are of the FD grid's surface (the layered engine has
+        // no field).
+        if let (Some(rec), Some(fd)) = (&self.recorder, self.sim.fd())
             && self.pass == Some(pass)
         {
-            rec.write(&dir, &peaks).map_err(|e| e.to_string())?;
+            rec.write(&dir, &fd.surface_peak_velocity())
+                .map_err(|e| e.to_string())?;
         }
         let t = self.timing;
-        let plan = self.sim.plan();
+        let (substeps, cells) = self
+            .sim
+            .fd()
+            .map_or((1, 0), |fd| (fd.plan().substeps_per_window, fd.plan().cells));
         let per_window = |s: f64| {
             if t.windows > 0 {
                 s / t.windows as f64
@@ -286,8 +288,8 @@ impl Server {
         };
         let timing = serde_json::json!({
             "windows": t.windows,
-            "substeps_per_window": plan.substeps_per_window,
-            "cells": plan.cells,
+            "substeps_per_window": substeps,
+            "cells": cells,
             "soil_compute_s": t.compute_s,
             "soil_wait_s": t.wait_s,
             "compute_per_window_ms": 1e3 * per_window(t.compute_s),
@@ -298,7 +300,7 @@ impl Server {
                 0.0
             },
             "mcell_per_s": if t.compute_s > 0.0 {
-                (t.windows * plan.substeps_per_window as u64) as f64 * plan.cells as f64
+                (t.windows * substeps as u64) as f64 * cells as f64
                     / t.compute_s
                     / 1e6
             } else {

@@ -504,10 +504,13 @@ pub(crate) fn process(
         ),
         written,
     );
-    let surface_plot = surface_peaks_plot(&pdir, &name, summary);
-    draw("surface_peaks.png", surface_plot, written);
-    // Snapshots are optional (`[output] snapshots = 0`, or a run made
-    // before they existed): no file, no plots.
+    // The layered engine writes no surface_peaks.csv.
+    if pdir.join("surface_peaks.csv").exists() {
+        let surface_plot = surface_peaks_plot(&pdir, &name, summary);
+        draw("surface_peaks.png", surface_plot, written);
+    }
+    // Snapshots are optional (`[output] snapshots = 0`, the layered
+    // engine, or a run made before they existed): no file, no plots.
     if pdir.join("surface_snapshots.csv").exists() {
         match snapshot_plots(&pdir, &name, summary) {
             Ok(list) => {
