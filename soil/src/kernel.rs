@@ -524,9 +524,7 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
             v,
             j,
             k,
-            [
-                &mut *t0, &mut *t1, &mut *t2, &mut *t3, &mut *t4, &mut *t5,
-            ],
+            [&mut *t0, &mut *t1, &mut *t2, &mut *t3, &mut *t4, &mut *t5],
             regs,
         );
         let [sxx, syy, szz, sxy, sxz, syz] = s;
