@@ -351,10 +351,7 @@ fn print_report(r: &CheckReport) {
         );
         println!(
             "  cost: {} sublayers at f_max = {} Hz, about {} frequencies per pass (one eigenproblem each), {} load samples per wheel",
-            s["sublayers_at_f_max"],
-            s["f_max_hz"],
-            s["frequencies"],
-            s["samples_per_wheel"]
+            s["sublayers_at_f_max"], s["f_max_hz"], s["frequencies"], s["samples_per_wheel"]
         );
         if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {
             println!(

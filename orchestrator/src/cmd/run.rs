@@ -210,12 +210,8 @@ fn run_in_process(
         let (dt, cells) = sim
             .fd()
             .map_or((window, 0), |f| (f.plan().dt_s, f.plan().cells));
-        let mut progress = Progress::new(
-            &pass.name,
-            crate::passes::duration_of(scn, pass),
-            dt,
-            cells,
-        );
+        let mut progress =
+            Progress::new(&pass.name, crate::passes::duration_of(scn, pass), dt, cells);
         local::run_pass(&mut sim, &loads, &rule, &mut |s| {
             progress.update(s.time_s() - snaps.start_s());
             match s.fd() {

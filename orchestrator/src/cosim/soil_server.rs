@@ -275,10 +275,9 @@ impl Server {
                 .map_err(|e| e.to_string())?;
         }
         let t = self.timing;
-        let (substeps, cells) = self
-            .sim
-            .fd()
-            .map_or((1, 0), |fd| (fd.plan().substeps_per_window, fd.plan().cells));
+        let (substeps, cells) = self.sim.fd().map_or((1, 0), |fd| {
+            (fd.plan().substeps_per_window, fd.plan().cells)
+        });
         let per_window = |s: f64| {
             if t.windows > 0 {
                 s / t.windows as f64
