@@ -93,6 +93,17 @@ fn dominant_hz(x: &[f64], dt: f64, f_lo: f64, f_hi: f64) -> f64 {
     best.1
 }
 
+/// The time step (s) and the front axle load history (N) of an
+/// `axle_loads.csv`.
+fn front_axle(path: &Path) -> (f64, Vec<f64>) {
+    let (names, rows) = read_table(path);
+    let c = names
+        .iter()
+        .position(|n| n.ends_with("_axle1_n"))
+        .expect("front axle");
+    (rows[1][0] - rows[0][0], rows.iter().map(|r| r[c]).collect())
+}
+
 #[test]
 fn coarse_validation_case_shows_the_seed_trends() {
     let dir = scratch("validation-coarse");
@@ -152,13 +163,7 @@ fn coarse_validation_case_shows_the_seed_trends() {
         .map(|f| f.as_f64().unwrap())
         .collect();
     for pass in ["30kmh", "60kmh"] {
-        let (names, rows) = read_table(&out.join(pass).join("axle_loads.csv"));
-        let c = names
-            .iter()
-            .position(|n| n.ends_with("_axle1_n"))
-            .expect("front axle");
-        let dt = rows[1][0] - rows[0][0];
-        let front: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+        let (dt, front) = front_axle(&out.join(pass).join("axle_loads.csv"));
         let f = dominant_hz(&front, dt, 0.5, 20.0);
         let nearest = modes
             .iter()
@@ -201,13 +206,7 @@ fn speed_reducers_rank_as_in_the_seed() {
     let (body_max, hop_min) = (hz[1], hz[2]);
     let mut peaks = Vec::new();
     for pass in ["case1-cushion", "case2-short-hump", "case3-plateau"] {
-        let (names, rows) = read_table(&out.join(pass).join("axle_loads.csv"));
-        let c = names
-            .iter()
-            .position(|n| n.ends_with("_axle1_n"))
-            .expect("front axle");
-        let dt = rows[1][0] - rows[0][0];
-        let front: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+        let (dt, front) = front_axle(&out.join(pass).join("axle_loads.csv"));
         let peak = front.iter().fold(0.0f64, |a, &b| a.max(b));
         let f = dominant_hz(&front, dt, 0.5, 20.0);
         println!(
