@@ -317,7 +317,14 @@ fn cpml_profile(
     let coef = |dist_cells: f64| {
         let rho = (dist_cells / npml as f64).max(0.0);
         let d = d0 * rho * rho;
-        let al = (amax * (1.0 - rho)).max(0.0);
+        // alpha stays at its maximum through the layer: where alpha = 0
+        // (the outer edge, in the usual linear taper) the stretching
+        // 1 + d / (alpha + i w) is unbounded at w = 0 and a static or slowly
+        // varying load makes the layer's displacement grow with time
+        // (measured: a moving static wheel load put a late, growing signal
+        // at 16 m). With alpha > 0 everywhere the zero-frequency stretch is
+        // the finite 1 + d / alpha.
+        let al = amax;
         let b = (-(d + al) * dt).exp();
         let a = if d > 0.0 {
             d / (d + al) * (b - 1.0)

@@ -24,13 +24,17 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, tens of minutes on 2 cores) and a coarse
-//! one for CI (h = 0.5 m, 20 Hz, the same points per wavelength, a smaller
-//! domain). Same tolerances for both.
+//! scenario's domain; `#[ignore]`, 20-30 minutes on 2 cores) and a coarse
+//! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
+//! smaller domain). Same tolerances for both. On the coarse grid (measured
+//! 2026-12-13): PPV FD/layered 1.046 at 8 m and 1.063 at 16 m, relative RMS
+//! of the difference 11.2% and 17.8%.
 //!
 //! # Status (what these runs found; numbers from `coarse_grid_diagnostics`)
 //!
-//! Both tests are `#[ignore]`d because the FD engine cannot yet run them:
+//! Before two fixes of the FD engine's CPML (the damped stress update now
+//! sees the whole stretched strain rate; the CFS alpha no longer tapers to
+//! 0 at the outer edge) these tests could not run:
 //!
 //! * With the validation scenario's boundaries (CPML, 12 cells) and constant
 //!   Q the FD run blows up within 0.1-0.2 s (h = 0.25 m: t = 0.098 s; h =
@@ -452,7 +456,6 @@ fn check(report: &Report) {
 /// halved in both: the same points per wavelength), a smaller domain with
 /// the validation scenario's boundaries (PML, 12 cells).
 #[test]
-#[ignore = "the FD engine blows up here (CPML with constant Q, t = 0.19 s; see the module docs): un-ignore when that is fixed"]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&Case {
         name: "coarse grid",
@@ -475,7 +478,7 @@ fn fd_matches_layered_on_the_coarse_grid() {
 /// scenarios/lombaert2003-plateau.toml). About 20 min on 2 loaded cores once
 /// it runs to the end.
 #[test]
-#[ignore = "validation grid, tens of minutes on 2 cores; the FD engine blows up here (t = 0.1 s) until the CPML with constant Q is fixed"]
+#[ignore = "validation grid: about 20-30 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
     let report = compare(&Case {
         name: "validation grid",
