@@ -28,7 +28,9 @@
 //! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
 //! smaller domain). Same tolerances for both. On the coarse grid (measured
 //! 2026-12-13): PPV FD/layered 1.046 at 8 m and 1.063 at 16 m, relative RMS
-//! of the difference 11.2% and 17.8%.
+//! of the difference 11.2% and 17.8%. On the validation grid the FD run
+//! still blows up, at t = 0.645 s, in the corner of the x and y PMLs 0.6 m
+//! below the surface (7-8 cells into each): a third CPML defect, open.
 //!
 //! # Status (what these runs found; numbers from `coarse_grid_diagnostics`)
 //!
@@ -478,7 +480,7 @@ fn fd_matches_layered_on_the_coarse_grid() {
 /// scenarios/lombaert2003-plateau.toml). About 20 min on 2 loaded cores once
 /// it runs to the end.
 #[test]
-#[ignore = "validation grid: about 20-30 minutes on 2 cores"]
+#[ignore = "validation grid, about 20-30 minutes on 2 cores; known failure: the FD run blows up at t = 0.645 s in the x-y PML corner near the surface (x 27.9 m, y -15.75 m, depth 0.6 m)"]
 fn fd_matches_layered_on_the_validation_grid() {
     let report = compare(&Case {
         name: "validation grid",

@@ -439,11 +439,12 @@ fn two_runs_at_once_do_not_meet() {
 }
 
 /// Removes the keys that describe the run rather than its results (wall
-/// times, process ids).
+/// times, the soil server's timing account, process ids).
 fn strip_run_facts(v: &mut serde_json::Value) {
     match v {
         serde_json::Value::Object(m) => {
             m.remove("wall_s");
+            m.remove("timing");
             m.remove("soil_pid");
             for (_, x) in m.iter_mut() {
                 strip_run_facts(x);
