@@ -464,9 +464,16 @@ impl Scenario {
         self.pass_roads.get(&pass.name).unwrap_or(&self.road)
     }
 
-    /// The road specification `pass` runs on.
-    pub fn road_spec_of<'a>(&'a self, pass: &'a PassSpec) -> &'a RoadSpec {
-        pass.road.as_ref().unwrap_or(&self.file.road)
+    /// Every road of the scenario with its key path: `[road]` first, then
+    /// each pass's own `[pass.road]`.
+    pub fn roads(&self) -> Vec<(String, &RoadSpec, &Road)> {
+        let mut out = vec![("road".to_string(), &self.file.road, &self.road)];
+        for (k, p) in self.file.passes.iter().enumerate() {
+            if let Some(spec) = &p.road {
+                out.push((format!("pass[{k}].road"), spec, self.road_of(p)));
+            }
+        }
+        out
     }
 
     /// The vehicle model of a pass vehicle.

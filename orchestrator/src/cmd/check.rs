@@ -90,29 +90,26 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
     }
     // Road: asymmetric obstacles on a half domain, short obstacles with point contact.
     let tyre_len = f.soil.as_ref().map(|s| s.footprint_y_m).unwrap_or(0.25);
-    let roads = std::iter::once(("road".to_string(), &scn.road)).chain(
-        f.passes
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.road.is_some())
-            .map(|(k, p)| (format!("pass[{k}].road"), scn.road_of(p))),
-    );
-    for (key, road) in roads {
+    let point = f
+        .passes
+        .iter()
+        .flat_map(|p| &p.vehicles)
+        .any(|pv| pv.tyre.unwrap_or_default() == vehicle::road::TyreContact::Point);
+    let half = f
+        .soil
+        .as_ref()
+        .is_some_and(|s| s.domain == soil::Domain::Half);
+    for (key, spec, road) in scn.roads() {
         for (i, o) in road.obstacles().iter().enumerate() {
             let (u0, u1) = o.shape.extent();
-            let point = f
-                .passes
-                .iter()
-                .flat_map(|p| &p.vehicles)
-                .any(|pv| pv.tyre.unwrap_or_default() == vehicle::road::TyreContact::Point);
             if point && u1 - u0 < tyre_len {
                 r.warnings.push(format!(
                 "{key}.obstacle[{i}] is {:.2} m long, shorter than the tyre footprint ({tyre_len} m), and a vehicle uses point contact: a real tyre envelopes it (consider tyre = {{ footprint_m = {tyre_len} }})",
                 u1 - u0
             ));
             }
-            if let (Some(b), Some(s)) = (o.band, &f.soil)
-                && s.domain == soil::Domain::Half
+            if let Some(b) = o.band
+                && half
                 && (b.x_min_m + b.x_max_m).abs() > 1e-9
             {
                 r.errors.push(format!(
@@ -121,16 +118,8 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             ));
             }
         }
-    }
-    let specs = std::iter::once(("road".to_string(), &f.road)).chain(
-        f.passes
-            .iter()
-            .enumerate()
-            .filter_map(|(k, p)| p.road.as_ref().map(|r| (format!("pass[{k}].road"), r))),
-    );
-    for (key, spec) in specs {
-        if let (Some(rough), Some(s)) = (&spec.roughness, &f.soil)
-            && s.domain == soil::Domain::Half
+        if let Some(rough) = &spec.roughness
+            && half
             && !rough.same_seed_both_tracks
         {
             r.errors.push(format!(
