@@ -29,6 +29,36 @@ pub fn roadvib(bin: &str, args: &[&str]) -> Output {
         .expect("spawn roadvib")
 }
 
+/// Writes `text` as `scenario.toml` in a fresh scratch folder named
+/// `name`; returns (scenario path, output folder to give `run --out`).
+pub fn write_scenario(name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let scn = dir.join("scenario.toml");
+    std::fs::write(&scn, text).expect("write scenario");
+    (scn, dir.join("out"))
+}
+
+/// `roadvib run <scn> --out <out> [extra...]` with the binary `bin`.
+pub fn run_scenario(bin: &str, scn: &Path, out: &Path, extra: &[&str]) -> Output {
+    let s = scn.to_string_lossy().into_owned();
+    let o = out.to_string_lossy().into_owned();
+    let mut args = vec!["run", &s, "--out", &o];
+    args.extend_from_slice(extra);
+    roadvib(bin, &args)
+}
+
+/// A JSON file, parsed.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `out/summary.json` of a run, parsed.
+pub fn summary(out: &Path) -> serde_json::Value {
+    read_json(&out.join("summary.json"))
+}
+
 /// Standard output as text.
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()

@@ -8,25 +8,12 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 
-/// Writes `text` as a scenario in a fresh scratch folder; returns (scenario, out).
 fn setup(name: &str, text: &str) -> (PathBuf, PathBuf) {
-    let dir = scratch(name);
-    let scn = dir.join("scenario.toml");
-    std::fs::write(&scn, text).expect("write scenario");
-    (scn, dir.join("out"))
+    write_scenario(name, text)
 }
 
 fn run(scn: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let s = scn.to_string_lossy().into_owned();
-    let o = out.to_string_lossy().into_owned();
-    let mut args = vec!["run", &s, "--out", &o];
-    args.extend_from_slice(extra);
-    roadvib(BIN, &args)
-}
-
-fn summary(out: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary.json"))
-        .expect("json")
+    run_scenario(BIN, scn, out, extra)
 }
 
 #[test]

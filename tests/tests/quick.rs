@@ -18,8 +18,7 @@ fn the_quick_scenario_runs_end_to_end() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value = summary(&out);
     assert_eq!(s["complete"], true);
     for key in ["h_m", "dt_s", "cells", "substeps_per_window"] {
         assert!(s["solver"][key].is_number(), "solver.{key} missing: {s}");

@@ -87,9 +87,7 @@ fn col<'a>(t: &'a (Vec<String>, Vec<Vec<f64>>), name: &str) -> &'a [f64] {
 fn snapshot_matches_the_receiver_on_its_node() {
     let (local, _, _) = runs();
     let pdir = local.join("truck");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(local.join("summary.json")).unwrap())
-            .unwrap();
+    let summary: serde_json::Value = summary(local);
     let dt = summary["solver"]["dt_s"].as_f64().expect("solver.dt_s");
     let snaps = columns(&pdir.join("surface_snapshots.csv"));
     let rec = columns(&pdir.join("receivers.csv"));
@@ -251,9 +249,7 @@ fn vtk_files_hold_the_snapshots() {
 #[test]
 fn timing_and_progress_are_reported() {
     let (_, cosim, err) = runs();
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(cosim.join("summary.json")).unwrap())
-            .unwrap();
+    let s: serde_json::Value = summary(cosim);
     let t = &s["passes"][0]["timing"];
     assert_eq!(t["windows"].as_u64(), Some(700), "{t}");
     let share = t["coupling_share"].as_f64().unwrap();

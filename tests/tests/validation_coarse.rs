@@ -66,10 +66,6 @@ fn coarse_scenario() -> String {
     text
 }
 
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("read json")).expect("json")
-}
-
 /// The frequency (Hz) of the largest DFT amplitude of `x - mean(x)` between
 /// `f_lo` and `f_hi`, on a 0.02 Hz grid (a plain DFT: independent of the
 /// tool's FFT).
@@ -120,7 +116,7 @@ fn coarse_validation_case_shows_the_seed_trends() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let summary = json(&out.join("summary.json"));
+    let summary = read_json(&out.join("summary.json"));
     let ppv = |p: usize| -> Vec<f64> {
         summary["passes"][p]["receivers"]
             .as_array()
@@ -141,7 +137,7 @@ fn coarse_validation_case_shows_the_seed_trends() {
         );
     }
     for pass in ["30kmh", "60kmh"] {
-        let a = json(&out.join(pass).join("attenuation.json"));
+        let a = read_json(&out.join(pass).join("attenuation.json"));
         let r2 = a["z"]["exponential"]["r2"].as_f64().expect("r2");
         let rate = a["z"]["exponential"]["a"].as_f64().expect("a");
         println!("{pass}: ln(PPV z) = {rate:.4} X + b, r^2 = {r2:.3}");
