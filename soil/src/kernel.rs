@@ -108,6 +108,37 @@ pub(crate) struct Grid {
     pub simd: bool,
 }
 
+/// Where row k of plane j lies in the padded field arrays.
+#[derive(Clone, Copy)]
+struct Row {
+    /// Nodes in the row.
+    n: usize,
+    /// Index of the row's first node within its plane.
+    lo: usize,
+    /// Index of the row's first node in the whole field.
+    g0: usize,
+    /// Index of the row's first node in the (x, depth) material arrays.
+    rw: usize,
+    /// Strides to the next plane (y) and the next row (depth).
+    sy: isize,
+    sz: isize,
+}
+
+impl Grid {
+    #[inline(always)]
+    fn row(&self, j: usize, k: usize) -> Row {
+        let lo = (k + HALO) * self.px + HALO;
+        Row {
+            n: self.nx,
+            lo,
+            g0: (j + HALO) * self.pl + lo,
+            rw: k * self.nx,
+            sy: self.pl as isize,
+            sz: self.px as isize,
+        }
+    }
+}
+
 /// One y plane of the velocity stage.
 pub(crate) struct VelItem<'a> {
     pub j: usize,
@@ -241,11 +272,14 @@ fn vel_row<const F: bool, const O4: bool>(
     v: &mut [&mut [f32]; 3],
     regs: &mut Regs<'_>,
 ) {
-    let n = g.nx;
-    let lo = (k + HALO) * g.px + HALO;
-    let g0 = (j + HALO) * g.pl + lo;
-    let rw = k * g.nx;
-    let (sy, sz) = (g.pl as isize, g.px as isize);
+    let Row {
+        n,
+        lo,
+        g0,
+        rw,
+        sy,
+        sz,
+    } = g.row(j, k);
     let (c1, c2) = (g.c1, g.c2);
     let [sxx, syy, szz, sxy, sxz, syz] = *s;
     {
@@ -429,11 +463,14 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
     tmp: &mut [Vec<f32>; 7],
     regs: &mut Regs<'_>,
 ) {
-    let n = g.nx;
-    let lo = (k + HALO) * g.px + HALO;
-    let g0 = (j + HALO) * g.pl + lo;
-    let rw = k * g.nx;
-    let (sy, sz) = (g.pl as isize, g.px as isize);
+    let Row {
+        n,
+        lo,
+        g0,
+        rw,
+        sy,
+        sz,
+    } = g.row(j, k);
     let (c1, c2) = (g.c1, g.c2);
     let [vx, vy, vz] = *v;
     let nt = if D > 0 { n } else { 0 };
@@ -571,11 +608,10 @@ fn stress_pml<const F: bool, const O4: bool>(
     out: [&mut [f32]; 6],
     regs: &mut Regs<'_>,
 ) {
-    let n = g.nx;
-    let lo = (k + HALO) * g.px + HALO;
-    let g0 = (j + HALO) * g.pl + lo;
-    let rw = k * g.nx;
-    let (sy, sz) = (g.pl as isize, g.px as isize);
+    // `out` rows start at the row's first node: no `lo` offset here.
+    let Row {
+        n, g0, rw, sy, sz, ..
+    } = g.row(j, k);
     let (c1, c2) = (g.c1, g.c2);
     let [vx, vy, vz] = *v;
     let [sxx, syy, szz, sxy, sxz, syz] = out;
