@@ -6,7 +6,7 @@ use crate::cli::CliError;
 use crate::cosim::children::{ChildGuard, describe, log_tail};
 use crate::scenario::Scenario;
 use protocol::transport::{RunConfig, VehicleEndpoint, VehicleOptions, cleanup_run};
-use protocol::wire::{CONTROLLER_ID, Control, control_kind, status};
+use protocol::wire::{CONTROLLER_ID, Control, ControlReply, control_kind, status};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -128,23 +128,6 @@ fn run_inner(
             break c;
         }
     };
-    let command =
-        |ctl: &mut VehicleEndpoint, kind: u32, pass: usize, value: f64| -> Result<(), CliError> {
-            let mut c: Control = ctl.command(kind);
-            c.pass_index = pass as u32;
-            c.value_f64 = value;
-            let r = ctl
-                .control(&c)
-                .map_err(|e| CliError::Failed(format!("soil server, command {kind}: {e}")))?;
-            if r.status != status::OK {
-                return Err(CliError::Failed(format!(
-                    "soil server refused command {kind}: {}",
-                    r.message_str()
-                )));
-            }
-            Ok(())
-        };
-
     let mut passes = Vec::new();
     for (p, pass) in scn.file.passes.iter().enumerate() {
         let t0 = Instant::now();
@@ -301,13 +284,33 @@ fn run_inner(
 /// How often the orchestrator asks the soil for its time to show progress.
 const PROGRESS_PING: Duration = Duration::from_millis(500);
 
-/// The soil's simulated time since its last reset (s), from a plain ping.
-fn ctl_time(ctl: &mut VehicleEndpoint) -> Result<f64, CliError> {
-    let c: Control = ctl.command(control_kind::PING);
+/// Sends control command `kind` for pass `pass` with `value` to the soil
+/// server and returns its reply; a refusal is an error.
+fn command(
+    ctl: &mut VehicleEndpoint,
+    kind: u32,
+    pass: usize,
+    value: f64,
+) -> Result<ControlReply, CliError> {
+    let mut c: Control = ctl.command(kind);
+    c.pass_index = pass as u32;
+    c.value_f64 = value;
     let r = ctl
         .control(&c)
-        .map_err(|e| CliError::Failed(format!("soil server, ping: {e}")))?;
-    Ok(r.soil_time_s)
+        .map_err(|e| CliError::Failed(format!("soil server, command {kind}: {e}")))?;
+    if r.status != status::OK {
+        return Err(CliError::Failed(format!(
+            "soil server refused command {kind}: {}",
+            r.message_str()
+        )));
+    }
+    Ok(r)
+}
+
+/// The soil's simulated time since its last reset (s), from a plain ping
+/// (value 0: it arms nothing).
+fn ctl_time(ctl: &mut VehicleEndpoint) -> Result<f64, CliError> {
+    Ok(command(ctl, control_kind::PING, 0, 0.0)?.soil_time_s)
 }
 
 /// Removes what earlier runs left behind when their orchestrator died
