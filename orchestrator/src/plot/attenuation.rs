@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, ensure_font, finite_range, fmt_log10_tick, pad_log,
-    same_len,
+    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_log10_tick,
+    pad_log, same_len,
 };
 
 /// An exponential attenuation curve `ln(PPV) = a X + b` (PPV in mm/s, X in m).
@@ -118,14 +118,7 @@ pub fn ppv_vs_distance(
                 });
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, 14, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(draw_err)?;
     Ok(())
 }

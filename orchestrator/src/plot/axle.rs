@@ -5,7 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, ensure_font, finite_range, pad_linear, same_len,
+    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, pad_linear,
+    same_len,
 };
 
 /// One axle's load history.
@@ -110,14 +111,7 @@ pub fn axle_load_history(
                 });
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, 15, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(draw_err)?;
     Ok(())
 }
@@ -207,14 +201,7 @@ pub fn axle_load_spectrum(
             )))
             .map_err(draw_err)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::MiddleRight)
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, 15, SeriesLabelPosition::MiddleRight)?;
     root.present().map_err(draw_err)?;
     Ok(())
 }

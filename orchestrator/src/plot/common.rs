@@ -2,6 +2,8 @@
 
 use std::sync::OnceLock;
 
+use plotters::coord::CoordTranslate;
+use plotters::prelude::{BLACK, ChartContext, Color, DrawingBackend, SeriesLabelPosition, WHITE};
 use plotters::style::{FontStyle, RGBColor, register_font};
 
 /// Errors of the plot functions (one enum for the module: the failure modes
@@ -48,6 +50,27 @@ pub(crate) fn ensure_font() -> Result<(), PlotError> {
 /// Converts a plotters error into [`PlotError::Draw`].
 pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
+}
+
+/// Draws the chart's series legend at `at`: labels in `font_px` px on a
+/// translucent white box with a black border (the style of every line plot).
+pub(crate) fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_px: u32,
+    at: SeriesLabelPosition,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, font_px))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(at)
+        .draw()
+        .map_err(draw_err)
 }
 
 /// Distinct line colours (Tableau 10).

@@ -5,7 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, ensure_font, finite_range, fmt_tick, pad_linear, same_len,
+    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
+    pad_linear, same_len,
 };
 
 /// One mode over the frequencies where it exists.
@@ -118,14 +119,7 @@ pub fn dispersion_curves(
             .draw_series(pts.into_iter().map(|p| Circle::new(p, 2, col.filled())))
             .map_err(draw_err)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerLeft)
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, 14, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(draw_err)?;
     Ok(())
 }

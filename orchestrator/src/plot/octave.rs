@@ -5,7 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, ensure_font, finite_range, fmt_tick, pad_linear, same_len,
+    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
+    pad_linear, same_len,
 };
 
 /// Band values of one receiver (or the assessment curve).
@@ -102,14 +103,7 @@ pub fn third_octave_plot(
             .label(a.label)
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, 15, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(draw_err)?;
     Ok(())
 }

@@ -5,7 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, ensure_font, finite_range, pad_linear, same_len,
+    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, pad_linear,
+    same_len,
 };
 
 /// Velocity components recorded at one surface receiver.
@@ -86,14 +87,7 @@ pub fn velocity_histories(
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(draw_err)?;
+        draw_legend(&mut chart, 13, SeriesLabelPosition::UpperRight)?;
     }
     root.present().map_err(draw_err)?;
     Ok(())
