@@ -120,6 +120,7 @@ pub fn run(cfg: &BenchConfig) -> BenchReport {
         pml_cells: pml,
         pml_reflection: 1e-3,
         pml_f0_hz: None,
+        pml_multiaxial_ratio: 0.1,
         damping: Default::default(),
         layers: vec![
             layer(5.0, 400.0, 200.0, 1900.0),

@@ -260,6 +260,87 @@ fn axpy<const F: bool>(dst: &mut [f32], coef: &[f32], q: &[f32]) {
     }
 }
 
+/// dst *= f.
+#[inline(always)]
+fn scale<P: Prof>(dst: &mut [f32], f: P) {
+    for i in 0..dst.len() {
+        dst[i] *= f.at(i);
+    }
+}
+
+/// The multiaxial damping of the CPML on the fields of row k of plane j
+/// (`fields`: rows from the row's first node; `stag`: per field whether it
+/// sits at half positions along x, y and depth). Co-located normal
+/// stresses share one factor, so the step never adds strain energy.
+#[inline(always)]
+fn multiaxial<const N: usize>(
+    g: &Grid,
+    j: usize,
+    k: usize,
+    fields: [&mut [f32]; N],
+    stag: [[bool; 3]; N],
+    regs: &Regs<'_>,
+) {
+    let n = g.nx;
+    let mut fields = fields;
+    for (info, _) in regs.iter() {
+        if info.g_int.is_empty() {
+            continue;
+        }
+        let gsel = |half: bool| if half { &info.g_half } else { &info.g_int };
+        for (f, st) in fields.iter_mut().zip(stag) {
+            match info.axis {
+                Axis::X => {
+                    let m = info.count;
+                    scale(&mut f[info.start..][..m], &gsel(st[0])[..m]);
+                }
+                Axis::Y => scale(&mut f[..n], gsel(st[1])[j - info.start]),
+                Axis::Z => {
+                    if k >= info.start {
+                        scale(&mut f[..n], gsel(st[2])[k - info.start]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// [`multiaxial`] on the six stress (or memory-variable) rows of row k.
+#[inline(always)]
+fn multiaxial_stress(
+    g: &Grid,
+    j: usize,
+    k: usize,
+    lo: usize,
+    f: &mut [&mut [f32]; 6],
+    regs: &Regs<'_>,
+) {
+    let nrm = [true, false, false];
+    let [sxx, syy, szz, sxy, sxz, syz] = f;
+    multiaxial(
+        g,
+        j,
+        k,
+        [
+            &mut sxx[lo..],
+            &mut syy[lo..],
+            &mut szz[lo..],
+            &mut sxy[lo..],
+            &mut sxz[lo..],
+            &mut syz[lo..],
+        ],
+        [
+            nrm,
+            nrm,
+            nrm,
+            [false, true, false],
+            [false, false, true],
+            [true, true, true],
+        ],
+        regs,
+    );
+}
+
 /// Velocity rows k of one plane: interior then CPML corrections.
 #[inline(always)]
 fn vel_row<const F: bool, const O4: bool>(
@@ -375,6 +456,19 @@ fn vel_row<const F: bool, const O4: bool>(
             }
         }
     }
+    let [v0, v1, v2] = v;
+    multiaxial(
+        g,
+        j,
+        k,
+        [&mut v0[lo..], &mut v1[lo..], &mut v2[lo..]],
+        [
+            [false, false, false],
+            [true, true, false],
+            [true, false, true],
+        ],
+        regs,
+    );
 }
 
 /// s += inc, or with the Rayleigh beta term s += inc + kb (inc - prev),
@@ -591,6 +685,12 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
             ],
             regs,
         );
+    }
+    // The stresses and, under constant Q, their memory variables: the
+    // frequency shift acts on every equation of the medium.
+    multiaxial_stress(g, j, k, lo, s, regs);
+    for m in mem.iter_mut() {
+        multiaxial_stress(g, j, k, lo, m, regs);
     }
 }
 

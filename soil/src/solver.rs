@@ -199,6 +199,10 @@ pub(crate) struct PmlInfo {
     pub b_int: Vec<f32>,
     pub a_half: Vec<f32>,
     pub b_half: Vec<f32>,
+    /// Multiaxial damping factors exp(-gamma dt) per step at integer and half
+    /// positions (empty: classical CPML; see `cpml_profile`).
+    pub g_int: Vec<f32>,
+    pub g_half: Vec<f32>,
 }
 
 /// CPML memory variables of one region: 3 for the velocity stage, 3 for the
@@ -299,23 +303,41 @@ fn transpose<const N: usize>(vs: [Vec<&mut [f32]>; N]) -> Vec<[&mut [f32]; N]> {
         .collect()
 }
 
-fn cpml_profile(
-    geo: &Geometry,
-    count: usize,
-    npml: usize,
-    pos: impl Fn(f64) -> f64,
+/// The settings shared by every CPML region.
+struct CpmlParams {
+    /// Layer thickness in cells.
+    cells: usize,
+    /// Grid spacing (m).
+    h: f64,
+    /// Largest P speed (m/s).
     vp: f64,
+    /// CFS alpha = pi f0 (f0 in Hz).
     f0: f64,
+    /// Target reflection coefficient.
     r: f64,
+    /// Multiaxial ratio p.
+    multiaxial: f64,
+    /// Time step (s).
     dt: f64,
-) -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
-    // pos(node units along the axis, relative to region start) -> distance
-    // into the layer in cells
-    let l = npml as f64 * geo.h;
-    let d0 = -3.0 * vp * r.ln() / (2.0 * l);
-    let amax = std::f64::consts::PI * f0;
+}
+
+/// One CPML region along `axis` from node `start`, `count` nodes:
+/// the memory-variable coefficients (a, b) at integer and half positions
+/// (Komatitsch and Martin 2007, with d = d0 rho^2 and the CFS alpha = pi f0)
+/// and the multiaxial damping factors (empty when the ratio is 0). `pos`
+/// maps a node position relative to `start` (node units) to the distance
+/// into the layer in cells.
+fn cpml_region(
+    p: &CpmlParams,
+    axis: Axis,
+    start: usize,
+    count: usize,
+    pos: impl Fn(f64) -> f64,
+) -> PmlInfo {
+    let npml = p.cells as f64;
+    let d0 = -3.0 * p.vp * p.r.ln() / (2.0 * npml * p.h);
     let coef = |dist_cells: f64| {
-        let rho = (dist_cells / npml as f64).max(0.0);
+        let rho = (dist_cells / npml).max(0.0);
         let d = d0 * rho * rho;
         // alpha stays at its maximum through the layer: where alpha = 0
         // (the outer edge, in the usual linear taper) the stretching
@@ -324,25 +346,50 @@ fn cpml_profile(
         // (measured: a moving static wheel load put a late, growing signal
         // at 16 m). With alpha > 0 everywhere the zero-frequency stretch is
         // the finite 1 + d / alpha.
-        let al = amax;
-        let b = (-(d + al) * dt).exp();
+        let al = std::f64::consts::PI * p.f0;
+        let b = (-(d + al) * p.dt).exp();
         let a = if d > 0.0 {
             d / (d + al) * (b - 1.0)
         } else {
             0.0
         };
-        (a as f32, b as f32)
+        // The multiaxial (isotropic) damping p d0 rho^4: damping all
+        // directions of motion is equivalent to stretching all three
+        // coordinates alike (iw -> iw + gamma in every equation), which is
+        // what stops the growing modes; it is not matched, so it rises
+        // slower than d, staying small where waves enter (measured on
+        // `pml_reflection_small_vs_large_domain`, p 0.1: 0.16% with rho^4,
+        // 1.1% with rho^2) and strong in the outer part of the layer,
+        // where the growing modes of the classical CPML were found.
+        let gamma = p.multiaxial * d0 * rho.powi(4);
+        (a as f32, b as f32, (-gamma * p.dt).exp() as f32)
     };
-    let (mut ai, mut bi, mut ah, mut bh) = (vec![], vec![], vec![], vec![]);
+    let mut r = PmlInfo {
+        axis,
+        start,
+        count,
+        a_int: vec![],
+        b_int: vec![],
+        a_half: vec![],
+        b_half: vec![],
+        g_int: vec![],
+        g_half: vec![],
+    };
     for ii in 0..count {
-        let (a, b) = coef(pos(ii as f64));
-        ai.push(a);
-        bi.push(b);
-        let (a, b) = coef(pos(ii as f64 + 0.5));
-        ah.push(a);
-        bh.push(b);
+        let (a, b, g) = coef(pos(ii as f64));
+        r.a_int.push(a);
+        r.b_int.push(b);
+        r.g_int.push(g);
+        let (a, b, g) = coef(pos(ii as f64 + 0.5));
+        r.a_half.push(a);
+        r.b_half.push(b);
+        r.g_half.push(g);
     }
-    (ai, bi, ah, bh)
+    if p.multiaxial == 0.0 {
+        r.g_int.clear();
+        r.g_half.clear();
+    }
+    r
 }
 
 impl Simulation {
@@ -430,80 +477,36 @@ impl Simulation {
                 .collect(),
         };
         // CPML regions
-        let f0 = spec.pml_f0_hz.unwrap_or(0.5 * spec.f_max_hz);
-        let (vp, rr) = (plan.vp_max_m_s, spec.pml_reflection);
+        let cp = CpmlParams {
+            cells: spec.pml_cells,
+            h,
+            vp: plan.vp_max_m_s,
+            f0: spec.pml_f0_hz.unwrap_or(0.5 * spec.f_max_hz),
+            r: spec.pml_reflection,
+            multiaxial: spec.pml_multiaxial_ratio,
+            dt,
+        };
         let mut pml_info = vec![];
-        let npml = spec.pml_cells;
         let (ny, nzz) = (geo.ny, geo.nz);
         if geo.pml_xlo > 0 {
             let b = geo.pml_xlo as f64;
-            let count = geo.pml_xlo + 1;
-            let (ai, bi, ah, bh) = cpml_profile(&geo, count, npml, |p| b - p, vp, f0, rr, dt);
-            pml_info.push(PmlInfo {
-                axis: Axis::X,
-                start: 0,
-                count,
-                a_int: ai,
-                b_int: bi,
-                a_half: ah,
-                b_half: bh,
-            });
+            pml_info.push(cpml_region(&cp, Axis::X, 0, geo.pml_xlo + 1, |p| b - p));
         }
         if geo.pml_xhi > 0 {
             let start = nx - 1 - geo.pml_xhi;
-            let count = geo.pml_xhi + 1;
-            let (ai, bi, ah, bh) = cpml_profile(&geo, count, npml, |p| p, vp, f0, rr, dt);
-            pml_info.push(PmlInfo {
-                axis: Axis::X,
-                start,
-                count,
-                a_int: ai,
-                b_int: bi,
-                a_half: ah,
-                b_half: bh,
-            });
+            pml_info.push(cpml_region(&cp, Axis::X, start, geo.pml_xhi + 1, |p| p));
         }
         if geo.pml_ylo > 0 {
             let b = geo.pml_ylo as f64;
-            let count = geo.pml_ylo + 1;
-            let (ai, bi, ah, bh) = cpml_profile(&geo, count, npml, |p| b - p, vp, f0, rr, dt);
-            pml_info.push(PmlInfo {
-                axis: Axis::Y,
-                start: 0,
-                count,
-                a_int: ai,
-                b_int: bi,
-                a_half: ah,
-                b_half: bh,
-            });
+            pml_info.push(cpml_region(&cp, Axis::Y, 0, geo.pml_ylo + 1, |p| b - p));
         }
         if geo.pml_yhi > 0 {
             let start = ny - 1 - geo.pml_yhi;
-            let count = geo.pml_yhi + 1;
-            let (ai, bi, ah, bh) = cpml_profile(&geo, count, npml, |p| p, vp, f0, rr, dt);
-            pml_info.push(PmlInfo {
-                axis: Axis::Y,
-                start,
-                count,
-                a_int: ai,
-                b_int: bi,
-                a_half: ah,
-                b_half: bh,
-            });
+            pml_info.push(cpml_region(&cp, Axis::Y, start, geo.pml_yhi + 1, |p| p));
         }
         if geo.pml_z > 0 {
             let start = nzz - 1 - geo.pml_z;
-            let count = geo.pml_z + 1;
-            let (ai, bi, ah, bh) = cpml_profile(&geo, count, npml, |p| p, vp, f0, rr, dt);
-            pml_info.push(PmlInfo {
-                axis: Axis::Z,
-                start,
-                count,
-                a_int: ai,
-                b_int: bi,
-                a_half: ah,
-                b_half: bh,
-            });
+            pml_info.push(cpml_region(&cp, Axis::Z, start, geo.pml_z + 1, |p| p));
         }
         let pml_psi = pml_info
             .iter()

@@ -63,7 +63,8 @@ pub enum Bottom {
 #[serde(rename_all = "lowercase")]
 pub enum Absorbing {
     /// Convolutional PML (Komatitsch & Martin 2007), `pml_cells` cells thick,
-    /// added outside the physical extent.
+    /// added outside the physical extent, with multiaxial damping
+    /// (`pml_multiaxial_ratio`) that keeps it stable on layered ground.
     #[default]
     Pml,
     /// Lysmer-Kuhlemeyer viscous dashpots on the outermost nodes (the paper's
@@ -242,6 +243,17 @@ pub struct SoilSpec {
     /// Frequency f0 of the CPML alpha_max = pi f0 (Hz, default f_max/2).
     #[serde(default)]
     pub pml_f0_hz: Option<f64>,
+    /// Ratio p of the isotropic damping p d added inside the CPML, d being
+    /// the layer's own damping profile (a multiaxial PML, Meza-Fajardo and
+    /// Papageorgiou 2008; default 0.1, 0 the classical CPML, [0, 1]). The
+    /// classical CPML has exponentially growing modes on this kind of
+    /// ground: measured, a stiff asphalt layer over soft soil blew up in the
+    /// corner of two lateral layers, and a stiff layer starting inside the
+    /// bottom layer blew up along that interface, within 0.3 s. Damping the
+    /// motion parallel to the layer as well stops them, at the price of a
+    /// small reflection (see the tests in `tests::pml_stability`).
+    #[serde(default = "d_pml_mpml")]
+    pub pml_multiaxial_ratio: f64,
     /// `[soil.damping]` (default none).
     #[serde(default)]
     pub damping: DampingSpec,
@@ -285,6 +297,10 @@ fn d_pml() -> usize {
 }
 fn d_pml_r() -> f64 {
     1e-3
+}
+/// Default multiaxial ratio of the CPML (see `pml_multiaxial_ratio`).
+fn d_pml_mpml() -> f64 {
+    0.1
 }
 fn d_fp() -> f64 {
     0.3
@@ -521,6 +537,13 @@ impl SoilSpec {
                 "soil.pml_reflection",
                 self.pml_reflection,
                 "must be in (0, 1)",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.pml_multiaxial_ratio) {
+            return Err(SpecError::new(
+                "soil.pml_multiaxial_ratio",
+                self.pml_multiaxial_ratio,
+                "must be in [0, 1]",
             ));
         }
         if let Some(f0) = self.pml_f0_hz

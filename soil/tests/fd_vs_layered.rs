@@ -24,13 +24,20 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, 20-30 minutes on 2 cores) and a coarse
+//! scenario's domain; `#[ignore]`, about 28 minutes on 2 cores) and a coarse
 //! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
-//! smaller domain). Same tolerances for both. On the coarse grid (measured
-//! 2026-12-13): PPV FD/layered 1.046 at 8 m and 1.063 at 16 m, relative RMS
-//! of the difference 11.2% and 17.8%. On the validation grid the FD run
-//! still blows up, at t = 0.645 s, in the corner of the x and y PMLs 0.6 m
-//! below the surface (7-8 cells into each): a third CPML defect, open.
+//! smaller domain). Same tolerances for both. Measured 2026-12-14 (with the
+//! multiaxial CPML, `soil.pml_multiaxial_ratio` 0.1):
+//!
+//! * validation grid: PPV FD/layered 1.053 at 8 m and 1.027 at 16 m,
+//!   relative RMS of the difference 14.3% and 16.9%; peaks at the same
+//!   instants within 2 ms; FD 1653 s, layered 0.8 s.
+//! * coarse grid: see `fd_matches_layered_on_the_coarse_grid` (printed).
+//!
+//! Before the multiaxial damping the validation-grid FD run blew up at
+//! t = 0.645 s in the corner of the x and y PMLs under the stiff asphalt
+//! layer (the classical CPML's growing modes; `soil/src/tests/pml_stability.rs`
+//! reproduces them on a small grid).
 //!
 //! # Status (what these runs found; numbers from `coarse_grid_diagnostics`)
 //!
@@ -477,10 +484,9 @@ fn fd_matches_layered_on_the_coarse_grid() {
 
 /// The check: the FD engine at its validation grid (h = 0.25 m,
 /// order 4, 40 Hz, the domain and boundaries of
-/// scenarios/lombaert2003-plateau.toml). About 20 min on 2 loaded cores once
-/// it runs to the end.
+/// scenarios/lombaert2003-plateau.toml). About 28 min on 2 cores.
 #[test]
-#[ignore = "validation grid, about 20-30 minutes on 2 cores; known failure: the FD run blows up at t = 0.645 s in the x-y PML corner near the surface (x 27.9 m, y -15.75 m, depth 0.6 m)"]
+#[ignore = "validation grid, about 28 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
     let report = compare(&Case {
         name: "validation grid",

@@ -6,6 +6,7 @@ mod input;
 mod kernel;
 mod lamb;
 mod plane;
+mod pml_stability;
 
 use crate::spec::{Absorbing, Bottom, DampingSpec, Domain, Lateral, LayerSpec, SoilSpec};
 
@@ -50,6 +51,7 @@ pub(crate) fn base(h: f64, vp: f64, vs: f64, rho: f64, f_max: f64) -> SoilSpec {
         pml_cells: 12,
         pml_reflection: 1e-3,
         pml_f0_hz: None,
+        pml_multiaxial_ratio: 0.1,
         damping: DampingSpec::default(),
         layers: vec![layer_v(1.0, vp, vs, rho)],
         pavement: None,

@@ -1,0 +1,141 @@
+//! Long-time stability of the CPML on layered ground.
+//!
+//! The classical CPML (multiaxial ratio 0) has exponentially growing modes
+//! on the validation ground: under the stiff asphalt layer in the corner of
+//! the x and y layers, and along a stiff interface that lies inside the
+//! bottom layer (measured on these small grids: the energy grows 100- to
+//! 1e6-fold per 0.05 s from about 0.25 s on). The multiaxial damping stops
+//! both; the energy then decays to the static residue of the pulse.
+
+use super::{base, layer_e, ricker};
+use crate::spec::{DampingKind, DampingSpec, SoilSpec};
+use crate::{Parallelism, Simulation, WheelLoad};
+
+/// The validation subgrade (physics.md section 5), optionally under the
+/// pavement layers spread over the whole surface, at h = 0.25 m and 40 Hz,
+/// a small half domain (6 m from the road centre, y +-6 m) with 12-cell
+/// CPMLs, constant Q of 3% (the FD-against-layered setting).
+fn ground(pavement: bool, depth_m: f64, multiaxial: f64) -> SoilSpec {
+    let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
+    s.x_extent_m = 6.0;
+    s.y_min_m = -6.0;
+    s.y_max_m = 6.0;
+    s.depth_m = depth_m;
+    s.pml_multiaxial_ratio = multiaxial;
+    let mut layers = vec![];
+    if pavement {
+        layers.push(layer_e(0.15, 9150.0, 0.33, 2100.0));
+        layers.push(layer_e(0.20, 500.0, 0.45, 2000.0));
+        layers.push(layer_e(0.25, 200.0, 0.45, 1800.0));
+    }
+    layers.extend([
+        layer_e(0.5, 57.0, 0.33, 1900.0),
+        layer_e(0.5, 133.0, 0.33, 1900.0),
+        layer_e(1.5, 223.0, 0.33, 1900.0),
+        layer_e(6.0, 322.0, 0.47, 2000.0),
+        layer_e(1.0, 1288.0, 0.47, 2000.0),
+    ]);
+    s.layers = layers;
+    s.damping = DampingSpec {
+        kind: DampingKind::ConstantQ,
+        ratio: Some(0.03),
+        f1_hz: Some(2.0),
+        f2_hz: Some(40.0),
+        mechanisms: None,
+    };
+    s.blowup_check_steps = 1_000_000_000;
+    s
+}
+
+/// A 15 Hz Ricker pulse at the surface (x = y = 0), then free decay to
+/// `t_end_s`: the discrete energy (J) every 0.05 s, with its time.
+fn energy_history(spec: &SoilSpec, t_end_s: f64) -> Vec<(f64, f64)> {
+    let mut sim = Simulation::build(spec, &[], 1e-3, Parallelism::Rayon(2)).unwrap();
+    let dt = sim.dt_s();
+    let f0 = 15.0;
+    let every = (0.05 / dt).round() as usize;
+    let mut out = vec![];
+    for step in 0..(t_end_s / dt) as usize {
+        let t = step as f64 * dt;
+        let load = WheelLoad {
+            x_m: 0.0,
+            y_m: 0.0,
+            force_n: 1e5 * ricker(t, f0, 1.2 / f0, 0),
+            footprint_x_m: 0.3,
+            footprint_y_m: 0.3,
+        };
+        let src = sim.discretise(&[load]);
+        if step % every == 0 {
+            let e = sim.step_energy(&src).unwrap();
+            out.push((t, e));
+            if !e.is_finite() || e > 1e12 {
+                break;
+            }
+        } else {
+            sim.step_with(&src).unwrap();
+        }
+    }
+    out
+}
+
+/// After the pulse has left the domain (t >= 0.3 s) the energy never grows
+/// and ends below 1e-5 of its value at 0.15 s (the pulse in the domain).
+fn check_decays(name: &str, e: &[(f64, f64)], t_end_s: f64) {
+    let e_ref = e.iter().find(|(t, _)| *t >= 0.15).unwrap().1;
+    for w in e.windows(2) {
+        println!(
+            "{name}: t {:.2} s, E / E(0.15 s) {:.3e}",
+            w[1].0,
+            w[1].1 / e_ref
+        );
+        if w[1].0 >= 0.3 {
+            assert!(
+                w[1].1 <= w[0].1 * (1.0 + 1e-3),
+                "{name}: the energy grew from {:.3e} to {:.3e} J at t = {:.2} s",
+                w[0].1,
+                w[1].1,
+                w[1].0
+            );
+        }
+    }
+    let (t_last, e_last) = *e.last().unwrap();
+    assert!(t_last >= t_end_s - 0.06, "{name}: stopped at {t_last} s");
+    assert!(
+        e_last < 1e-5 * e_ref,
+        "{name}: the energy at the end is {:.3e} of the pulse's",
+        e_last / e_ref
+    );
+}
+
+/// The stiff asphalt layer (E 9150 MPa over 57 MPa loam) runs through the
+/// corner of the x and y layers. Classical CPML: grows from 0.25 s on.
+#[test]
+fn cpml_is_stable_under_a_stiff_surface_layer() {
+    let e = energy_history(&ground(true, 6.0, 0.1), 1.0);
+    check_decays("pavement, multiaxial 0.1", &e, 1.0);
+}
+
+/// The domain ends at 6 m depth, so the interface to the stiff layer 5 (at
+/// 8.5 m, E 322 over 1288 MPa) lies inside the bottom layer. Classical
+/// CPML: grows along the interface from 0.2 s on.
+#[test]
+fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
+    let e = energy_history(&ground(false, 6.0, 0.1), 0.8);
+    check_decays("interface in the bottom layer, multiaxial 0.1", &e, 0.8);
+}
+
+/// The same two grounds with the classical CPML blow up: the check above
+/// can fail, and the multiaxial damping is what makes it pass.
+#[test]
+fn classical_cpml_grows_on_these_grounds() {
+    for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
+        let e = energy_history(&ground(pavement, 6.0, 0.0), 0.45);
+        let e_ref = e.iter().find(|(t, _)| *t >= 0.15).unwrap().1;
+        let e_last = e.last().unwrap().1;
+        println!(
+            "classical CPML, {name}: E(end) / E(0.15 s) = {:.3e}",
+            e_last / e_ref
+        );
+        assert!(e_last > e_ref, "{name}: classical CPML stayed bounded");
+    }
+}
