@@ -268,10 +268,13 @@ fn scale<P: Prof>(dst: &mut [f32], f: P) {
     }
 }
 
-/// The multiaxial damping of the CPML on the fields of row k of plane j
-/// (`fields`: rows from the row's first node; `stag`: per field whether it
-/// sits at half positions along x, y and depth). Co-located normal
-/// stresses share one factor, so the step never adds strain energy.
+/// The multiaxial damping of the CPML on the velocity rows of row k of
+/// plane j (`fields`: rows from the row's first node; `stag`: per field
+/// whether it sits at half positions along x, y and depth). Only the
+/// velocities: damping the stresses as well would make the layer a Maxwell
+/// body that creeps under a static wheel load (measured on the coarse
+/// FD-against-layered case: relative RMS at 16 m 22.8% against 17.4% with
+/// the velocities alone); the step only removes kinetic energy.
 #[inline(always)]
 fn multiaxial<const N: usize>(
     g: &Grid,
@@ -303,42 +306,6 @@ fn multiaxial<const N: usize>(
             }
         }
     }
-}
-
-/// [`multiaxial`] on the six stress (or memory-variable) rows of row k.
-#[inline(always)]
-fn multiaxial_stress(
-    g: &Grid,
-    j: usize,
-    k: usize,
-    lo: usize,
-    f: &mut [&mut [f32]; 6],
-    regs: &Regs<'_>,
-) {
-    let nrm = [true, false, false];
-    let [sxx, syy, szz, sxy, sxz, syz] = f;
-    multiaxial(
-        g,
-        j,
-        k,
-        [
-            &mut sxx[lo..],
-            &mut syy[lo..],
-            &mut szz[lo..],
-            &mut sxy[lo..],
-            &mut sxz[lo..],
-            &mut syz[lo..],
-        ],
-        [
-            nrm,
-            nrm,
-            nrm,
-            [false, true, false],
-            [false, false, true],
-            [true, true, true],
-        ],
-        regs,
-    );
 }
 
 /// Velocity rows k of one plane: interior then CPML corrections.
@@ -685,12 +652,6 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
             ],
             regs,
         );
-    }
-    // The stresses and, under constant Q, their memory variables: the
-    // frequency shift acts on every equation of the medium.
-    multiaxial_stress(g, j, k, lo, s, regs);
-    for m in mem.iter_mut() {
-        multiaxial_stress(g, j, k, lo, m, regs);
     }
 }
 

@@ -199,8 +199,9 @@ pub(crate) struct PmlInfo {
     pub b_int: Vec<f32>,
     pub a_half: Vec<f32>,
     pub b_half: Vec<f32>,
-    /// Multiaxial damping factors exp(-gamma dt) per step at integer and half
-    /// positions (empty: classical CPML; see `cpml_profile`).
+    /// Multiaxial damping factors exp(-gamma dt) of the velocities per step,
+    /// at integer and half positions (empty: classical CPML; see
+    /// `cpml_region`).
     pub g_int: Vec<f32>,
     pub g_half: Vec<f32>,
 }
@@ -353,14 +354,15 @@ fn cpml_region(
         } else {
             0.0
         };
-        // The multiaxial (isotropic) damping p d0 rho^4: damping all
-        // directions of motion is equivalent to stretching all three
-        // coordinates alike (iw -> iw + gamma in every equation), which is
-        // what stops the growing modes; it is not matched, so it rises
+        // The multiaxial damping p d0 rho^4 of the velocities (a viscous
+        // body force -rho gamma v): it damps the motion in every direction,
+        // also parallel to the layer, which is what stops the growing modes
+        // (the idea of the multiaxial PML); it is not matched, so it rises
         // slower than d, staying small where waves enter (measured on
-        // `pml_reflection_small_vs_large_domain`, p 0.1: 0.16% with rho^4,
-        // 1.1% with rho^2) and strong in the outer part of the layer,
-        // where the growing modes of the classical CPML were found.
+        // `pml_reflection_small_vs_large_domain`, p 0.1: 0.22% with rho^4,
+        // 1.1% with rho^2 (on velocities and stresses)) and strong in the
+        // outer part of the layer, where the growing modes of the classical
+        // CPML were found. It leaves static fields alone (v = 0).
         let gamma = p.multiaxial * d0 * rho.powi(4);
         (a as f32, b as f32, (-gamma * p.dt).exp() as f32)
     };

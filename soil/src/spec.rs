@@ -243,15 +243,16 @@ pub struct SoilSpec {
     /// Frequency f0 of the CPML alpha_max = pi f0 (Hz, default f_max/2).
     #[serde(default)]
     pub pml_f0_hz: Option<f64>,
-    /// Ratio p of the isotropic damping p d added inside the CPML, d being
-    /// the layer's own damping profile (a multiaxial PML, Meza-Fajardo and
-    /// Papageorgiou 2008; default 0.1, 0 the classical CPML, [0, 1]). The
-    /// classical CPML has exponentially growing modes on this kind of
-    /// ground: measured, a stiff asphalt layer over soft soil blew up in the
-    /// corner of two lateral layers, and a stiff layer starting inside the
-    /// bottom layer blew up along that interface, within 0.3 s. Damping the
-    /// motion parallel to the layer as well stops them, at the price of a
-    /// small reflection (see the tests in `tests::pml_stability`).
+    /// Ratio p of the velocity damping p d0 rho^4 added inside the CPML
+    /// (rho the depth into the layer over its thickness, d0 the CPML's
+    /// largest damping; default 0.1, 0 the classical CPML, [0, 1]): a
+    /// multiaxial PML in the sense of Meza-Fajardo and Papageorgiou 2008,
+    /// damping the motion parallel to the layer too. The classical CPML has
+    /// exponentially growing modes on this kind of ground: measured, a stiff
+    /// asphalt layer over soft soil blew up in the corner of two lateral
+    /// layers, and a stiff layer starting inside the bottom layer blew up
+    /// along that interface, within 0.3 s. The damping stops them, at the
+    /// price of a small reflection (see `tests::pml_stability`).
     #[serde(default = "d_pml_mpml")]
     pub pml_multiaxial_ratio: f64,
     /// `[soil.damping]` (default none).

@@ -32,7 +32,13 @@
 //! * validation grid: PPV FD/layered 1.053 at 8 m and 1.027 at 16 m,
 //!   relative RMS of the difference 14.3% and 16.9%; peaks at the same
 //!   instants within 2 ms; FD 1653 s, layered 0.8 s.
-//! * coarse grid: see `fd_matches_layered_on_the_coarse_grid` (printed).
+//! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
+//!   RMS 10.0% and 17.4%.
+//!
+//! The multiaxial damping acts on the velocities only: on the stresses too
+//! (an earlier variant) the layer creeps under the static part of the load
+//! like a Maxwell body, and the coarse grid's relative RMS rose to 16.1%
+//! and 22.8%.
 //!
 //! Before the multiaxial damping the validation-grid FD run blew up at
 //! t = 0.645 s in the corner of the x and y PMLs under the stiff asphalt
@@ -463,14 +469,17 @@ fn check(report: &Report) {
 
 /// CI version: h = 0.5 m at 20 Hz (the validation grid's 0.25 m at 40 Hz
 /// halved in both: the same points per wavelength), a smaller domain with
-/// the validation scenario's boundaries (PML, 12 cells).
+/// the validation scenario's boundaries (PML, 12 cells). x to 22 m (was 18
+/// m) keeps the 16 m receiver 6 m (12 cells) from the layer; measured
+/// 2026-12-14: PPV FD/layered 1.046 and 1.049, relative RMS 10.0% and
+/// 17.4%.
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&Case {
         name: "coarse grid",
         h_m: 0.5,
         f_max_hz: 20.0,
-        x_extent_m: 18.0,
+        x_extent_m: 22.0,
         y_half_m: 12.0,
         depth_m: 12.0,
         path_half_m: 10.0,
