@@ -24,21 +24,21 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, about 28 minutes on 2 cores) and a coarse
+//! scenario's domain; `#[ignore]`, about 25 minutes on 2 cores) and a coarse
 //! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
 //! smaller domain). Same tolerances for both. Measured 2026-12-14 (with the
 //! multiaxial CPML, `soil.pml_multiaxial_ratio` 0.1):
 //!
-//! * validation grid: PPV FD/layered 1.053 at 8 m and 1.027 at 16 m,
-//!   relative RMS of the difference 14.3% and 16.9%; peaks at the same
-//!   instants within 2 ms; FD 1653 s, layered 0.8 s.
+//! * validation grid: PPV FD/layered 1.056 at 8 m and 1.005 at 16 m,
+//!   relative RMS of the difference 7.5% and 8.0%; peaks at the same
+//!   instants within 2 ms; FD 1442 s, layered 1.0 s.
 //! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
 //!   RMS 10.0% and 17.4%.
 //!
 //! The multiaxial damping acts on the velocities only: on the stresses too
 //! (an earlier variant) the layer creeps under the static part of the load
-//! like a Maxwell body, and the coarse grid's relative RMS rose to 16.1%
-//! and 22.8%.
+//! like a Maxwell body: the coarse grid's relative RMS rose to 16.1% and
+//! 22.8%, the validation grid's to 14.3% and 16.9%.
 //!
 //! Before the multiaxial damping the validation-grid FD run blew up at
 //! t = 0.645 s in the corner of the x and y PMLs under the stiff asphalt
@@ -493,9 +493,9 @@ fn fd_matches_layered_on_the_coarse_grid() {
 
 /// The check: the FD engine at its validation grid (h = 0.25 m,
 /// order 4, 40 Hz, the domain and boundaries of
-/// scenarios/lombaert2003-plateau.toml). About 28 min on 2 cores.
+/// scenarios/lombaert2003-plateau.toml). About 25 min on 2 cores.
 #[test]
-#[ignore = "validation grid, about 28 minutes on 2 cores"]
+#[ignore = "validation grid, about 25 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
     let report = compare(&Case {
         name: "validation grid",
