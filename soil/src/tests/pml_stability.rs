@@ -7,7 +7,7 @@
 //! 1e6-fold per 0.05 s from about 0.25 s on). The multiaxial damping stops
 //! both; the energy then decays to the static residue of the pulse.
 
-use super::{base, layer_e, ricker};
+use super::{base, ricker};
 use crate::spec::{DampingKind, DampingSpec, SoilSpec};
 use crate::{Parallelism, Simulation, WheelLoad};
 
@@ -22,19 +22,13 @@ fn ground(pavement: bool, depth_m: f64, multiaxial: f64) -> SoilSpec {
     s.y_max_m = 6.0;
     s.depth_m = depth_m;
     s.pml_multiaxial_ratio = multiaxial;
+    // the layers of the validation-ground example (physics.md section 5)
+    let ex: SoilSpec = toml::from_str(super::input::EXAMPLE).expect("example parses");
     let mut layers = vec![];
     if pavement {
-        layers.push(layer_e(0.15, 9150.0, 0.33, 2100.0));
-        layers.push(layer_e(0.20, 500.0, 0.45, 2000.0));
-        layers.push(layer_e(0.25, 200.0, 0.45, 1800.0));
+        layers.extend(ex.pavement.expect("example pavement").layers);
     }
-    layers.extend([
-        layer_e(0.5, 57.0, 0.33, 1900.0),
-        layer_e(0.5, 133.0, 0.33, 1900.0),
-        layer_e(1.5, 223.0, 0.33, 1900.0),
-        layer_e(6.0, 322.0, 0.47, 2000.0),
-        layer_e(1.0, 1288.0, 0.47, 2000.0),
-    ]);
+    layers.extend(ex.layers);
     s.layers = layers;
     s.damping = DampingSpec {
         kind: DampingKind::ConstantQ,
