@@ -98,6 +98,15 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Reproduce the seed study (validation pass, speed sweep, speed
+    /// reducers, suspensions, contact variants, two-way coupling, the
+    /// layered engine, grid convergence) and write the validation report.
+    ///
+    /// Each study runs through `roadvib run`; a study whose scenario is
+    /// unchanged since an earlier `validate` with the same --out is reused,
+    /// so an interrupted validate resumes where it stopped. The full plan
+    /// takes hours on 2 cores (see README), --fast about 45 minutes.
+    Validate(cmd::validate::ValidateArgs),
     /// The soil server process of a run (started by `roadvib run`).
     Soil {
         /// What the soil process does.
@@ -244,6 +253,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
         } => cmd::run::run(&scenario, out, force, in_process),
         Command::Report { dir } => cmd::report::run(&dir),
         Command::Compare { dirs, out } => cmd::compare::run(&dirs, &out),
+        Command::Validate(args) => cmd::validate::run(&args),
         Command::Soil {
             what:
                 SoilCommand::Serve {

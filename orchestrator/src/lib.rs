@@ -18,4 +18,5 @@ pub mod progress;
 pub mod results;
 pub mod scenario;
 pub mod snapshots;
+pub mod validate;
 pub mod vtk;

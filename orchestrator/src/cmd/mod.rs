@@ -8,3 +8,4 @@ pub mod dispersion;
 pub mod modes;
 pub mod report;
 pub mod run;
+pub mod validate;

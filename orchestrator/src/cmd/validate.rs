@@ -1,0 +1,70 @@
+//! `roadvib validate [--out DIR] [--docs FILE] [--fast] [--coarse]`: the
+//! seed study and its report (see [`crate::validate`]).
+
+use crate::cli::CliError;
+use crate::validate::plan::{Grid, Plan};
+use crate::validate::{Options, ValidateError, validate};
+use std::path::PathBuf;
+
+/// Arguments of `roadvib validate`.
+#[derive(Debug, clap::Args)]
+pub struct ValidateArgs {
+    /// Study folder: derived scenarios, the runs' result folders, logs.
+    #[arg(long, default_value = "out/validate")]
+    pub out: PathBuf,
+    /// The report to write; its figures go into a folder of the same stem
+    /// beside it (docs/validation/).
+    #[arg(long, default_value = "docs/validation.md")]
+    pub docs: PathBuf,
+    /// Folder of the shipped scenarios the studies derive from.
+    #[arg(long, default_value = "scenarios")]
+    pub scenarios: PathBuf,
+    /// The paper's Table 4 (CSV: distance_m, ppv_z_mm_s_<speed>kmh, ...).
+    #[arg(long, default_value = "scenarios/reference/table4_ppv_vz.csv")]
+    pub table4: PathBuf,
+    /// Run the speed sweep, the reducers, the suspensions and the contact
+    /// variants on the layered engine (seconds each); the validation pass,
+    /// its two-way run and the grid-convergence run stay on the FD grid.
+    #[arg(long)]
+    pub fast: bool,
+    /// Every study on a coarse grid (h = 1 m, 10 Hz): a smoke test of the
+    /// chain in about a minute, not a result.
+    #[arg(long)]
+    pub coarse: bool,
+    /// Rerun every study even when a complete run of it exists.
+    #[arg(long)]
+    pub rerun: bool,
+    /// Run only these studies (by id; repeatable) and write no report.
+    #[arg(long, value_name = "ID")]
+    pub only: Vec<String>,
+}
+
+/// Runs `roadvib validate`.
+pub fn run(args: &ValidateArgs) -> Result<(), CliError> {
+    let opts = Options {
+        out: args.out.clone(),
+        docs: args.docs.clone(),
+        scenarios: args.scenarios.clone(),
+        table4: args.table4.clone(),
+        plan: if args.fast { Plan::Fast } else { Plan::Full },
+        grid: if args.coarse {
+            Grid::Coarse
+        } else {
+            Grid::Shipped
+        },
+        rerun: args.rerun,
+        only: args.only.clone(),
+    };
+    match validate(&opts) {
+        Ok(written) => {
+            if let Some(doc) = written.last() {
+                println!("wrote {} and {} figures", doc.display(), written.len() - 1);
+            }
+            Ok(())
+        }
+        Err(e @ (ValidateError::Plan(_) | ValidateError::UnknownStudy(..))) => {
+            Err(CliError::Usage(e.to_string()))
+        }
+        Err(e) => Err(CliError::Failed(e.to_string())),
+    }
+}

@@ -1,0 +1,246 @@
+//! What the report reads from the finished studies: PPV per pass and
+//! receiver from each run's `summary.json`, axle loads of each pass from the
+//! vehicle model on the study's scenario, and the paper's Table 4.
+
+use super::plan::Study;
+use super::runner::{Stamp, StudyFiles};
+use crate::passes::{PassLoads, simulate_pass};
+use crate::results::{num, read_summary, text};
+use crate::scenario::Scenario;
+use serde_json::Value;
+use std::path::Path;
+
+/// Why the report's input could not be read.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct DataError(pub String);
+
+/// PPV of one receiver, mm/s.
+#[derive(Debug, Clone)]
+pub struct Receiver {
+    /// Name (`x8`).
+    pub name: String,
+    /// Distance from the road centre line, m.
+    pub x_m: f64,
+    /// PPV of vx, vy, vz, mm/s.
+    pub ppv_mm_s: [f64; 3],
+}
+
+/// One pass of a study: receivers and the vehicles' axle loads.
+#[derive(Debug)]
+pub struct Pass {
+    /// Pass name.
+    pub name: String,
+    /// Speed of the first vehicle, km/h.
+    pub speed_kmh: f64,
+    /// Receivers in file order.
+    pub receivers: Vec<Receiver>,
+    /// The vehicles' axle loads over the pass's road (in process).
+    pub loads: PassLoads,
+    /// Largest difference between the run's `axle_loads.csv` and `loads`,
+    /// relative to the largest axle load (the co-simulation's loads against
+    /// the vehicle model alone; 0 up to rounding for one-way coupling).
+    pub csv_vs_model: f64,
+}
+
+impl Pass {
+    /// The receiver named `name`.
+    pub fn receiver(&self, name: &str) -> Option<&Receiver> {
+        self.receivers.iter().find(|r| r.name == name)
+    }
+
+    /// PPV vz at receiver `name`, mm/s (NaN if absent).
+    pub fn vz(&self, name: &str) -> f64 {
+        self.receiver(name).map_or(f64::NAN, |r| r.ppv_mm_s[2])
+    }
+}
+
+/// A finished study.
+#[derive(Debug)]
+pub struct StudyResult {
+    /// What was run.
+    pub study: Study,
+    /// Its stamp.
+    pub stamp: Stamp,
+    /// Whether the run was reused from an earlier `validate`.
+    pub reused: bool,
+    /// Its passes with status `ok`.
+    pub passes: Vec<Pass>,
+    /// `summary.json` of the run.
+    pub summary: Value,
+}
+
+impl StudyResult {
+    /// The pass named `name`.
+    pub fn pass(&self, name: &str) -> Option<&Pass> {
+        self.passes.iter().find(|p| p.name == name)
+    }
+
+    /// `summary.solver[key]` as text, for the settings table.
+    pub fn solver(&self, key: &str) -> String {
+        match self.summary.get("solver").and_then(|s| s.get(key)) {
+            Some(Value::String(s)) => s.clone(),
+            Some(v) if !v.is_null() => v.to_string(),
+            _ => "-".into(),
+        }
+    }
+}
+
+/// Reads study `study` from `dir` (its run folder and derived scenario).
+pub fn load(
+    dir: &Path,
+    study: &Study,
+    stamp: Stamp,
+    reused: bool,
+) -> Result<StudyResult, DataError> {
+    let files = StudyFiles::of(dir, &study.id);
+    let summary = read_summary(&files.run_dir).map_err(|e| DataError(e.to_string()))?;
+    let scn = Scenario::load(&files.scenario).map_err(|e| DataError(e.to_string()))?;
+    let mut passes = Vec::new();
+    let empty = Vec::new();
+    for p in summary
+        .get("passes")
+        .and_then(Value::as_array)
+        .unwrap_or(&empty)
+    {
+        let name = text(p, "name").to_string();
+        if text(p, "status") != "ok" {
+            return Err(DataError(format!(
+                "{}: pass {name} did not finish ({})",
+                files.run_dir.display(),
+                text(p, "status")
+            )));
+        }
+        let receivers = p
+            .get("receivers")
+            .and_then(Value::as_array)
+            .unwrap_or(&empty)
+            .iter()
+            .map(|r| {
+                let ppv = r.get("ppv_mm_s").cloned().unwrap_or(Value::Null);
+                Receiver {
+                    name: text(r, "name").into(),
+                    x_m: num(r, "x_m"),
+                    ppv_mm_s: [num(&ppv, "x"), num(&ppv, "y"), num(&ppv, "z")],
+                }
+            })
+            .collect();
+        let speed_kmh = p
+            .get("vehicles")
+            .and_then(|v| v.get(0))
+            .map_or(f64::NAN, |v| num(v, "speed_kmh"));
+        let spec = scn
+            .file
+            .passes
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| DataError(format!("{}: no pass {name}", files.scenario.display())))?;
+        let loads = simulate_pass(&scn, spec).map_err(|e| DataError(e.to_string()))?;
+        let csv_vs_model =
+            csv_difference(&files.run_dir.join(&name).join("axle_loads.csv"), &loads)?;
+        passes.push(Pass {
+            name,
+            speed_kmh,
+            receivers,
+            loads,
+            csv_vs_model,
+        });
+    }
+    Ok(StudyResult {
+        study: study.clone(),
+        stamp,
+        reused,
+        passes,
+        summary,
+    })
+}
+
+/// Largest |csv - model| over all axles and samples the two share, relative
+/// to the largest |model| load.
+fn csv_difference(path: &Path, loads: &PassLoads) -> Result<f64, DataError> {
+    let table = crate::results::Table::read(path).map_err(|e| DataError(e.to_string()))?;
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for v in &loads.vehicles {
+        for (k, a) in v.result.axles.iter().enumerate() {
+            let key = format!("{}_axle{}_n", v.name, k + 1);
+            let col = table
+                .col(&key)
+                .ok_or_else(|| DataError(format!("{}: no column {key}", path.display())))?;
+            for (c, m) in col.iter().zip(&a.load_n) {
+                worst = worst.max((c - m).abs());
+                scale = scale.max(m.abs());
+            }
+        }
+    }
+    Ok(if scale > 0.0 { worst / scale } else { 0.0 })
+}
+
+/// The paper's Table 4: distances (m), speeds (km/h) and PPV vz (mm/s),
+/// `ppv[i][j]` at distance i and speed j.
+#[derive(Debug, Clone)]
+pub struct PaperTable {
+    /// Receiver distances, m.
+    pub x_m: Vec<f64>,
+    /// Speeds, km/h.
+    pub speed_kmh: Vec<f64>,
+    /// PPV vz, mm/s.
+    pub ppv: Vec<Vec<f64>>,
+}
+
+/// Reads a Table 4 CSV: `distance_m,ppv_z_mm_s_<v>kmh,...`.
+pub fn paper_table(path: &Path) -> Result<PaperTable, DataError> {
+    let t = crate::results::Table::read(path).map_err(|e| DataError(e.to_string()))?;
+    let bad = |m: &str| DataError(format!("{}: {m}", path.display()));
+    if t.header.first().map(String::as_str) != Some("distance_m") {
+        return Err(bad("the first column must be distance_m"));
+    }
+    let speed_kmh = t.header[1..]
+        .iter()
+        .map(|h| {
+            h.strip_prefix("ppv_z_mm_s_")
+                .and_then(|s| s.strip_suffix("kmh"))
+                .and_then(|s| s.parse::<f64>().ok())
+                .ok_or_else(|| bad(&format!("column {h}: expected ppv_z_mm_s_<speed>kmh")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let ppv = (0..t.rows())
+        .map(|i| t.cols[1..].iter().map(|c| c[i]).collect())
+        .collect();
+    Ok(PaperTable {
+        x_m: t.cols[0].clone(),
+        speed_kmh,
+        ppv,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_table_4_reads() {
+        let p =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/reference/table4_ppv_vz.csv");
+        let t = paper_table(&p).unwrap();
+        assert_eq!(t.x_m, [4.0, 8.0, 12.0, 16.0, 20.0, 24.0]);
+        assert_eq!(t.speed_kmh, [15.0, 30.0, 45.0, 60.0]);
+        assert_eq!(t.ppv[1][1], 1.335);
+        assert_eq!(t.ppv[5][3], 0.86);
+    }
+
+    /// The shipped copy holds the same numbers as physics.md's CSV (checked
+    /// where `../shared` exists; a clean clone on the CI machine has none).
+    #[test]
+    fn the_copy_equals_the_shared_reference() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let shared = root.join("../shared/reference/table4_ppv_vz.csv");
+        if !shared.is_file() {
+            eprintln!("{} absent: nothing to compare", shared.display());
+            return;
+        }
+        let a = paper_table(&shared).unwrap();
+        let b = paper_table(&root.join("scenarios/reference/table4_ppv_vz.csv")).unwrap();
+        assert_eq!((a.x_m, a.speed_kmh, a.ppv), (b.x_m, b.speed_kmh, b.ppv));
+    }
+}

@@ -1,0 +1,488 @@
+//! The seed study as a list of runs: which shipped scenario each run starts
+//! from and what it changes (engine, grid, contact law, tyre, coupling).
+//!
+//! A study's scenario is derived from the shipped file by editing its TOML
+//! tree, never by a second hand-written copy, so the shipped scenarios stay
+//! the one source of the study's ground, truck and obstacles.
+
+use std::path::{Path, PathBuf};
+use toml::Value;
+
+/// Which engine the sweep-type studies (speed sweep, speed reducers,
+/// suspensions, contact variants) use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plan {
+    /// Every study on the finite-difference grid (hours on 2 cores).
+    Full,
+    /// The sweep-type studies on the layered (thin-layer) engine, seconds
+    /// each; the validation pass, its two-way run and the grid-convergence
+    /// run stay on the FD grid.
+    Fast,
+}
+
+/// The grid every study runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grid {
+    /// The shipped scenarios' grids (h = 0.25 m for 40 Hz).
+    Shipped,
+    /// h = 1 m for 10 Hz on a reduced domain: a smoke test of the whole
+    /// chain in about a minute, not a result.
+    Coarse,
+}
+
+/// The ratio of the finer grid's spacing to the study grid's in the
+/// grid-convergence run (0.25 m -> 0.2 m on the shipped grid). A factor 0.8
+/// instead of 0.5 keeps the finer run at about 2.4 times the cost of the
+/// validation pass (cells x 1.95, steps x 1.25) instead of 16 times.
+pub const FINE_GRID_FACTOR: f64 = 0.8;
+
+/// Footprint length of the footprint-filtered tyre variant, m (physics.md
+/// section 4: 0.2-0.3 m for a truck tyre).
+pub const FOOTPRINT_M: f64 = 0.25;
+
+/// The engine a study runs on (`[soil] engine`).
+pub use soil::Engine;
+
+/// What a study changes in its shipped scenario.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Edit {
+    /// Keep only this pass.
+    pub only_pass: Option<&'static str>,
+    /// `contact` of every pass.
+    pub contact: Option<&'static str>,
+    /// `tyre = { footprint_m }` of every vehicle, m.
+    pub footprint_m: Option<f64>,
+    /// `coupling` of every pass.
+    pub coupling: Option<&'static str>,
+    /// Grid spacing factor against the scenario's `h_m`.
+    pub h_factor: Option<f64>,
+}
+
+/// What a study is for; decides where the report puts it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The seed's validation pass (30 km/h over the plateau).
+    Validation,
+    /// The validation pass on the other engine.
+    OtherEngine,
+    /// The validation pass with two-way coupling.
+    TwoWay,
+    /// The validation pass on the finer grid.
+    FineGrid,
+    /// Table 4: four speeds.
+    SpeedSweep,
+    /// The three speed reducers.
+    Reducers,
+    /// Air against leaf suspension.
+    Suspensions,
+    /// A contact variant of the validation pass.
+    ValidationContact,
+    /// A contact variant of the short hump.
+    HumpContact,
+}
+
+/// One run of the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// Folder and file name (`DIR/runs/<id>`, `DIR/scenarios/<id>.toml`);
+    /// a sweep-type study on the layered engine ends in `-layered`, so the
+    /// full and the fast plan can share one study folder (and its FD runs).
+    pub id: String,
+    /// Shipped scenario it starts from (file name in the scenarios folder).
+    pub scenario: &'static str,
+    /// One line for the report.
+    pub what: &'static str,
+    /// Its role in the report.
+    pub role: Role,
+    /// Its engine.
+    pub engine: Engine,
+    /// What it changes.
+    pub edit: Edit,
+}
+
+/// The pass of `speed-reducers.toml` that is the short hump (case 2).
+pub const HUMP_PASS: &str = "case2-short-hump";
+
+/// The studies of `plan`, in the order they run: the fast ones first, so a
+/// mistake shows before hours of FD work.
+pub fn studies(plan: Plan) -> Vec<Study> {
+    let sweep = match plan {
+        Plan::Full => Engine::Fd,
+        Plan::Fast => Engine::Layered,
+    };
+    let v = "lombaert2003-plateau.toml";
+    let e = Edit::default;
+    let mut list: Vec<Study> = vec![
+        Study {
+            id: "validation-layered".into(),
+            scenario: v,
+            what: "validation pass, layered engine",
+            role: Role::OtherEngine,
+            engine: Engine::Layered,
+            edit: e(),
+        },
+        Study {
+            id: "speed-sweep".into(),
+            scenario: "speed-sweep.toml",
+            what: "15, 30, 45, 60 km/h over the plateau (Table 4)",
+            role: Role::SpeedSweep,
+            engine: sweep,
+            edit: e(),
+        },
+        Study {
+            id: "speed-reducers".into(),
+            scenario: "speed-reducers.toml",
+            what: "cases 1-3 at 36 km/h",
+            role: Role::Reducers,
+            engine: sweep,
+            edit: e(),
+        },
+        Study {
+            id: "suspensions".into(),
+            scenario: "suspensions.toml",
+            what: "air against leaf suspension over case 2 at 36 km/h",
+            role: Role::Suspensions,
+            engine: sweep,
+            edit: e(),
+        },
+        Study {
+            id: "validation-unilateral".into(),
+            scenario: v,
+            what: "validation pass, unilateral (lift-off) contact",
+            role: Role::ValidationContact,
+            engine: sweep,
+            edit: Edit {
+                contact: Some("unilateral"),
+                ..e()
+            },
+        },
+        Study {
+            id: "validation-footprint".into(),
+            scenario: v,
+            what: "validation pass, footprint-filtered tyre",
+            role: Role::ValidationContact,
+            engine: sweep,
+            edit: Edit {
+                footprint_m: Some(FOOTPRINT_M),
+                ..e()
+            },
+        },
+        Study {
+            id: "hump-unilateral".into(),
+            scenario: "speed-reducers.toml",
+            what: "short hump, unilateral (lift-off) contact",
+            role: Role::HumpContact,
+            engine: sweep,
+            edit: Edit {
+                only_pass: Some(HUMP_PASS),
+                contact: Some("unilateral"),
+                ..e()
+            },
+        },
+        Study {
+            id: "hump-footprint".into(),
+            scenario: "speed-reducers.toml",
+            what: "short hump, footprint-filtered tyre",
+            role: Role::HumpContact,
+            engine: sweep,
+            edit: Edit {
+                only_pass: Some(HUMP_PASS),
+                footprint_m: Some(FOOTPRINT_M),
+                ..e()
+            },
+        },
+        Study {
+            id: "validation".into(),
+            scenario: v,
+            what: "validation pass: Volvo FL6, 30 km/h, plateau, FD",
+            role: Role::Validation,
+            engine: Engine::Fd,
+            edit: e(),
+        },
+        Study {
+            id: "validation-two-way".into(),
+            scenario: v,
+            what: "validation pass, two-way coupling",
+            role: Role::TwoWay,
+            engine: Engine::Fd,
+            edit: Edit {
+                coupling: Some("two-way"),
+                ..e()
+            },
+        },
+        Study {
+            id: "validation-fine".into(),
+            scenario: v,
+            what: "validation pass on the finer grid",
+            role: Role::FineGrid,
+            engine: Engine::Fd,
+            edit: Edit {
+                h_factor: Some(FINE_GRID_FACTOR),
+                ..e()
+            },
+        },
+    ];
+    for s in &mut list {
+        if s.engine == Engine::Layered && s.role != Role::OtherEngine {
+            s.id.push_str("-layered");
+        }
+    }
+    // In the full plan the FD studies run before the long sweeps too, so the
+    // validation pass is the first FD result to look at.
+    if plan == Plan::Full {
+        list.sort_by_key(|s| match s.role {
+            Role::OtherEngine => 0,
+            Role::Validation => 1,
+            _ => 2,
+        });
+    }
+    list
+}
+
+/// Why a study's scenario could not be derived.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The shipped scenario could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// The shipped scenario is not valid TOML.
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The reader's message.
+        message: String,
+    },
+    /// The shipped scenario lacks what the edit changes.
+    #[error("{}: {message}", path.display())]
+    Shape {
+        /// The file.
+        path: PathBuf,
+        /// What is missing.
+        message: String,
+    },
+}
+
+/// The TOML text of `study`'s scenario, derived from the shipped file in
+/// `scenarios_dir` with relative `file` paths made absolute (the derived
+/// file is written elsewhere).
+pub fn scenario_text(study: &Study, scenarios_dir: &Path, grid: Grid) -> Result<String, PlanError> {
+    let path = scenarios_dir.join(study.scenario);
+    let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Read {
+        path: path.clone(),
+        source,
+    })?;
+    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| PlanError::Parse {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let shape = |message: String| PlanError::Shape {
+        path: path.clone(),
+        message,
+    };
+    let base = std::path::absolute(path.parent().unwrap_or(Path::new(".")))
+        .map_err(|e| shape(format!("cannot resolve the scenario folder: {e}")))?;
+    absolutize_files(&mut doc, &base);
+    apply(&mut doc, study, grid).map_err(shape)?;
+    toml::to_string(&doc).map_err(|e| shape(format!("cannot write the derived scenario: {e}")))
+}
+
+/// Applies the study's engine and edit, and the coarse grid, to `doc`.
+fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String> {
+    let edit = &study.edit;
+    if let Some(Value::String(name)) = doc.get("name").cloned() {
+        doc.insert("name".into(), Value::String(format!("{name}.{}", study.id)));
+    }
+    let passes = doc
+        .get_mut("pass")
+        .and_then(Value::as_array_mut)
+        .ok_or("no [[pass]]")?;
+    if let Some(keep) = edit.only_pass {
+        passes.retain(|p| p.get("name").and_then(Value::as_str) == Some(keep));
+        if passes.is_empty() {
+            return Err(format!("no pass named {keep:?}"));
+        }
+    }
+    for p in passes.iter_mut() {
+        let p = p.as_table_mut().ok_or("a [[pass]] is not a table")?;
+        if let Some(c) = edit.contact {
+            p.insert("contact".into(), Value::String(c.into()));
+            // a vehicle's own contact law would override the pass's
+            for v in vehicles_mut(p) {
+                v.remove("contact");
+            }
+        }
+        if let Some(c) = edit.coupling {
+            p.insert("coupling".into(), Value::String(c.into()));
+        }
+        if let Some(len) = edit.footprint_m {
+            for v in vehicles_mut(p) {
+                let mut t = toml::Table::new();
+                t.insert("footprint_m".into(), Value::Float(len));
+                v.insert("tyre".into(), Value::Table(t));
+            }
+        }
+    }
+    let soil = doc
+        .get_mut("soil")
+        .and_then(Value::as_table_mut)
+        .ok_or("no [soil]")?;
+    soil.insert("engine".into(), Value::String(study.engine.as_str().into()));
+    if grid == Grid::Coarse {
+        // the layered engine has no grid: it keeps the shipped settings
+        if study.engine == Engine::Fd {
+            coarsen(soil);
+        }
+        // snapshots cost nothing on the layered engine but a pass of plots
+        doc.insert("output".into(), Value::Table(toml::Table::new()));
+        if let Some(o) = doc.get_mut("output").and_then(Value::as_table_mut) {
+            o.insert("snapshots".into(), Value::Integer(0));
+        }
+    }
+    if let Some(f) = edit.h_factor {
+        let soil = doc
+            .get_mut("soil")
+            .and_then(Value::as_table_mut)
+            .ok_or("no [soil]")?;
+        let h = soil
+            .get("h_m")
+            .and_then(Value::as_float)
+            .ok_or("no soil.h_m")?;
+        soil.insert("h_m".into(), Value::Float(round6(h * f)));
+    }
+    Ok(())
+}
+
+/// The coarse smoke-test grid: h = 1 m for 10 Hz (10.6 points per shear
+/// wavelength of the slowest layer, as the shipped grid at 40 Hz), 6 PML
+/// cells, 10 m deep.
+fn coarsen(soil: &mut toml::Table) {
+    soil.insert("h_m".into(), Value::Float(1.0));
+    soil.insert("f_max_hz".into(), Value::Float(10.0));
+    soil.insert("pml_cells".into(), Value::Integer(6));
+    soil.insert("depth_m".into(), Value::Float(10.0));
+    if let Some(Value::Table(d)) = soil.get_mut("damping")
+        && d.get("f2_hz").and_then(Value::as_float).unwrap_or(0.0) > 10.0
+    {
+        d.insert("f2_hz".into(), Value::Float(10.0));
+    }
+}
+
+/// 6 significant decimals: 0.25 * 0.8 is 0.2, not 0.20000000000000004.
+fn round6(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
+/// The `[[pass.vehicle]]` tables of a pass.
+fn vehicles_mut(p: &mut toml::Table) -> impl Iterator<Item = &mut toml::Table> {
+    p.get_mut("vehicle")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_table_mut)
+}
+
+/// Makes every relative string under a `file` key absolute against `base`
+/// (vehicle files, measured profiles).
+fn absolutize_files(t: &mut toml::Table, base: &Path) {
+    for (k, v) in t.iter_mut() {
+        match v {
+            Value::String(s) if k == "file" && Path::new(s.as_str()).is_relative() => {
+                *s = base.join(s.as_str()).to_string_lossy().into_owned();
+            }
+            Value::Table(sub) => absolutize_files(sub, base),
+            Value::Array(a) => {
+                for item in a {
+                    if let Value::Table(sub) = item {
+                        absolutize_files(sub, base);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenarios() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+    }
+
+    fn derived(id: &str, plan: Plan, grid: Grid) -> toml::Table {
+        let s = studies(plan).into_iter().find(|s| s.id == id).unwrap();
+        toml::from_str(&scenario_text(&s, &scenarios(), grid).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn ids_are_unique_and_every_role_is_present() {
+        for plan in [Plan::Full, Plan::Fast] {
+            let list = studies(plan);
+            let mut ids: Vec<_> = list.iter().map(|s| s.id.clone()).collect();
+            ids.sort();
+            ids.dedup();
+            assert_eq!(ids.len(), list.len());
+            for role in [
+                Role::Validation,
+                Role::OtherEngine,
+                Role::TwoWay,
+                Role::FineGrid,
+                Role::SpeedSweep,
+                Role::Reducers,
+                Role::Suspensions,
+                Role::ValidationContact,
+                Role::HumpContact,
+            ] {
+                assert!(list.iter().any(|s| s.role == role), "{role:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn edits_change_only_what_they_say() {
+        let base = derived("validation", Plan::Full, Grid::Shipped);
+        let fine = derived("validation-fine", Plan::Full, Grid::Shipped);
+        assert_eq!(fine["soil"]["h_m"].as_float(), Some(0.2));
+        assert_eq!(base["soil"]["h_m"].as_float(), Some(0.25));
+        assert_eq!(base["soil"]["layer"], fine["soil"]["layer"]);
+        let uni = derived("validation-unilateral", Plan::Full, Grid::Shipped);
+        assert_eq!(uni["pass"][0]["contact"].as_str(), Some("unilateral"));
+        assert_eq!(base["pass"][0]["contact"].as_str(), Some("linear"));
+        let two = derived("validation-two-way", Plan::Full, Grid::Shipped);
+        assert_eq!(two["pass"][0]["coupling"].as_str(), Some("two-way"));
+        let foot = derived("hump-footprint-layered", Plan::Fast, Grid::Shipped);
+        let passes = foot["pass"].as_array().unwrap();
+        assert_eq!(passes.len(), 1);
+        assert_eq!(passes[0]["name"].as_str(), Some(HUMP_PASS));
+        assert_eq!(
+            passes[0]["vehicle"][0]["tyre"]["footprint_m"].as_float(),
+            Some(FOOTPRINT_M)
+        );
+        assert_eq!(foot["soil"]["engine"].as_str(), Some("layered"));
+        let file = base["pass"][0]["vehicle"][0]["file"].as_str().unwrap();
+        assert!(
+            Path::new(file).is_absolute() && Path::new(file).is_file(),
+            "{file}"
+        );
+    }
+
+    #[test]
+    fn the_fast_plan_keeps_the_fd_checks_on_fd() {
+        for s in studies(Plan::Fast) {
+            let fd = matches!(s.role, Role::Validation | Role::TwoWay | Role::FineGrid);
+            assert_eq!(s.engine == Engine::Fd, fd, "{}", s.id);
+        }
+        assert!(
+            studies(Plan::Full)
+                .iter()
+                .all(|s| (s.engine == Engine::Fd) != (s.role == Role::OtherEngine))
+        );
+    }
+}

@@ -1,0 +1,1227 @@
+//! `docs/validation.md`: the seed study's results beside the paper's, every
+//! number taken from the finished studies (see [`super::data`]).
+//!
+//! Each section appends its text to the document and its verdicts to the
+//! list of checks that heads the document, so the summary and the body can
+//! never disagree.
+
+use super::data::{PaperTable, Pass, StudyResult};
+use super::figures;
+use super::plan::{Engine, Grid, HUMP_PASS, Plan, Role};
+use crate::analysis::{ExpFit, fit_exponential};
+use crate::passes::simulate_pass;
+use crate::scenario::Scenario;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Undamped eigenfrequencies of the Volvo FL6 from physics.md section 3
+/// (eigen-analysis of M and K), Hz: bounce, pitch, front hop, rear hop.
+pub const PHYSICS_MD_MODES_HZ: [f64; 4] = [1.44, 1.87, 10.77, 12.36];
+
+/// The same as quoted by the paper (physics.md section 3), Hz.
+pub const PAPER_MODES_HZ: [f64; 4] = [1.4, 1.9, 10.8, 12.4];
+
+/// physics.md section 3: the linear model's front axle load over the
+/// validation plateau at 30 km/h swings between about these values, kN.
+pub const PHYSICS_MD_FRONT_RANGE_KN: (f64, f64) = (-19.0, 70.0);
+
+/// Issue 8's limits: every Table 4 cell within this factor of the paper ...
+pub const FACTOR_LIMIT: f64 = 2.0;
+/// ... the goal within this relative difference ...
+pub const GOAL_REL: f64 = 0.35;
+/// ... differences above this are discussed ...
+pub const DISCUSS_REL: f64 = 0.30;
+/// ... and the grid-convergence change at 8 and 16 m below this.
+pub const GRID_REL: f64 = 0.10;
+
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ReportError(pub String);
+
+/// One verdict of the summary table.
+struct Check {
+    what: String,
+    ok: bool,
+    detail: String,
+}
+
+/// The document being written.
+struct Doc {
+    body: String,
+    checks: Vec<Check>,
+    fig_dir: PathBuf,
+    fig_rel: String,
+    figures: Vec<PathBuf>,
+    notes: Vec<String>,
+}
+
+impl Doc {
+    fn check(&mut self, what: impl Into<String>, ok: bool, detail: impl Into<String>) {
+        self.checks.push(Check {
+            what: what.into(),
+            ok,
+            detail: detail.into(),
+        });
+    }
+
+    /// Draws a figure with `draw(path)` and links it, or notes why not.
+    fn figure(
+        &mut self,
+        file: &str,
+        caption: &str,
+        draw: impl FnOnce(&Path) -> Result<(), String>,
+    ) {
+        let path = self.fig_dir.join(file);
+        match draw(&path) {
+            Ok(()) => {
+                let _ = writeln!(self.body, "\n![{caption}]({}/{file})\n", self.fig_rel);
+                self.figures.push(path);
+            }
+            Err(e) => {
+                let _ = writeln!(self.body, "\n(figure {file} not drawn: {e})\n");
+                self.notes.push(format!("{file}: {e}"));
+            }
+        }
+    }
+}
+
+/// Everything the report is made from.
+pub struct Inputs<'a> {
+    /// The study plan.
+    pub plan: Plan,
+    /// The grid.
+    pub grid: Grid,
+    /// The finished studies.
+    pub studies: &'a [StudyResult],
+    /// The paper's Table 4.
+    pub paper: &'a PaperTable,
+    /// The study folder (for the derived scenarios).
+    pub dir: &'a Path,
+    /// Source commit of the report.
+    pub commit: String,
+    /// UTC time of the report.
+    pub date_utc: String,
+}
+
+fn find(studies: &[StudyResult], role: Role) -> Vec<&StudyResult> {
+    studies.iter().filter(|s| s.study.role == role).collect()
+}
+
+fn one(studies: &[StudyResult], role: Role) -> Result<&StudyResult, ReportError> {
+    find(studies, role)
+        .into_iter()
+        .next()
+        .ok_or_else(|| ReportError(format!("no study with role {role:?}")))
+}
+
+fn first_pass(s: &StudyResult) -> Result<&Pass, ReportError> {
+    s.passes
+        .first()
+        .ok_or_else(|| ReportError(format!("study {} has no pass", s.study.id)))
+}
+
+/// `100 (a / b - 1)` formatted with a sign.
+fn pct(a: f64, b: f64) -> String {
+    format!("{:+.1}%", 100.0 * (a / b - 1.0))
+}
+
+/// A number with 3 significant digits (at least 2 decimals below 10).
+fn g(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".into();
+    }
+    let a = v.abs();
+    if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 10.0 {
+        format!("{v:.1}")
+    } else if a >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+fn yes(ok: bool) -> &'static str {
+    if ok { "yes" } else { "**no**" }
+}
+
+/// Writes the document `docs` and its figures into `<docs folder>/validation/`;
+/// returns every file written.
+pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    let docs_dir = docs
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = docs
+        .file_stem()
+        .map_or("validation".into(), |s| s.to_string_lossy().into_owned());
+    let fig_dir = docs_dir.join(&stem);
+    std::fs::create_dir_all(&fig_dir)
+        .map_err(|e| ReportError(format!("{}: {e}", fig_dir.display())))?;
+    let mut doc = Doc {
+        body: String::new(),
+        checks: Vec::new(),
+        fig_dir,
+        fig_rel: stem.clone(),
+        figures: Vec::new(),
+        notes: Vec::new(),
+    };
+    let st = inp.studies;
+    eigenfrequencies(&mut doc, inp)?;
+    axle_loads_30_58(&mut doc, inp)?;
+    let sweep = one(st, Role::SpeedSweep)?;
+    table4(&mut doc, inp, sweep)?;
+    reducers(&mut doc, one(st, Role::Reducers)?)?;
+    suspensions(&mut doc, one(st, Role::Suspensions)?)?;
+    contact_variants(&mut doc, st)?;
+    two_way(&mut doc, one(st, Role::Validation)?, one(st, Role::TwoWay)?)?;
+    engines(
+        &mut doc,
+        one(st, Role::Validation)?,
+        one(st, Role::OtherEngine)?,
+    )?;
+    grid_convergence(
+        &mut doc,
+        one(st, Role::Validation)?,
+        one(st, Role::FineGrid)?,
+    )?;
+    discussion(&mut doc, inp, sweep)?;
+
+    let mut out = header(inp);
+    out.push_str("\n## Results at a glance\n\n| check | met | numbers |\n|---|---|---|\n");
+    for c in &doc.checks {
+        let _ = writeln!(out, "| {} | {} | {} |", c.what, yes(c.ok), c.detail);
+    }
+    out.push_str(&doc.body);
+    out.push_str(&runs_table(inp));
+    // written under a temporary name first: a report that fails half-way
+    // must not leave a document that looks complete
+    let tmp = docs.with_extension("md.partial");
+    std::fs::write(&tmp, &out).map_err(|e| ReportError(format!("{}: {e}", tmp.display())))?;
+    std::fs::rename(&tmp, docs)
+        .map_err(|e| ReportError(format!("{} -> {}: {e}", tmp.display(), docs.display())))?;
+    let mut written = doc.figures;
+    written.push(docs.to_path_buf());
+    Ok(written)
+}
+
+fn header(inp: &Inputs<'_>) -> String {
+    let mut s = String::from("# Validation: the seed study reproduced\n\n");
+    let _ = writeln!(
+        s,
+        "Generated by `roadvib validate` from source commit `{}` on {} (UTC). \
+         Every number and figure below comes from the runs listed at the end; \
+         rerun `roadvib validate{}{}` to reproduce it.",
+        inp.commit,
+        inp.date_utc,
+        if inp.plan == Plan::Fast {
+            " --fast"
+        } else {
+            ""
+        },
+        if inp.grid == Grid::Coarse {
+            " --coarse"
+        } else {
+            ""
+        },
+    );
+    s.push('\n');
+    match inp.plan {
+        Plan::Full => s.push_str(
+            "Plan: **full**. Every study runs on the finite-difference (FD) grid of the shipped \
+             scenarios; the layered (thin-layer) engine runs the validation pass as a check.\n",
+        ),
+        Plan::Fast => s.push_str(
+            "Plan: **fast**. The speed sweep (Table 4), the speed reducers, the suspensions and \
+             the contact variants run on the layered (thin-layer) engine, which spreads the \
+             pavement over the whole surface (it cannot hold a strip); the validation pass, its \
+             two-way run and the grid-convergence run are on the finite-difference (FD) grid. \
+             Section 9 measures how far the two engines differ on the validation pass. The full \
+             plan (`roadvib validate`) runs everything on the FD grid.\n",
+        ),
+    }
+    if inp.grid == Grid::Coarse {
+        s.push_str(
+            "\n**Coarse grid (h = 1 m, 10 Hz): a smoke test of the chain, not a result.** \
+             The numbers below do not validate anything.\n",
+        );
+    }
+    s.push_str(
+        "\nReference: `../shared/reference/physics.md` (the truck, the ground, the obstacles, \
+         the paper's Table 4; a copy of the table is `scenarios/reference/table4_ppv_vz.csv`). \
+         PPV is the peak of |v| of one component in mm/s; z is vertical, x transverse to the road.\n",
+    );
+    s
+}
+
+fn runs_table(inp: &Inputs<'_>) -> String {
+    let mut s = String::from(
+        "\n## The runs\n\n| study | from | engine | what | cells | h (m) | ran at commit | finished (UTC) | wall time | reused |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in inp.studies {
+        let _ = writeln!(
+            s,
+            "| `{}` | `scenarios/{}` | {} | {} | {} | {} | `{}` | {} | {:.0} s | {} |",
+            r.study.id,
+            r.study.scenario,
+            r.study.engine.as_str(),
+            r.study.what,
+            r.solver("cells"),
+            r.solver("h_m"),
+            r.stamp.commit,
+            r.stamp.finished_utc,
+            r.stamp.wall_s,
+            if r.reused { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe derived scenarios are in `{}/scenarios/`, the result folders of `roadvib run` in `{}/runs/`.",
+        inp.dir.display(),
+        inp.dir.display()
+    );
+    s
+}
+
+/// Section 1.
+fn eigenfrequencies(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> {
+    doc.body.push_str("\n## 1. Vehicle eigenfrequencies\n\n");
+    let v = one(inp.studies, Role::Validation)?;
+    let scn = scenario_of(inp.dir, &v.study.id)?;
+    let truck = scn
+        .vehicles
+        .values()
+        .next()
+        .ok_or_else(|| ReportError("the validation scenario has no vehicle".into()))?;
+    let modes = truck.modes();
+    doc.body.push_str(
+        "Undamped modes of the half-car model of the Volvo FL6 (`roadvib modes`), against the \
+         eigen-analysis quoted in physics.md section 3 and the paper's rounded values.\n\n\
+         | mode | roadvib (Hz) | physics.md (Hz) | ratio | paper (Hz) |\n|---|---|---|---|---|\n",
+    );
+    let mut worst = 0.0f64;
+    for (k, m) in modes.modes.iter().enumerate().take(4) {
+        let r = m.freq_hz / PHYSICS_MD_MODES_HZ[k];
+        worst = worst.max((r - 1.0).abs());
+        let _ = writeln!(
+            doc.body,
+            "| {} | {:.3} | {} | {:.4} | {} |",
+            m.name, m.freq_hz, PHYSICS_MD_MODES_HZ[k], r, PAPER_MODES_HZ[k]
+        );
+    }
+    doc.check(
+        "eigenfrequencies within 1% of physics.md",
+        modes.modes.len() >= 4 && worst < 0.01,
+        format!("largest difference {:.2}%", 100.0 * worst),
+    );
+    // the two suspension variants
+    if let Ok(s) = one(inp.studies, Role::Suspensions) {
+        let scn = scenario_of(inp.dir, &s.study.id)?;
+        doc.body.push_str("\nThe suspension variants (physics.md section 3):\n\n| vehicle | modes (Hz) |\n|---|---|\n");
+        for veh in scn.vehicles.values() {
+            let m = veh.modes();
+            let list: Vec<String> = m
+                .modes
+                .iter()
+                .map(|m| format!("{} {:.2}", m.name, m.freq_hz))
+                .collect();
+            let _ = writeln!(doc.body, "| {} | {} |", veh.name(), list.join(", "));
+        }
+    }
+    Ok(())
+}
+
+fn scenario_of(dir: &Path, id: &str) -> Result<Scenario, ReportError> {
+    let files = super::runner::StudyFiles::of(dir, id);
+    Scenario::load(&files.scenario).map_err(|e| ReportError(e.to_string()))
+}
+
+/// Section 2.
+fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> {
+    doc.body.push_str(
+        "\n## 2. Front axle load over the plateau at 30 and 58 km/h\n\n\
+         The vehicle model alone over the validation plateau (linear point contact, the seed's), \
+         total axle load (static plus dynamic).\n\n\
+         | speed | axle | static (kN) | peak (kN) | min (kN) | dominant frequency of the dynamic part (Hz) |\n|---|---|---|---|---|---|\n",
+    );
+    let v = one(inp.studies, Role::Validation)?;
+    let scn = scenario_of(inp.dir, &v.study.id)?;
+    let base = scn
+        .file
+        .passes
+        .first()
+        .ok_or_else(|| ReportError("the validation scenario has no pass".into()))?;
+    let mut at30 = None;
+    let mut figs = Vec::new();
+    for speed in [30.0, 58.0] {
+        let mut pass = base.clone();
+        for pv in &mut pass.vehicles {
+            pv.speed_kmh = speed;
+        }
+        let loads = simulate_pass(&scn, &pass).map_err(|e| ReportError(e.to_string()))?;
+        let veh = &loads.vehicles[0];
+        for a in &veh.result.axles {
+            let _ = writeln!(
+                doc.body,
+                "| {speed} km/h | {} | {} | {} | {} | {} |",
+                a.name,
+                g(a.static_n / 1e3),
+                g(a.peak_n / 1e3),
+                g(a.min_n / 1e3),
+                g(a.dominant_freq_hz)
+            );
+        }
+        let front = &veh.result.axles[0];
+        if speed == 30.0 {
+            at30 = Some((front.min_n / 1e3, front.peak_n / 1e3));
+        }
+        let t = loads.time_s.clone();
+        let series: Vec<(String, Vec<f64>, f64)> = veh
+            .result
+            .axles
+            .iter()
+            .map(|a| {
+                (
+                    format!("{} axle", a.name),
+                    a.load_n.iter().map(|x| x / 1e3).collect(),
+                    a.static_n / 1e3,
+                )
+            })
+            .collect();
+        figs.push((speed, t, series));
+    }
+    for (speed, t, series) in figs {
+        doc.figure(
+            &format!("axle_loads_{speed:.0}kmh.png"),
+            &format!("axle loads at {speed} km/h"),
+            |p| {
+                figures::axle_histories(
+                    p,
+                    &format!("Volvo FL6 over the plateau, {speed} km/h"),
+                    &t,
+                    &series,
+                )
+            },
+        );
+    }
+    if let Some((lo, hi)) = at30 {
+        let (rlo, rhi) = PHYSICS_MD_FRONT_RANGE_KN;
+        let _ = writeln!(
+            doc.body,
+            "\nAt 30 km/h the front axle load swings between {} and {} kN; physics.md section 3 \
+             quotes about {rlo} and +{rhi} kN for the same model.",
+            g(lo),
+            g(hi)
+        );
+        doc.check(
+            "front axle load range at 30 km/h as physics.md (within 10%)",
+            (lo / rlo - 1.0).abs() < 0.1 && (hi / rhi - 1.0).abs() < 0.1,
+            format!("{} to {} kN against {rlo} to {rhi} kN", g(lo), g(hi)),
+        );
+    }
+    Ok(())
+}
+
+/// Our Table 4: `ours[i][j]` at the paper's distance i and speed j.
+fn our_table(paper: &PaperTable, sweep: &StudyResult) -> Result<Vec<Vec<f64>>, ReportError> {
+    let mut t = vec![vec![f64::NAN; paper.speed_kmh.len()]; paper.x_m.len()];
+    for (j, &v) in paper.speed_kmh.iter().enumerate() {
+        let p = sweep
+            .passes
+            .iter()
+            .find(|p| (p.speed_kmh - v).abs() < 1e-6)
+            .ok_or_else(|| ReportError(format!("the speed sweep has no pass at {v} km/h")))?;
+        for (i, &x) in paper.x_m.iter().enumerate() {
+            let r = p
+                .receivers
+                .iter()
+                .find(|r| (r.x_m - x).abs() < 1e-6)
+                .ok_or_else(|| ReportError(format!("pass {} has no receiver at {x} m", p.name)))?;
+            t[i][j] = r.ppv_mm_s[2];
+        }
+    }
+    Ok(t)
+}
+
+/// Sections 3 and 4.
+fn table4(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), ReportError> {
+    let paper = inp.paper;
+    let ours = our_table(paper, sweep)?;
+    let _ = writeln!(
+        doc.body,
+        "\n## 3. Table 4: PPV vz against speed and distance\n\n\
+         Study `{}` ({} engine). Each cell: ours / paper (mm/s) and their ratio.\n",
+        sweep.study.id,
+        sweep.study.engine.as_str()
+    );
+    let mut head = String::from("| X (m) |");
+    let mut rule = String::from("|---|");
+    for v in &paper.speed_kmh {
+        let _ = write!(head, " {v} km/h |");
+        rule.push_str("---|");
+    }
+    let _ = writeln!(doc.body, "{head}\n{rule}");
+    let (mut in2, mut in35, mut n) = (0, 0, 0);
+    for (i, x) in paper.x_m.iter().enumerate() {
+        let _ = write!(doc.body, "| {x} |");
+        for (&o, &p) in ours[i].iter().zip(&paper.ppv[i]) {
+            let r = o / p;
+            n += 1;
+            in2 += usize::from((1.0 / FACTOR_LIMIT..=FACTOR_LIMIT).contains(&r));
+            in35 += usize::from((r - 1.0).abs() <= GOAL_REL);
+            let _ = write!(doc.body, " {} / {} ({:.2}) |", g(o), g(p), r);
+        }
+        doc.body.push('\n');
+    }
+    let ratios: Vec<f64> = (0..paper.x_m.len())
+        .flat_map(|i| (0..paper.speed_kmh.len()).map(move |j| (i, j)))
+        .map(|(i, j)| ours[i][j] / paper.ppv[i][j])
+        .collect();
+    let (rmin, rmax) = ratios
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    let _ = writeln!(
+        doc.body,
+        "\n{in2} of {n} cells are within a factor {FACTOR_LIMIT} of the paper, {in35} within {:.0}%; \
+         the ratios range from {rmin:.2} to {rmax:.2}.",
+        100.0 * GOAL_REL
+    );
+    doc.check(
+        format!("Table 4: every cell within a factor {FACTOR_LIMIT}"),
+        in2 == n,
+        format!("{in2}/{n}, ratios {rmin:.2}-{rmax:.2}"),
+    );
+    doc.check(
+        format!("Table 4 goal: cells within {:.0}%", 100.0 * GOAL_REL),
+        in35 == n,
+        format!("{in35}/{n}"),
+    );
+    // trends
+    let mut rise_fail = Vec::new();
+    for (i, x) in paper.x_m.iter().enumerate() {
+        if ours[i].windows(2).any(|w| w[1] <= w[0]) {
+            rise_fail.push(format!("{x} m"));
+        }
+    }
+    let mut fall_fail = Vec::new();
+    for (j, v) in paper.speed_kmh.iter().enumerate() {
+        if (1..paper.x_m.len()).any(|i| ours[i][j] >= ours[i - 1][j]) {
+            fall_fail.push(format!("{v} km/h"));
+        }
+    }
+    doc.check(
+        "PPV rises with speed at every distance",
+        rise_fail.is_empty(),
+        if rise_fail.is_empty() {
+            "all 6 distances".into()
+        } else {
+            format!("not at {}", rise_fail.join(", "))
+        },
+    );
+    doc.check(
+        "PPV falls with distance at every speed",
+        fall_fail.is_empty(),
+        if fall_fail.is_empty() {
+            "all 4 speeds".into()
+        } else {
+            format!("not at {}", fall_fail.join(", "))
+        },
+    );
+    // FD validation pass beside the sweep when the sweep is layered
+    if sweep.study.engine == Engine::Layered
+        && let Ok(v) = one(inp.studies, Role::Validation)
+        && let Ok(p) = first_pass(v)
+    {
+        let j30 = paper
+            .speed_kmh
+            .iter()
+            .position(|&s| (s - 30.0).abs() < 1e-6);
+        if let Some(j) = j30 {
+            doc.body.push_str("\nThe 30 km/h column on the FD grid (study `validation`), the primary engine:\n\n| X (m) | FD | layered | paper | FD / paper |\n|---|---|---|---|---|\n");
+            for (i, x) in paper.x_m.iter().enumerate() {
+                let fd = p
+                    .receivers
+                    .iter()
+                    .find(|r| (r.x_m - x).abs() < 1e-6)
+                    .map_or(f64::NAN, |r| r.ppv_mm_s[2]);
+                let _ = writeln!(
+                    doc.body,
+                    "| {x} | {} | {} | {} | {:.2} |",
+                    g(fd),
+                    g(ours[i][j]),
+                    g(paper.ppv[i][j]),
+                    fd / paper.ppv[i][j]
+                );
+            }
+        }
+    }
+
+    // section 4: attenuation
+    doc.body.push_str(
+        "\n## 4. PPV against distance, with the attenuation fit ln(V) = aX + b\n\n\
+         | speed | a (1/m), ours | b, ours | r², ours | a (1/m), paper | b, paper | r², paper |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut fits = Vec::new();
+    let mut min_r2 = f64::INFINITY;
+    for (j, v) in paper.speed_kmh.iter().enumerate() {
+        let col: Vec<f64> = ours.iter().map(|row| row[j]).collect();
+        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+        let f = fit_exponential(&paper.x_m, &col).ok();
+        let fp = fit_exponential(&paper.x_m, &pcol).ok();
+        let cell = |f: Option<ExpFit>| {
+            f.map_or(("-".into(), "-".into(), "-".into()), |f| {
+                (
+                    format!("{:.4}", f.a),
+                    format!("{:.3}", f.b),
+                    format!("{:.3}", f.r2),
+                )
+            })
+        };
+        let (a, b, r2) = cell(f);
+        let (pa, pb, pr2) = cell(fp);
+        let _ = writeln!(
+            doc.body,
+            "| {v} km/h | {a} | {b} | {r2} | {pa} | {pb} | {pr2} |"
+        );
+        min_r2 = min_r2.min(f.map_or(f64::NAN, |f| f.r2));
+        fits.push((format!("{v} km/h"), col, f));
+    }
+    doc.check(
+        "attenuation fit r² above 0.9 at every speed",
+        min_r2 > 0.9,
+        format!("smallest r² {min_r2:.3}"),
+    );
+    let x = paper.x_m.clone();
+    doc.figure(
+        "ppv_vs_distance.png",
+        "PPV vz against distance, ours",
+        |p| {
+            figures::ppv_distance(
+                p,
+                &format!(
+                    "PPV vz against distance ({} engine), with ln V = aX + b",
+                    sweep.study.engine.as_str()
+                ),
+                &x,
+                &fits,
+            )
+        },
+    );
+    let pfits: Vec<(String, Vec<f64>, Option<ExpFit>)> = paper
+        .speed_kmh
+        .iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let col: Vec<f64> = paper.ppv.iter().map(|r| r[j]).collect();
+            let f = fit_exponential(&x, &col).ok();
+            (format!("{v} km/h"), col, f)
+        })
+        .collect();
+    doc.figure(
+        "ppv_vs_distance_paper.png",
+        "PPV vz against distance, the paper's Table 4",
+        |p| figures::ppv_distance(p, "The paper's Table 4, with ln V = aX + b", &x, &pfits),
+    );
+    Ok(())
+}
+
+/// Per pass: (name, front peak kN, front dynamic amplitude kN, dominant
+/// frequency of each axle Hz).
+fn axle_rows(doc: &mut Doc, passes: &[&Pass]) {
+    doc.body.push_str(
+        "| pass | axle | static (kN) | peak (kN) | min (kN) | peak dynamic (kN) | dominant frequency (Hz) | co-simulation against the vehicle alone |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for p in passes {
+        let v = &p.loads.vehicles[0];
+        for a in &v.result.axles {
+            let dynamic = (a.peak_n - a.static_n).max(a.static_n - a.min_n);
+            let _ = writeln!(
+                doc.body,
+                "| {} | {} | {} | {} | {} | {} | {} | {:.1e} |",
+                p.name,
+                a.name,
+                g(a.static_n / 1e3),
+                g(a.peak_n / 1e3),
+                g(a.min_n / 1e3),
+                g(dynamic / 1e3),
+                g(a.dominant_freq_hz),
+                p.csv_vs_model
+            );
+        }
+    }
+}
+
+fn ppv_rows(doc: &mut Doc, passes: &[&Pass], base: Option<&Pass>) {
+    let Some(first) = passes.first() else { return };
+    let mut head = String::from("| receiver |");
+    let mut rule = String::from("|---|");
+    for p in passes {
+        let _ = write!(head, " {} z | {} x |", p.name, p.name);
+        rule.push_str("---|---|");
+        if base.is_some() {
+            head.push_str(" change of z |");
+            rule.push_str("---|");
+        }
+    }
+    let _ = writeln!(doc.body, "\nPPV (mm/s):\n\n{head}\n{rule}");
+    for r in &first.receivers {
+        let _ = write!(doc.body, "| {} ({} m) |", r.name, r.x_m);
+        for p in passes {
+            let q = p.receiver(&r.name);
+            let (z, x) = q.map_or((f64::NAN, f64::NAN), |q| (q.ppv_mm_s[2], q.ppv_mm_s[0]));
+            let _ = write!(doc.body, " {} | {} |", g(z), g(x));
+            if let Some(b) = base {
+                let _ = write!(doc.body, " {} |", pct(z, b.vz(&r.name)));
+            }
+        }
+        doc.body.push('\n');
+    }
+}
+
+fn spectra_figure(
+    doc: &mut Doc,
+    file: &str,
+    title: &str,
+    passes: &[&Pass],
+    markers: &[(String, f64)],
+) {
+    let series: Vec<(String, Vec<f64>, Vec<f64>)> = passes
+        .iter()
+        .filter_map(|p| {
+            let v = &p.loads.vehicles[0];
+            let a = &v.result.axles[0];
+            let dynamic: Vec<f64> = a.load_n.iter().map(|x| (x - a.static_n) / 1e3).collect();
+            let s = crate::analysis::amplitude_spectrum(
+                &dynamic,
+                v.result.dt_s,
+                crate::analysis::Window::Hann,
+            )
+            .ok()?;
+            let keep = s.freq_hz.iter().take_while(|&&f| f <= 30.0).count();
+            Some((
+                format!("{}, front axle", p.name),
+                s.freq_hz[..keep].to_vec(),
+                s.amplitude[..keep].to_vec(),
+            ))
+        })
+        .collect();
+    doc.figure(file, title, |p| {
+        figures::spectra(p, title, &series, markers)
+    });
+}
+
+fn history_figure(doc: &mut Doc, file: &str, title: &str, passes: &[&Pass]) {
+    let n = passes
+        .iter()
+        .map(|p| p.loads.time_s.len())
+        .min()
+        .unwrap_or(0);
+    let Some(first) = passes.first() else { return };
+    let t = first.loads.time_s[..n].to_vec();
+    let series: Vec<(String, Vec<f64>, f64)> = passes
+        .iter()
+        .map(|p| {
+            let a = &p.loads.vehicles[0].result.axles[0];
+            (
+                format!("{}, front axle", p.name),
+                a.load_n[..n].iter().map(|x| x / 1e3).collect(),
+                a.static_n / 1e3,
+            )
+        })
+        .collect();
+    doc.figure(file, title, |p| {
+        figures::axle_histories(p, title, &t, &series)
+    });
+}
+
+fn eigen_markers() -> Vec<(String, f64)> {
+    PHYSICS_MD_MODES_HZ
+        .iter()
+        .zip(["bounce", "pitch", "front hop", "rear hop"])
+        .map(|(f, n)| (format!("{n} {f} Hz"), *f))
+        .collect()
+}
+
+/// Section 5.
+fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
+    let _ = writeln!(
+        doc.body,
+        "\n## 5. The three speed reducers at 36 km/h\n\nStudy `{}` ({} engine): case 1 the speed cushion, case 2 the short sinusoidal hump, case 3 the trapezoidal plateau (physics.md section 4).\n",
+        s.study.id,
+        s.study.engine.as_str()
+    );
+    let passes: Vec<&Pass> = s.passes.iter().collect();
+    if passes.len() != 3 {
+        return Err(ReportError(format!(
+            "speed reducers: {} passes, expected 3",
+            passes.len()
+        )));
+    }
+    axle_rows(doc, &passes);
+    ppv_rows(doc, &passes, None);
+    history_figure(
+        doc,
+        "reducers_axle_loads.png",
+        "Front axle load, speed reducers at 36 km/h",
+        &passes,
+    );
+    let markers = eigen_markers();
+    spectra_figure(
+        doc,
+        "reducers_spectra.png",
+        "Front axle dynamic load spectrum, speed reducers",
+        &passes,
+        &markers,
+    );
+
+    // the paper's findings (physics.md section 6)
+    let hump = s
+        .pass(HUMP_PASS)
+        .ok_or_else(|| ReportError(format!("no pass {HUMP_PASS}")))?;
+    let others: Vec<&Pass> = passes
+        .iter()
+        .copied()
+        .filter(|p| p.name != HUMP_PASS)
+        .collect();
+    let peak = |p: &Pass| {
+        p.loads.vehicles[0]
+            .result
+            .axles
+            .iter()
+            .map(|a| a.peak_n)
+            .fold(0.0, f64::max)
+    };
+    let fdom = |p: &Pass| p.loads.vehicles[0].result.axles[0].dominant_freq_hz;
+    let near: Vec<&str> = hump.receivers.iter().map(|r| r.name.as_str()).collect();
+    let hump_highest_ppv = near
+        .iter()
+        .all(|r| others.iter().all(|o| hump.vz(r) > o.vz(r)));
+    let hump_highest_load = others.iter().all(|o| peak(hump) > peak(o));
+    let hump_hop = (8.0..=14.0).contains(&fdom(hump));
+    let others_body = others.iter().all(|o| fdom(o) < 4.0);
+    let _ = writeln!(
+        doc.body,
+        "\nThe paper's findings (physics.md section 6) against these runs:\n\n\
+         - The short hump gives the highest axle load: {} (peak {} kN against {}).\n\
+         - The short hump gives the highest PPV vz at every receiver: {}.\n\
+         - Its front axle load is dominated by axle hop (8-14 Hz): {} ({} Hz).\n\
+         - The cushion and the trapezoidal plateau are dominated by body modes (below 4 Hz): {} ({}).",
+        yes(hump_highest_load),
+        g(peak(hump) / 1e3),
+        others
+            .iter()
+            .map(|o| format!("{} kN ({})", g(peak(o) / 1e3), o.name))
+            .collect::<Vec<_>>()
+            .join(", "),
+        yes(hump_highest_ppv),
+        yes(hump_hop),
+        g(fdom(hump)),
+        yes(others_body),
+        others
+            .iter()
+            .map(|o| format!("{} {} Hz", o.name, g(fdom(o))))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    doc.check(
+        "reducers: the short hump gives the highest axle load and PPV",
+        hump_highest_load && hump_highest_ppv,
+        format!("peak {} kN", g(peak(hump) / 1e3)),
+    );
+    doc.check(
+        "reducers: short hump axle hop, cushion and plateau body modes",
+        hump_hop && others_body,
+        format!(
+            "{} Hz; {}",
+            g(fdom(hump)),
+            others
+                .iter()
+                .map(|o| format!("{} Hz", g(fdom(o))))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    );
+    // steeper ramp against higher but gentler: case 1 (0.06 m over 0.5 m) against case 3 (0.10 m over 1 m)
+    if let (Some(c1), Some(c3)) = (s.pass("case1-cushion"), s.pass("case3-plateau")) {
+        let steeper_more = c1.receivers.iter().all(|r| c1.vz(&r.name) > c3.vz(&r.name));
+        let _ = writeln!(
+            doc.body,
+            "- A steeper ramp gives more vibration than a higher but gentler one (case 1, 0.06 m over a 0.5 m ramp, against case 3, 0.10 m over 1 m): {} (vz at {}: {} against {} mm/s).",
+            yes(steeper_more),
+            c1.receivers[0].name,
+            g(c1.vz(&c1.receivers[0].name)),
+            g(c3.vz(&c1.receivers[0].name))
+        );
+        doc.check(
+            "reducers: the steeper ramp (case 1) above the higher, gentler one (case 3)",
+            steeper_more,
+            format!(
+                "vz at {}: {} against {} mm/s",
+                c1.receivers[0].name,
+                g(c1.vz(&c1.receivers[0].name)),
+                g(c3.vz(&c1.receivers[0].name))
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// Section 6.
+fn suspensions(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
+    let _ = writeln!(
+        doc.body,
+        "\n## 6. Air against leaf-spring suspension over the short hump at 36 km/h\n\nStudy `{}` ({} engine), one soil process, the vehicle model swapped between the passes.\n",
+        s.study.id,
+        s.study.engine.as_str()
+    );
+    let passes: Vec<&Pass> = s.passes.iter().collect();
+    if passes.len() != 2 {
+        return Err(ReportError(format!(
+            "suspensions: {} passes, expected 2",
+            passes.len()
+        )));
+    }
+    axle_rows(doc, &passes);
+    ppv_rows(doc, &passes, Some(passes[0]));
+    history_figure(
+        doc,
+        "suspensions_axle_loads.png",
+        "Front axle load, air against leaf suspension",
+        &passes,
+    );
+    spectra_figure(
+        doc,
+        "suspensions_spectra.png",
+        "Front axle dynamic load spectrum, air against leaf",
+        &passes,
+        &eigen_markers(),
+    );
+    let (a, l) = (passes[0], passes[1]);
+    let fa = a.loads.vehicles[0].result.axles[0].dominant_freq_hz;
+    let fl = l.loads.vehicles[0].result.axles[0].dominant_freq_hz;
+    let changes: Vec<f64> = a
+        .receivers
+        .iter()
+        .map(|r| l.vz(&r.name) / a.vz(&r.name) - 1.0)
+        .collect();
+    let mean = changes.iter().sum::<f64>() / changes.len().max(1) as f64;
+    let _ = writeln!(
+        doc.body,
+        "\nThe stiffer {} suspension moves the front axle's dominant frequency from {} Hz ({}) to {} Hz and changes PPV vz by {:+.1}% on average over the receivers ({:+.1}% to {:+.1}%). physics.md section 6 expects a change of the dominant frequency and of the level; it gives no direction.",
+        l.name,
+        g(fa),
+        a.name,
+        g(fl),
+        100.0 * mean,
+        100.0 * changes.iter().cloned().fold(f64::INFINITY, f64::min),
+        100.0 * changes.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    );
+    doc.check(
+        "suspensions: the leaf spring changes the dominant axle-load frequency",
+        (fl / fa - 1.0).abs() > 0.05,
+        format!(
+            "{} -> {} Hz; PPV vz {:+.1}% on average",
+            g(fa),
+            g(fl),
+            100.0 * mean
+        ),
+    );
+    Ok(())
+}
+
+/// Section 7.
+fn contact_variants(doc: &mut Doc, st: &[StudyResult]) -> Result<(), ReportError> {
+    doc.body.push_str(
+        "\n## 7. Contact variants: lift-off and the tyre footprint\n\n\
+         The seed's runs use `linear` point contact (the tyre may pull). `unilateral` lets a wheel \
+         leave the road; the footprint filter averages the road over 0.25 m, as a tyre envelopes \
+         a short obstacle. Each variant against the linear point-contact run on the same engine.\n",
+    );
+    let val_contact = find(st, Role::ValidationContact);
+    let hump_contact = find(st, Role::HumpContact);
+    let engine = val_contact.first().map(|s| s.study.engine);
+    // baselines on the same engine
+    let val_base = st
+        .iter()
+        .find(|s| {
+            matches!(s.study.role, Role::Validation | Role::OtherEngine)
+                && Some(s.study.engine) == engine
+        })
+        .ok_or_else(|| {
+            ReportError("no linear point-contact validation pass on the variants' engine".into())
+        })?;
+    let hump_base = one(st, Role::Reducers)?;
+    for (label, base, variants) in [
+        (
+            "validation pass (plateau, 30 km/h)",
+            first_pass(val_base)?,
+            val_contact,
+        ),
+        (
+            "short hump (case 2, 36 km/h)",
+            hump_base
+                .pass(HUMP_PASS)
+                .ok_or_else(|| ReportError(format!("no pass {HUMP_PASS}")))?,
+            hump_contact,
+        ),
+    ] {
+        let _ = writeln!(
+            doc.body,
+            "\n**{label}**\n\n| contact | front peak (kN) | front min (kN) | front airborne (s) | rear peak (kN) | {} |\n|---|---|---|---|---|{}",
+            base.receivers
+                .iter()
+                .map(|r| format!("vz {} (mm/s)", r.name))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            "---|".repeat(base.receivers.len())
+        );
+        let mut rows: Vec<(String, &Pass)> = vec![("linear, point".into(), base)];
+        for v in &variants {
+            rows.push((
+                v.study
+                    .what
+                    .split(", ")
+                    .last()
+                    .unwrap_or(&v.study.id)
+                    .to_string(),
+                first_pass(v)?,
+            ));
+        }
+        let mut max_change = 0.0f64;
+        for (name, p) in &rows {
+            let ax = &p.loads.vehicles[0].result.axles;
+            let cells: Vec<String> = base
+                .receivers
+                .iter()
+                .map(|r| {
+                    let z = p.vz(&r.name);
+                    if std::ptr::eq(*p, base) {
+                        g(z)
+                    } else {
+                        max_change = max_change.max((z / base.vz(&r.name) - 1.0).abs());
+                        format!("{} ({})", g(z), pct(z, base.vz(&r.name)))
+                    }
+                })
+                .collect();
+            let _ = writeln!(
+                doc.body,
+                "| {name} | {} | {} | {} | {} | {} |",
+                g(ax[0].peak_n / 1e3),
+                g(ax[0].min_n / 1e3),
+                g(ax[0].lift_off.airborne_s),
+                g(ax.get(1).map_or(f64::NAN, |a| a.peak_n / 1e3)),
+                cells.join(" | ")
+            );
+        }
+        let _ = writeln!(
+            doc.body,
+            "\nLargest change of PPV vz by a variant: {:.1}%.",
+            100.0 * max_change
+        );
+    }
+    Ok(())
+}
+
+fn pair_table(doc: &mut Doc, a: &Pass, b: &Pass, la: &str, lb: &str) -> Vec<(String, f64, f64)> {
+    let _ = writeln!(
+        doc.body,
+        "| receiver | vz {la} | vz {lb} | {lb} / {la} | vx {la} | vx {lb} | {lb} / {la} |\n|---|---|---|---|---|---|---|"
+    );
+    let mut out = Vec::new();
+    for r in &a.receivers {
+        let Some(q) = b.receiver(&r.name) else {
+            continue;
+        };
+        let _ = writeln!(
+            doc.body,
+            "| {} ({} m) | {} | {} | {:.3} | {} | {} | {:.3} |",
+            r.name,
+            r.x_m,
+            g(r.ppv_mm_s[2]),
+            g(q.ppv_mm_s[2]),
+            q.ppv_mm_s[2] / r.ppv_mm_s[2],
+            g(r.ppv_mm_s[0]),
+            g(q.ppv_mm_s[0]),
+            q.ppv_mm_s[0] / r.ppv_mm_s[0]
+        );
+        out.push((r.name.clone(), r.ppv_mm_s[2], q.ppv_mm_s[2]));
+    }
+    out
+}
+
+/// Section 8.
+fn two_way(doc: &mut Doc, one_way: &StudyResult, two: &StudyResult) -> Result<(), ReportError> {
+    doc.body.push_str(
+        "\n## 8. One-way against two-way coupling (validation pass)\n\n\
+         Two-way coupling adds the ground's surface displacement under each wheel to the road \
+         profile the tyre sees. The seed argues that the road is stiff enough for one-way coupling.\n\n",
+    );
+    let (a, b) = (first_pass(one_way)?, first_pass(two)?);
+    let rows = pair_table(doc, a, b, "one-way", "two-way");
+    let worst = rows
+        .iter()
+        .map(|(_, x, y)| (y / x - 1.0).abs())
+        .fold(0.0, f64::max);
+    let _ = writeln!(
+        doc.body,
+        "\nLargest PPV vz difference: {:.2}%. The two-way run's axle loads differ from the vehicle alone on the rigid road by at most {:.2e} of the peak load.",
+        100.0 * worst,
+        b.csv_vs_model
+    );
+    doc.check(
+        "two-way against one-way: PPV vz difference small (below 5%)",
+        worst < 0.05,
+        format!("largest {:.2}%", 100.0 * worst),
+    );
+    Ok(())
+}
+
+/// Section 9.
+fn engines(doc: &mut Doc, fd: &StudyResult, lay: &StudyResult) -> Result<(), ReportError> {
+    doc.body.push_str(
+        "\n## 9. Finite differences against the layered engine (validation pass)\n\n\
+         The same pass on both engines. The FD grid holds the pavement as the 6.2 m strip under \
+         the road; the layered engine cannot, and spreads the pavement layers over the whole \
+         surface, so the receivers beside the road stand on asphalt in the layered model and on \
+         loam in the FD model. On identical layered ground the two engines agree in PPV within the \
+         10% that `soil/tests/fd_vs_layered.rs` demands; what differs here is the ground model.\n\n",
+    );
+    let (a, b) = (first_pass(fd)?, first_pass(lay)?);
+    let rows = pair_table(doc, a, b, "FD", "layered");
+    let (lo, hi) = rows
+        .iter()
+        .map(|(_, x, y)| y / x)
+        .fold((f64::INFINITY, 0.0f64), |(l, h), r| (l.min(r), h.max(r)));
+    let _ = writeln!(doc.body, "\nPPV vz layered / FD from {lo:.2} to {hi:.2}.");
+    let vx_ratio: Vec<f64> = a
+        .receivers
+        .iter()
+        .filter_map(|r| b.receiver(&r.name).map(|q| q.ppv_mm_s[0] / r.ppv_mm_s[0]))
+        .collect();
+    if !vx_ratio.is_empty() && vx_ratio.iter().all(|&r| r < lo) {
+        let top = vx_ratio.iter().cloned().fold(0.0, f64::max);
+        let _ = writeln!(
+            doc.body,
+            "The horizontal component differs far more (vx layered / FD at most {top:.2}): the \
+             stiff asphalt spread over the surface holds the surface's horizontal motion down in \
+             the layered model, which the 6.2 m strip does not do beside the road."
+        );
+    }
+    Ok(())
+}
+
+/// Section 10.
+fn grid_convergence(
+    doc: &mut Doc,
+    base: &StudyResult,
+    fine: &StudyResult,
+) -> Result<(), ReportError> {
+    let _ = writeln!(
+        doc.body,
+        "\n## 10. Grid convergence (validation pass)\n\n\
+         h = {} m against h = {} m, everything else the same.\n",
+        base.solver("h_m"),
+        fine.solver("h_m")
+    );
+    let (a, b) = (first_pass(base)?, first_pass(fine)?);
+    let rows = pair_table(doc, a, b, "h", "finer h");
+    let mut ok = true;
+    let mut detail = Vec::new();
+    for key in ["x8", "x16"] {
+        if let Some((_, x, y)) = rows.iter().find(|(n, _, _)| n == key) {
+            let c = (y / x - 1.0).abs();
+            ok &= c < GRID_REL;
+            detail.push(format!("{key} {:+.1}%", 100.0 * (y / x - 1.0)));
+        } else {
+            ok = false;
+            detail.push(format!("{key} missing"));
+        }
+    }
+    let _ = writeln!(
+        doc.body,
+        "\nChange of PPV vz at 8 m and 16 m: {}.",
+        detail.join(", ")
+    );
+    doc.check(
+        format!(
+            "grid convergence: PPV vz at 8 and 16 m changes by less than {:.0}%",
+            100.0 * GRID_REL
+        ),
+        ok,
+        detail.join(", "),
+    );
+    Ok(())
+}
+
+/// Section 11.
+fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), ReportError> {
+    let paper = inp.paper;
+    let ours = our_table(paper, sweep)?;
+    doc.body
+        .push_str("\n## 11. Differences larger than 30% from the paper\n\n");
+    let mut cells = Vec::new();
+    for (i, x) in paper.x_m.iter().enumerate() {
+        for (j, v) in paper.speed_kmh.iter().enumerate() {
+            let r = ours[i][j] / paper.ppv[i][j];
+            if (r - 1.0).abs() > DISCUSS_REL {
+                cells.push((*x, *v, r));
+            }
+        }
+    }
+    if cells.is_empty() {
+        doc.body
+            .push_str("No cell of Table 4 differs from the paper by more than 30%.\n");
+        return Ok(());
+    }
+    doc.body
+        .push_str("| X (m) | speed (km/h) | ours / paper |\n|---|---|---|\n");
+    for (x, v, r) in &cells {
+        let _ = writeln!(doc.body, "| {x} | {v} | {r:.2} |");
+    }
+    let high_far = cells.iter().filter(|c| c.2 > 1.0 && c.0 >= 12.0).count();
+    let low_far = cells.iter().filter(|c| c.2 < 1.0 && c.0 >= 12.0).count();
+    let near = cells.iter().filter(|c| c.0 < 12.0).count();
+    let slow = cells.iter().filter(|c| c.1 <= 15.0).count();
+    doc.body
+        .push_str("\nLikely causes, by the pattern of the cells above:\n\n");
+    if high_far > 0 {
+        doc.body.push_str(&format!(
+            "- **Ours above the paper at 12 m and beyond ({high_far} cells).** The paper's mesh grows \
+             from 0.3 m near the road toward its boundaries, so its far field is resolved by fewer \
+             points per wavelength than ours (h uniform); a coarse mesh damps and disperses the short \
+             waves numerically. Its Rayleigh damping also varies with frequency (it rises below the \
+             lower of its two frequencies, where the body-mode band of 1-2 Hz lies), whereas our \
+             constant Q holds the ratio over 2-40 Hz. And its viscous dashpots on the lateral \
+             boundaries absorb less at oblique incidence than the PML; reflections would raise the \
+             far field, not lower it, so that is not the cause here.\n"
+        ));
+    }
+    if low_far > 0 {
+        doc.body.push_str(&format!(
+            "- **Ours below the paper at 12 m and beyond ({low_far} cells).** The paper's rigid base at \
+             15 m reflects the downgoing waves back to the surface, and its dashpots reflect part of \
+             the waves that reach the lateral boundaries; our absorbing base and PML let that energy \
+             go, as a real half-space does. The field data at 8 and 16 m (physics.md section 6) are \
+             of the same order as the table, so the table itself carries this uncertainty.\n"
+        ));
+    }
+    if near > 0 {
+        doc.body.push_str(&format!(
+            "- **Differences within 8 m ({near} cells).** Near the road the result depends most on how \
+             the load reaches the ground: the footprint (0.3 m x 0.3 m in both models), the pavement \
+             strip (held by effective-medium averaging of the cells the 0.15 m asphalt cuts in our \
+             grid) and the contact model (section 7 shows how much lift-off and the footprint filter \
+             change the PPV).\n"
+        ));
+    }
+    if slow > 0 {
+        doc.body.push_str(&format!(
+            "- **At 15 km/h ({slow} cells).** At the lowest speed the axle loads are smallest and \
+             dominated by the body modes; the ground response is then most sensitive to the damping \
+             model's behaviour at 1-2 Hz, where Rayleigh damping and constant Q differ most.\n"
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! Runs the studies: each derived scenario through `roadvib run` as a child
+//! process (the same co-simulation a user runs), or reuses a finished run of
+//! the identical scenario.
+//!
+//! `DIR/scenarios/<id>.toml` is the derived scenario, `DIR/runs/<id>/` the
+//! result folder of `roadvib run`, `DIR/logs/<id>.log` its output, and
+//! `DIR/runs/<id>.stamp.json` the record that the folder is the complete
+//! result of exactly that scenario text (with the commit that ran it). A run
+//! is reused only when its stamp holds the same scenario text, so the hours
+//! of an FD study survive an interrupted `validate` but never a changed input.
+
+use super::plan::Study;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+/// The record of a finished study run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Stamp {
+    /// Study id.
+    pub id: String,
+    /// The derived scenario exactly as run.
+    pub scenario_toml: String,
+    /// Source commit of the tree that ran it (`git describe`-like, with
+    /// `+modified` for uncommitted changes; `unknown` outside a repository).
+    pub commit: String,
+    /// `roadvib` version that ran it.
+    pub version: String,
+    /// Wall time of the run, s.
+    pub wall_s: f64,
+    /// When it finished (UTC, ISO 8601).
+    pub finished_utc: String,
+}
+
+/// Why a study could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A file of the study folder could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// `roadvib run` failed.
+    #[error("study {id}: `roadvib run` exited with {status}; see {}", log.display())]
+    Failed {
+        /// Study id.
+        id: String,
+        /// Exit status.
+        status: String,
+        /// Its log.
+        log: PathBuf,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Where one study's files are.
+#[derive(Debug, Clone)]
+pub struct StudyFiles {
+    /// The derived scenario.
+    pub scenario: PathBuf,
+    /// The run's result folder.
+    pub run_dir: PathBuf,
+    /// The run's log.
+    pub log: PathBuf,
+    /// The stamp.
+    pub stamp: PathBuf,
+}
+
+impl StudyFiles {
+    /// The files of study `id` under `dir`.
+    pub fn of(dir: &Path, id: &str) -> Self {
+        Self {
+            scenario: dir.join("scenarios").join(format!("{id}.toml")),
+            run_dir: dir.join("runs").join(id),
+            log: dir.join("logs").join(format!("{id}.log")),
+            stamp: dir.join("runs").join(format!("{id}.stamp.json")),
+        }
+    }
+}
+
+/// The stamp of a complete run of exactly `text`, if there is one.
+pub fn reusable(files: &StudyFiles, text: &str) -> Option<Stamp> {
+    let stamp: Stamp = serde_json::from_str(&std::fs::read_to_string(&files.stamp).ok()?).ok()?;
+    (stamp.scenario_toml == text && files.run_dir.join("summary.json").is_file()).then_some(stamp)
+}
+
+/// Runs `study` (scenario `text`) unless a reusable run exists; returns its stamp.
+pub fn run_study(
+    exe: &Path,
+    dir: &Path,
+    study: &Study,
+    text: &str,
+    rerun: bool,
+) -> Result<(Stamp, bool), RunError> {
+    let files = StudyFiles::of(dir, &study.id);
+    if !rerun && let Some(s) = reusable(&files, text) {
+        return Ok((s, true));
+    }
+    for d in [
+        files.scenario.parent(),
+        files.run_dir.parent(),
+        files.log.parent(),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        std::fs::create_dir_all(d).map_err(io(d))?;
+    }
+    // A stale stamp must not vouch for the folder this run replaces.
+    let _ = std::fs::remove_file(&files.stamp);
+    std::fs::write(&files.scenario, text).map_err(io(&files.scenario))?;
+    let log = std::fs::File::create(&files.log).map_err(io(&files.log))?;
+    let log2 = log.try_clone().map_err(io(&files.log))?;
+    let t = Instant::now();
+    let status = Command::new(exe)
+        .arg("run")
+        .arg(&files.scenario)
+        .arg("--out")
+        .arg(&files.run_dir)
+        .arg("--force")
+        .stdin(Stdio::null())
+        .stdout(log)
+        .stderr(log2)
+        .status()
+        .map_err(io(exe))?;
+    if !status.success() {
+        return Err(RunError::Failed {
+            id: study.id.clone(),
+            status: status.to_string(),
+            log: files.log,
+        });
+    }
+    let stamp = Stamp {
+        id: study.id.clone(),
+        scenario_toml: text.into(),
+        commit: source_commit(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        wall_s: t.elapsed().as_secs_f64(),
+        finished_utc: utc_now(),
+    };
+    let json = serde_json::to_string_pretty(&stamp).expect("a stamp serialises");
+    std::fs::write(&files.stamp, json).map_err(io(&files.stamp))?;
+    Ok((stamp, false))
+}
+
+/// The commit of the source tree in the current folder: the short hash, with
+/// `+modified` when tracked files differ from it; `unknown` without git.
+pub fn source_commit() -> String {
+    let git = |args: &[&str]| {
+        Command::new("git")
+            .args(args)
+            .stderr(Stdio::null())
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(hash) => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            if dirty {
+                format!("{hash}+modified")
+            } else {
+                hash
+            }
+        }
+        None => "unknown".into(),
+    }
+}
+
+/// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    utc_from_unix(secs)
+}
+
+/// `secs` since the Unix epoch as `YYYY-MM-DDTHH:MM:SSZ` (proleptic
+/// Gregorian calendar; H. Hinnant's days-to-civil algorithm).
+pub fn utc_from_unix(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates_of_known_instants() {
+        assert_eq!(utc_from_unix(0), "1970-01-01T00:00:00Z");
+        // 2000-02-29 (a leap day of a century leap year), 12:34:56
+        assert_eq!(utc_from_unix(951_827_696), "2000-02-29T12:34:56Z");
+        // 2026-12-14T00:00:00Z = 20801 days
+        assert_eq!(utc_from_unix(20_801 * 86_400), "2026-12-14T00:00:00Z");
+    }
+}

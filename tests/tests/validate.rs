@@ -1,0 +1,202 @@
+//! `roadvib validate` (issue 8) end to end on the coarse smoke-test grid:
+//! every study runs through `roadvib run`, the report has every section
+//! and figure, a second call reuses the runs, and the report's numbers come
+//! from its inputs (a changed Table 4 changes the ratios).
+
+use roadvib_tests::*;
+use std::path::{Path, PathBuf};
+
+const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
+const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+
+const SECTIONS: [&str; 13] = [
+    "## Results at a glance",
+    "## 1. Vehicle eigenfrequencies",
+    "## 2. Front axle load over the plateau at 30 and 58 km/h",
+    "## 3. Table 4",
+    "## 4. PPV against distance",
+    "## 5. The three speed reducers",
+    "## 6. Air against leaf-spring suspension",
+    "## 7. Contact variants",
+    "## 8. One-way against two-way coupling",
+    "## 9. Finite differences against the layered engine",
+    "## 10. Grid convergence",
+    "## 11. Differences larger than 30%",
+    "## The runs",
+];
+
+fn validate(out: &Path, docs: &Path, table4: &Path) -> std::process::Output {
+    roadvib(
+        BIN,
+        &[
+            "validate",
+            "--fast",
+            "--coarse",
+            "--out",
+            out.to_str().unwrap(),
+            "--docs",
+            docs.to_str().unwrap(),
+            "--table4",
+            table4.to_str().unwrap(),
+        ],
+    )
+}
+
+/// The cells "ours / paper (ratio)" of the Table 4 section, row by row.
+fn table4_ratios(doc: &str) -> Vec<Vec<f64>> {
+    let sec = &doc[doc.find("## 3. Table 4").unwrap()..];
+    sec.lines()
+        .skip_while(|l| !l.starts_with("| X (m)"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            l.split('|')
+                .filter_map(|c| {
+                    let c = c.trim();
+                    let open = c.rfind('(')?;
+                    c[open + 1..c.len() - 1].parse::<f64>().ok()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
+    let dir = scratch("validate");
+    let out = dir.join("study");
+    let docs = dir.join("docs").join("validation.md");
+    let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
+    let o = validate(&out, &docs, &table4);
+    assert!(o.status.success(), "validate failed: {}", stderr(&o));
+    let doc = std::fs::read_to_string(&docs).expect("report written");
+    for s in SECTIONS {
+        assert!(doc.contains(s), "missing section {s:?}");
+    }
+    assert!(
+        doc.contains("not a result"),
+        "the coarse report must say it is a smoke test"
+    );
+    assert!(!docs.with_extension("md.partial").exists());
+    // every linked figure exists and is a PNG
+    let figs: Vec<PathBuf> = doc
+        .match_indices("](validation/")
+        .map(|(i, _)| {
+            let rest = &doc[i + 2..];
+            docs.parent()
+                .unwrap()
+                .join(&rest[..rest.find(')').unwrap()])
+        })
+        .collect();
+    assert!(figs.len() >= 8, "{} figures linked", figs.len());
+    for f in &figs {
+        let bytes = std::fs::read(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert_eq!(bytes[..8], PNG_SIGNATURE, "{}", f.display());
+    }
+    // Table 4: 6 distances x 4 speeds, each with its ratio
+    let ratios = table4_ratios(&doc);
+    assert_eq!(ratios.len(), 6);
+    assert!(
+        ratios
+            .iter()
+            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
+    );
+    // physics that holds on any grid: the truck's modes, and two-way coupling
+    // on a stiff road changes little
+    for check in [
+        "| eigenfrequencies within 1% of physics.md | yes |",
+        "| two-way against one-way: PPV vz difference small (below 5%) | yes |",
+    ] {
+        assert!(doc.contains(check), "{check}");
+    }
+    // every study is a real run folder of `roadvib run`
+    let runs = doc[doc.find("## The runs").unwrap()..]
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .count();
+    assert_eq!(runs, 11);
+    for e in std::fs::read_dir(out.join("runs")).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            assert!(p.join("summary.json").is_file(), "{}", p.display());
+        }
+    }
+
+    // A second call reuses every run; the report's numbers come from its
+    // inputs: Table 4 doubled halves every ratio.
+    let doubled = dir.join("table4_doubled.csv");
+    let mut text = String::new();
+    for (k, line) in std::fs::read_to_string(&table4)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .enumerate()
+    {
+        let row: Vec<String> = line
+            .split(',')
+            .enumerate()
+            .map(|(c, v)| match (k, c) {
+                (0, _) | (_, 0) => v.to_string(),
+                _ => (2.0 * v.parse::<f64>().unwrap()).to_string(),
+            })
+            .collect();
+        text += &(row.join(",") + "\n");
+    }
+    std::fs::write(&doubled, text).unwrap();
+    let docs2 = dir.join("docs2").join("validation.md");
+    let o = validate(&out, &docs2, &doubled);
+    assert!(o.status.success(), "second validate failed: {}", stderr(&o));
+    assert_eq!(
+        stderr(&o).matches(": reused (").count(),
+        11,
+        "{}",
+        stderr(&o)
+    );
+    let doc2 = std::fs::read_to_string(&docs2).unwrap();
+    for (a, b) in table4_ratios(&doc)
+        .iter()
+        .flatten()
+        .zip(table4_ratios(&doc2).iter().flatten())
+    {
+        // ratios are printed with 2 decimals
+        assert!(
+            (a / 2.0 - b).abs() <= 0.0051,
+            "ratio {a} with the doubled table gave {b}"
+        );
+    }
+}
+
+#[test]
+fn bad_arguments_exit_2_with_a_clear_message() {
+    let dir = scratch("validate-bad");
+    let o = roadvib(
+        BIN,
+        &[
+            "validate",
+            "--only",
+            "nosuch",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--only nosuch: no such study") && stderr(&o).contains("speed-sweep")
+    );
+    let o = roadvib(
+        BIN,
+        &[
+            "validate",
+            "--scenarios",
+            "/nonexistent",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("/nonexistent/"), "{}", stderr(&o));
+    assert!(
+        !dir.join("runs").exists(),
+        "nothing runs when a scenario is broken"
+    );
+}
