@@ -35,6 +35,34 @@
 //! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
 //!   RMS 10.0% and 17.4%.
 //!
+//! # The horizontal component (vx)
+//!
+//! vz agrees; vx does not on the validation ground. Measured 2026-12-14 on
+//! the coarse grid (PPV vx FD/layered at 8 and 16 m, printed by every case):
+//!
+//! * homogeneous half-space (loam 3, PML): 1.011 and 0.994, checked in CI
+//!   by `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the
+//!   FD Rayleigh wave's H/V on a homogeneous half-space is the ellipticity
+//!   within 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial
+//!   static limit is Boussinesq's (`layered_halfspace.rs`);
+//! * the subgrade alone (PML): 1.250 and 1.151 (vz 1.070, 1.071);
+//! * the validation ground, pavement spread (the CI case): 2.618 and 2.197
+//!   (vz 1.046, 1.049). The traces have the same shape and timing; the FD
+//!   ones are larger, more at high frequency (peak displacement ratio
+//!   1.4-1.6 against the velocity ratio 2.2-2.6).
+//!
+//! The likely cause is the FD engine's effective medium (`soil::model`,
+//! `average`): an isotropic harmonic mean of mu and lambda + 2 mu in each
+//! cell. For a cell cut by horizontal layers that is right for the normal
+//! and shear stiffness across the layers (C33, C44) but far too soft in
+//! their plane (C11, C66: a stiff layer's membrane stiffness is its
+//! arithmetic mean; the 0.15 m asphalt in a 0.25 m cell over crushed stone
+//! has a harmonic mu of about 400 MPa against an arithmetic 2100 MPa), so
+//! the thin stiff asphalt does not hold the surface's horizontal motion as
+//! it should. A transversely isotropic (Backus) average in the cut cells
+//! would fix it; not done yet. vz, the component the paper reports, is not
+//! affected beyond the tolerances above.
+//!
 //! The multiaxial damping acts on the velocities only: on the stresses too
 //! (an earlier variant) the layer creeps under the static part of the load
 //! like a Maxwell body: the coarse grid's relative RMS rose to 16.1% and
@@ -110,12 +138,24 @@ struct Case {
     path_half_m: f64,
     /// FD absorbing boundary: "pml" or "dashpot" (see the module docs).
     absorbing: &'static str,
-    /// Pavement layers on top (false: the subgrade alone, a diagnostic).
-    pavement: bool,
+    /// The ground: `Ground::Validation` (pavement over the subgrade), or a
+    /// diagnostic one.
+    ground: Ground,
     /// Damping ratio of every layer (0: elastic, both engines).
     damping: f64,
     /// Static part of the axle load (N).
     static_n: f64,
+}
+
+/// The horizontal layers of a case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ground {
+    /// The pavement layers over the subgrade (physics.md section 5).
+    Validation,
+    /// The subgrade alone (diagnostic).
+    Subgrade,
+    /// A homogeneous half-space of loam 3 (diagnostic).
+    Homogeneous,
 }
 
 /// The pavement layers (physics.md section 5), as horizontal layers.
@@ -160,7 +200,43 @@ output_interval_s = 1e-9
 
 {damping}
 
-{pav}[[layer]]
+{layers}"#,
+        h = c.h_m,
+        f = c.f_max_hz,
+        x = c.x_extent_m,
+        ymin = -c.y_half_m,
+        ymax = c.y_half_m,
+        d = c.depth_m,
+        a = c.absorbing,
+        layers = match c.ground {
+            Ground::Validation => format!("{PAVEMENT}{SUBGRADE}"),
+            Ground::Subgrade => SUBGRADE.to_string(),
+            Ground::Homogeneous => HOMOGENEOUS.to_string(),
+        },
+        damping = if c.damping > 0.0 {
+            format!(
+                "[damping]\nkind = \"constant-q\"\nratio = {}\nf1_hz = {Q_F1}\nf2_hz = {}\n",
+                c.damping, c.f_max_hz
+            )
+        } else {
+            String::new()
+        },
+    )
+}
+
+/// A homogeneous half-space with loam 3's properties (diagnostic).
+const HOMOGENEOUS: &str = r#"
+[[layer]]
+name = "loam 3"
+thickness_m = 1.0
+e_mpa = 223.0
+poisson = 0.33
+density_kg_m3 = 1900.0
+"#;
+
+/// The subgrade (physics.md section 5).
+const SUBGRADE: &str = r#"
+[[layer]]
 name = "loam 1"
 thickness_m = 0.5
 e_mpa = 57.0
@@ -190,25 +266,7 @@ thickness_m = 1.0
 e_mpa = 1288.0
 poisson = 0.47
 density_kg_m3 = 2000.0
-"#,
-        h = c.h_m,
-        f = c.f_max_hz,
-        x = c.x_extent_m,
-        ymin = -c.y_half_m,
-        ymax = c.y_half_m,
-        d = c.depth_m,
-        a = c.absorbing,
-        pav = if c.pavement { PAVEMENT } else { "" },
-        damping = if c.damping > 0.0 {
-            format!(
-                "[damping]\nkind = \"constant-q\"\nratio = {}\nf1_hz = {Q_F1}\nf2_hz = {}\n",
-                c.damping, c.f_max_hz
-            )
-        } else {
-            String::new()
-        },
-    )
-}
+"#;
 
 /// The layered engine's damping made the FD engine's: the FD constant-Q
 /// model (generalised Maxwell body fitted to Q = 1 / (2 ratio) over
@@ -314,7 +372,9 @@ fn peak(x: &[f64]) -> f64 {
 }
 
 /// Per receiver: (x, PPV FD, PPV layered, relative RMS of the difference).
-type Report = Vec<(f64, f64, f64, f64)>;
+/// Per receiver: x (m), PPV vz FD and layered (m/s), relative RMS of the
+/// vz difference, PPV vx FD / layered.
+type Report = Vec<(f64, f64, f64, f64, f64)>;
 
 fn compare(c: &Case) -> Report {
     let spec: SoilSpec = toml::from_str(&spec_toml(c)).expect("spec parses");
@@ -438,24 +498,40 @@ fn compare(c: &Case) -> Report {
             arg(&fdv),
             arg(&lay.vz)
         );
+        // the radial (x) component: receivers at y = 0 beside the path
+        let vxf = band_limit(&fd[k].vx, tf[1] - tf[0], c.f_max_hz);
+        let fdx: Vec<f64> = lay.time_s.iter().map(|&t| sample_at(tf, &vxf, t)).collect();
+        let (pfx, plx) = (peak(&fdx), peak(&lay.vx));
+        println!(
+            "  x = {x} m: PPV vx FD {:.4} mm/s, layered {:.4} mm/s, ratio FD/layered {:.4}",
+            1e3 * pfx,
+            1e3 * plx,
+            pfx / plx
+        );
         if let Ok(dir) = std::env::var("FDCMP_DUMP") {
             // diagnostic: both traces as CSV (time, FD, layered)
-            let rows: String = lay
-                .time_s
-                .iter()
-                .zip(fdv.iter().zip(&lay.vz))
-                .map(|(t, (a, b))| format!("{t},{a},{b}\n"))
+            let rows: String = (0..lay.time_s.len())
+                .map(|i| {
+                    format!(
+                        "{},{},{},{},{}\n",
+                        lay.time_s[i], fdv[i], lay.vz[i], fdx[i], lay.vx[i]
+                    )
+                })
                 .collect();
             let file = format!("{dir}/{}_x{x}.csv", c.name.replace([' ', ','], "_"));
-            std::fs::write(&file, format!("time_s,vz_fd,vz_layered\n{rows}")).expect("dump");
+            std::fs::write(
+                &file,
+                format!("time_s,vz_fd,vz_layered,vx_fd,vx_layered\n{rows}"),
+            )
+            .expect("dump");
         }
-        report.push((x, pf, pl, rel));
+        report.push((x, pf, pl, rel, pfx / plx));
     }
     report
 }
 
 fn check(report: &Report) {
-    for &(x, pf, pl, rel) in report {
+    for &(x, pf, pl, rel, _) in report {
         assert!(
             (pf / pl - 1.0).abs() < 0.10,
             "x = {x} m: PPV FD {pf:.4e} vs layered {pl:.4e} m/s differ by more than 10%"
@@ -484,11 +560,41 @@ fn fd_matches_layered_on_the_coarse_grid() {
         depth_m: 12.0,
         path_half_m: 10.0,
         absorbing: "pml",
-        pavement: true,
+        ground: Ground::Validation,
         damping: DAMPING,
         static_n: 30.0e3,
     });
     check(&report);
+}
+
+/// The horizontal component on a homogeneous half-space (loam 3), where the
+/// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
+/// coarse grid (measured 2026-12-14: vx FD/layered 1.011 at 8 m, 0.994 at
+/// 16 m; vz 0.999 and 0.983). On the layered validation ground the FD vx
+/// is 2.2-2.6 times the layered one while vz agrees (see the module docs:
+/// the isotropic harmonic averaging of the thin stiff asphalt).
+#[test]
+fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
+    let report = compare(&Case {
+        name: "coarse grid, homogeneous half-space",
+        h_m: 0.5,
+        f_max_hz: 20.0,
+        x_extent_m: 22.0,
+        y_half_m: 12.0,
+        depth_m: 12.0,
+        path_half_m: 10.0,
+        absorbing: "pml",
+        ground: Ground::Homogeneous,
+        damping: DAMPING,
+        static_n: 30.0e3,
+    });
+    check(&report);
+    for &(x, _, _, _, rx) in &report {
+        assert!(
+            (rx - 1.0).abs() < 0.10,
+            "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than 10%"
+        );
+    }
 }
 
 /// The issue's check: the FD engine at its validation grid (h = 0.25 m,
@@ -506,7 +612,7 @@ fn fd_matches_layered_on_the_validation_grid() {
         depth_m: 15.0,
         path_half_m: 11.0,
         absorbing: "pml",
-        pavement: true,
+        ground: Ground::Validation,
         damping: DAMPING,
         static_n: 30.0e3,
     });
@@ -532,7 +638,7 @@ fn coarse_grid_diagnostics() {
         depth_m: 12.0,
         path_half_m: 10.0,
         absorbing: "dashpot",
-        pavement: true,
+        ground: Ground::Validation,
         damping: DAMPING,
         static_n: 30.0e3,
     };
@@ -540,7 +646,27 @@ fn coarse_grid_diagnostics() {
     if which.is_empty() || which.contains("subgrade") {
         compare(&Case {
             name: "coarse, subgrade only",
-            pavement: false,
+            ground: Ground::Subgrade,
+            ..base
+        });
+    }
+    if which.is_empty() || which.contains("homogeneous") {
+        compare(&Case {
+            name: "coarse, homogeneous half-space, PML",
+            ground: Ground::Homogeneous,
+            absorbing: "pml",
+            x_extent_m: 22.0,
+            y_half_m: 12.0,
+            ..base
+        });
+    }
+    if which.is_empty() || which.contains("subgrade-pml") {
+        compare(&Case {
+            name: "coarse, subgrade only, PML",
+            ground: Ground::Subgrade,
+            absorbing: "pml",
+            x_extent_m: 22.0,
+            y_half_m: 12.0,
             ..base
         });
     }

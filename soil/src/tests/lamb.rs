@@ -176,7 +176,7 @@ fn lamb_pekeris_convergence() {
 }
 
 #[test]
-fn rayleigh_speed_from_line_load() {
+fn rayleigh_speed_and_ellipticity_from_line_load() {
     // plane strain: line load along y (periodic y), half domain in x
     let (vs, rho, f0, h) = (200.0, 2000.0, 10.0, 0.625);
     let mut spec = base(h, vs * SQ3, vs, rho, 20.0);
@@ -204,6 +204,20 @@ fn rayleigh_speed_from_line_load() {
     };
     run_load(&mut sim, load, |t| 1e6 * ricker(t, f0, t0, 0), 0.85);
     let (a, b) = (&sim.traces()[0], &sim.traces()[1]);
+    // The horizontal component: a plane Rayleigh wave's vx is the Hilbert
+    // transform of its vz scaled by the ellipticity (0.6812 for nu = 0.25),
+    // so the RMS ratio over the record is the ellipticity (the P and S
+    // arrivals of a surface load carry little energy at the surface).
+    for tr in [a, b] {
+        let ex: f64 = tr.vx.iter().map(|v| v * v).sum();
+        let ez: f64 = tr.vz.iter().map(|v| v * v).sum();
+        let hv = (ex / ez).sqrt();
+        println!(
+            "x = {} m: RMS vx / vz = {hv:.4} (Rayleigh ellipticity 0.6812)",
+            tr.x_m
+        );
+        assert!((hv / 0.6812 - 1.0).abs() < 0.06, "H/V {hv} at {} m", tr.x_m);
+    }
     let dt = a.time_s[1] - a.time_s[0];
     let n = a.vz.len();
     let max_lag = n / 2;
