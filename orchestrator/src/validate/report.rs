@@ -1104,9 +1104,17 @@ fn engines(doc: &mut Doc, fd: &StudyResult, lay: &StudyResult) -> Result<(), Rep
         let top = vx_ratio.iter().cloned().fold(0.0, f64::max);
         let _ = writeln!(
             doc.body,
-            "The horizontal component differs far more (vx layered / FD at most {top:.2}): the \
-             stiff asphalt spread over the surface holds the surface's horizontal motion down in \
-             the layered model, which the 6.2 m strip does not do beside the road."
+            "The horizontal component differs far more (vx layered / FD at most {top:.2}). Two \
+             causes add up: the stiff asphalt spread over the surface holds the surface's \
+             horizontal motion down in the layered model, which the 6.2 m strip does not do \
+             beside the road; and the FD grid's isotropic harmonic averaging of the 0.15 m asphalt \
+             makes the pavement far too soft in its own plane. On identical layered ground (the \
+             pavement spread in both engines) the FD vx is more than twice the layered one on the \
+             coarse grid while vz agrees, and on a homogeneous half-space the two agree in both \
+             components (`soil/tests/fd_vs_layered.rs`: its CI tests and the figures in its \
+             module docs). **The FD engine's \
+             horizontal PPV (x, y) near the pavement is therefore not validated and is likely \
+             too high;** vz, the component of Table 4, is."
         );
     }
     Ok(())
@@ -1186,6 +1194,15 @@ fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<()
     let slow = cells.iter().filter(|c| c.1 <= 15.0).count();
     doc.body
         .push_str("\nLikely causes, by the pattern of the cells above:\n\n");
+    if sweep.study.engine == Engine::Layered {
+        doc.body.push_str(
+            "- **The engine.** This Table 4 is the layered engine's: a horizontally layered \
+             ground with the pavement spread over the whole surface and point loads, where the \
+             paper's model (and our FD grid) holds a 6.2 m pavement strip with footprint loads. \
+             Section 3 puts the FD grid's 30 km/h column beside it and section 9 compares the two \
+             engines on the validation pass.\n",
+        );
+    }
     if high_far > 0 {
         doc.body.push_str(&format!(
             "- **Ours above the paper at 12 m and beyond ({high_far} cells).** The paper's mesh grows \
@@ -1210,7 +1227,7 @@ fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<()
     if near > 0 {
         doc.body.push_str(&format!(
             "- **Differences within 8 m ({near} cells).** Near the road the result depends most on how \
-             the load reaches the ground: the footprint (0.3 m x 0.3 m in both models), the pavement \
+             the load reaches the ground: the footprint (0.3 m x 0.3 m in the paper's model and our FD grid, point loads in the layered engine), the pavement \
              strip (held by effective-medium averaging of the cells the 0.15 m asphalt cuts in our \
              grid) and the contact model (section 7 shows how much lift-off and the footprint filter \
              change the PPV).\n"
