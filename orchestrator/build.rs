@@ -18,6 +18,20 @@ fn main() {
         "cargo:rustc-env=ROADVIB_GIT_COMMIT={commit}{}",
         if dirty { "-dirty" } else { "" }
     );
-    println!("cargo:rerun-if-changed=../.git/HEAD");
-    println!("cargo:rerun-if-changed=../.git/index");
+    // A commit moves HEAD's branch ref and rewrites the index; an edit of
+    // any source file must rerun this too, or a modified tree would be
+    // recorded as its last clean commit.
+    for path in [
+        "../.git/HEAD",
+        "../.git/index",
+        "../.git/refs/heads",
+        "src",
+        "../soil/src",
+        "../vehicle/src",
+        "../protocol/src",
+        "../Cargo.toml",
+        "../Cargo.lock",
+    ] {
+        println!("cargo:rerun-if-changed={path}");
+    }
 }

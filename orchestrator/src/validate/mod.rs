@@ -116,7 +116,7 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         studies: &results,
         paper: &paper,
         dir: &opts.out,
-        commit: runner::source_commit(),
+        commit: runner::build_commit(),
         date_utc: runner::utc_now(),
     };
     Ok(report::write(&inputs, &opts.docs)?)

@@ -22,8 +22,9 @@ pub struct Stamp {
     pub id: String,
     /// The derived scenario exactly as run.
     pub scenario_toml: String,
-    /// Source commit of the tree that ran it (`git describe`-like, with
-    /// `+modified` for uncommitted changes; `unknown` outside a repository).
+    /// Commit the `roadvib` that ran it was built from (its `summary.json`
+    /// `git_commit`, 12 digits; `-dirty` for a modified tree, `unknown`
+    /// outside a repository).
     pub commit: String,
     /// `roadvib` version that ran it.
     pub version: String,
@@ -143,7 +144,7 @@ pub fn run_study(
     let stamp = Stamp {
         id: study.id.clone(),
         scenario_toml: text.into(),
-        commit: source_commit(),
+        commit: run_commit(&files.run_dir),
         version: env!("CARGO_PKG_VERSION").into(),
         wall_s: t.elapsed().as_secs_f64(),
         finished_utc: utc_now(),
@@ -153,30 +154,25 @@ pub fn run_study(
     Ok((stamp, false))
 }
 
-/// The commit of the source tree in the current folder: the short hash, with
-/// `+modified` when tracked files differ from it; `unknown` without git.
-pub fn source_commit() -> String {
-    let git = |args: &[&str]| {
-        Command::new("git")
-            .args(args)
-            .stderr(Stdio::null())
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match git(&["rev-parse", "--short=12", "HEAD"]) {
-        Some(hash) => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
-            if dirty {
-                format!("{hash}+modified")
-            } else {
-                hash
-            }
-        }
-        None => "unknown".into(),
-    }
+/// The commit this `roadvib` was built from (12 digits, `-dirty` for a
+/// modified tree; recorded by `orchestrator/build.rs`).
+pub fn build_commit() -> String {
+    short(env!("ROADVIB_GIT_COMMIT"))
+}
+
+/// `git_commit` of the run in `run_dir` (the binary that ran it).
+fn run_commit(run_dir: &Path) -> String {
+    std::fs::read_to_string(run_dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.get("git_commit")?.as_str().map(short))
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// A full hash shortened to 12 digits, keeping a `-dirty` suffix.
+fn short(commit: &str) -> String {
+    let (hash, rest) = commit.split_at(commit.find('-').unwrap_or(commit.len()));
+    format!("{}{rest}", &hash[..hash.len().min(12)])
 }
 
 /// The current UTC time as `YYYY-MM-DDTHH:MM:SSZ`.
@@ -212,6 +208,19 @@ pub fn utc_from_unix(secs: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn commits_are_shortened_keeping_the_dirty_mark() {
+        assert_eq!(
+            short("90fd60f81f55db111fff6d3861aac6f130ee9d01"),
+            "90fd60f81f55"
+        );
+        assert_eq!(
+            short("90fd60f81f55db111fff6d3861aac6f130ee9d01-dirty"),
+            "90fd60f81f55-dirty"
+        );
+        assert_eq!(short("unknown"), "unknown");
+    }
 
     #[test]
     fn civil_dates_of_known_instants() {
