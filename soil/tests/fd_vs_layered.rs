@@ -551,21 +551,23 @@ fn check(report: &Report) {
 /// 17.4%.
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
-    let report = compare(&Case {
-        name: "coarse grid",
-        h_m: 0.5,
-        f_max_hz: 20.0,
-        x_extent_m: 22.0,
-        y_half_m: 12.0,
-        depth_m: 12.0,
-        path_half_m: 10.0,
-        absorbing: "pml",
-        ground: Ground::Validation,
-        damping: DAMPING,
-        static_n: 30.0e3,
-    });
-    check(&report);
+    check(&compare(&COARSE));
 }
+
+/// The CI grid and domain (see `fd_matches_layered_on_the_coarse_grid`).
+const COARSE: Case = Case {
+    name: "coarse grid",
+    h_m: 0.5,
+    f_max_hz: 20.0,
+    x_extent_m: 22.0,
+    y_half_m: 12.0,
+    depth_m: 12.0,
+    path_half_m: 10.0,
+    absorbing: "pml",
+    ground: Ground::Validation,
+    damping: DAMPING,
+    static_n: 30.0e3,
+};
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
@@ -577,16 +579,8 @@ fn fd_matches_layered_on_the_coarse_grid() {
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     let report = compare(&Case {
         name: "coarse grid, homogeneous half-space",
-        h_m: 0.5,
-        f_max_hz: 20.0,
-        x_extent_m: 22.0,
-        y_half_m: 12.0,
-        depth_m: 12.0,
-        path_half_m: 10.0,
-        absorbing: "pml",
         ground: Ground::Homogeneous,
-        damping: DAMPING,
-        static_n: 30.0e3,
+        ..COARSE
     });
     check(&report);
     for &(x, _, _, _, rx) in &report {
@@ -620,8 +614,10 @@ fn fd_matches_layered_on_the_validation_grid() {
 }
 
 /// Diagnostics on the coarse grid (printed, not asserted; the module docs
-/// give their numbers). `FDCMP_DIAG` selects (default all): `subgrade` (no
-/// thin stiff pavement for the FD grid to average; constant Q, dashpots),
+/// give their numbers). `FDCMP_DIAG` selects (default all; a comma list):
+/// `subgrade` (no thin stiff pavement for the FD grid to average; constant
+/// Q, dashpots), `subgrade-pml` (the same on the CI domain with the PML),
+/// `homogeneous` (a homogeneous half-space on the CI domain),
 /// `grid` (h 0.5 and 0.25 m at 20 Hz on a small dashpot domain),
 /// `big-dashpot` and `huge-dashpot` (domain size), `dynamic-pml` (PML with
 /// constant Q and no static load: blows up), `elastic-pml` (PML, no
@@ -643,7 +639,7 @@ fn coarse_grid_diagnostics() {
         static_n: 30.0e3,
     };
     let which = std::env::var("FDCMP_DIAG").unwrap_or_default();
-    if which.is_empty() || which.contains("subgrade") {
+    if which.is_empty() || which.split(',').any(|w| w == "subgrade") {
         compare(&Case {
             name: "coarse, subgrade only",
             ground: Ground::Subgrade,
@@ -651,23 +647,18 @@ fn coarse_grid_diagnostics() {
         });
     }
     if which.is_empty() || which.contains("homogeneous") {
+        // the CI test fd_matches_layered_horizontally_on_a_homogeneous_half_space
         compare(&Case {
             name: "coarse, homogeneous half-space, PML",
             ground: Ground::Homogeneous,
-            absorbing: "pml",
-            x_extent_m: 22.0,
-            y_half_m: 12.0,
-            ..base
+            ..COARSE
         });
     }
     if which.is_empty() || which.contains("subgrade-pml") {
         compare(&Case {
             name: "coarse, subgrade only, PML",
             ground: Ground::Subgrade,
-            absorbing: "pml",
-            x_extent_m: 22.0,
-            y_half_m: 12.0,
-            ..base
+            ..COARSE
         });
     }
     if which.is_empty() || which.contains("grid") {
