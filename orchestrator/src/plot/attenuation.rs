@@ -110,8 +110,11 @@ pub fn ppv_vs_distance(
                 .draw_series(LineSeries::new(curve, c.stroke_width(2)))
                 .map_err(draw_err)?
                 .label(format!(
-                    "{} fit: ln PPV = {:.4} x + {:.3}",
-                    p.label, f.a_per_m, f.b
+                    "{} fit: ln PPV = {:.4} x {} {:.3}",
+                    p.label,
+                    f.a_per_m,
+                    if f.b < 0.0 { '-' } else { '+' },
+                    f.b.abs()
                 ))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
