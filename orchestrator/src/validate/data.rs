@@ -68,6 +68,8 @@ pub struct StudyResult {
     pub passes: Vec<Pass>,
     /// `summary.json` of the run.
     pub summary: Value,
+    /// The study's derived scenario, loaded (vehicles, roads).
+    pub scenario: Scenario,
 }
 
 impl StudyResult {
@@ -152,6 +154,7 @@ pub fn load(
         reused,
         passes,
         summary,
+        scenario: scn,
     })
 }
 

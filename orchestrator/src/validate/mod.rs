@@ -83,18 +83,27 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
     let mut results = Vec::new();
     for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
         let files = runner::StudyFiles::of(&opts.out, &study.id);
-        if runner::reusable(&files, text).is_none() || opts.rerun {
-            eprintln!(
-                "study {}/{} {} ({}, {} engine): running, log {}",
-                k + 1,
-                selected.len(),
-                study.id,
-                study.what,
-                study.engine.as_str(),
-                files.log.display()
-            );
-        }
-        let (stamp, reused) = runner::run_study(&exe, &opts.out, study, text, opts.rerun)?;
+        let earlier = if opts.rerun {
+            None
+        } else {
+            runner::reusable(&files, text)
+        };
+        let reused = earlier.is_some();
+        let stamp = match earlier {
+            Some(stamp) => stamp,
+            None => {
+                eprintln!(
+                    "study {}/{} {} ({}, {} engine): running, log {}",
+                    k + 1,
+                    selected.len(),
+                    study.id,
+                    study.what,
+                    study.engine.as_str(),
+                    files.log.display()
+                );
+                runner::run_study(&exe, &opts.out, study, text)?
+            }
+        };
         eprintln!(
             "study {}/{} {}: {} ({:.0} s, commit {})",
             k + 1,

@@ -328,27 +328,22 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String>
             }
         }
     }
+    if grid == Grid::Coarse {
+        // a smoke test draws no snapshot maps
+        let mut output = toml::Table::new();
+        output.insert("snapshots".into(), Value::Integer(0));
+        doc.insert("output".into(), Value::Table(output));
+    }
     let soil = doc
         .get_mut("soil")
         .and_then(Value::as_table_mut)
         .ok_or("no [soil]")?;
     soil.insert("engine".into(), Value::String(study.engine.as_str().into()));
-    if grid == Grid::Coarse {
-        // the layered engine has no grid: it keeps the shipped settings
-        if study.engine == Engine::Fd {
-            coarsen(soil);
-        }
-        // snapshots cost nothing on the layered engine but a pass of plots
-        doc.insert("output".into(), Value::Table(toml::Table::new()));
-        if let Some(o) = doc.get_mut("output").and_then(Value::as_table_mut) {
-            o.insert("snapshots".into(), Value::Integer(0));
-        }
+    // the layered engine has no grid: it keeps the shipped settings
+    if grid == Grid::Coarse && study.engine == Engine::Fd {
+        coarsen(soil);
     }
     if let Some(f) = edit.h_factor {
-        let soil = doc
-            .get_mut("soil")
-            .and_then(Value::as_table_mut)
-            .ok_or("no [soil]")?;
         let h = soil
             .get("h_m")
             .and_then(Value::as_float)

@@ -10,7 +10,6 @@ use super::figures;
 use super::plan::{Engine, Grid, HUMP_PASS, Plan, Role};
 use crate::analysis::{ExpFit, fit_exponential};
 use crate::passes::simulate_pass;
-use crate::scenario::Scenario;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -53,7 +52,6 @@ struct Doc {
     fig_dir: PathBuf,
     fig_rel: String,
     figures: Vec<PathBuf>,
-    notes: Vec<String>,
 }
 
 impl Doc {
@@ -80,7 +78,6 @@ impl Doc {
             }
             Err(e) => {
                 let _ = writeln!(self.body, "\n(figure {file} not drawn: {e})\n");
-                self.notes.push(format!("{file}: {e}"));
             }
         }
     }
@@ -96,7 +93,7 @@ pub struct Inputs<'a> {
     pub studies: &'a [StudyResult],
     /// The paper's Table 4.
     pub paper: &'a PaperTable,
-    /// The study folder (for the derived scenarios).
+    /// The study folder (named in the runs table).
     pub dir: &'a Path,
     /// Commit the `roadvib` that wrote the report was built from.
     pub commit: String,
@@ -166,13 +163,13 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         fig_dir,
         fig_rel: stem.clone(),
         figures: Vec::new(),
-        notes: Vec::new(),
     };
     let st = inp.studies;
     eigenfrequencies(&mut doc, inp)?;
     axle_loads_30_58(&mut doc, inp)?;
     let sweep = one(st, Role::SpeedSweep)?;
-    table4(&mut doc, inp, sweep)?;
+    let ours = our_table(inp.paper, sweep)?;
+    table4(&mut doc, inp, sweep, &ours)?;
     reducers(&mut doc, one(st, Role::Reducers)?)?;
     suspensions(&mut doc, one(st, Role::Suspensions)?)?;
     contact_variants(&mut doc, st)?;
@@ -187,7 +184,7 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         one(st, Role::Validation)?,
         one(st, Role::FineGrid)?,
     )?;
-    discussion(&mut doc, inp, sweep)?;
+    discussion(&mut doc, inp.paper, sweep, &ours);
 
     let mut out = header(inp);
     out.push_str("\n## Results at a glance\n\n| check | met | numbers |\n|---|---|---|\n");
@@ -289,8 +286,8 @@ fn runs_table(inp: &Inputs<'_>) -> String {
 fn eigenfrequencies(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> {
     doc.body.push_str("\n## 1. Vehicle eigenfrequencies\n\n");
     let v = one(inp.studies, Role::Validation)?;
-    let scn = scenario_of(inp.dir, &v.study.id)?;
-    let truck = scn
+    let truck = v
+        .scenario
         .vehicles
         .values()
         .next()
@@ -318,9 +315,8 @@ fn eigenfrequencies(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
     );
     // the two suspension variants
     if let Ok(s) = one(inp.studies, Role::Suspensions) {
-        let scn = scenario_of(inp.dir, &s.study.id)?;
         doc.body.push_str("\nThe suspension variants (physics.md section 3):\n\n| vehicle | modes (Hz) |\n|---|---|\n");
-        for veh in scn.vehicles.values() {
+        for veh in s.scenario.vehicles.values() {
             let m = veh.modes();
             let list: Vec<String> = m
                 .modes
@@ -333,11 +329,6 @@ fn eigenfrequencies(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
     Ok(())
 }
 
-fn scenario_of(dir: &Path, id: &str) -> Result<Scenario, ReportError> {
-    let files = super::runner::StudyFiles::of(dir, id);
-    Scenario::load(&files.scenario).map_err(|e| ReportError(e.to_string()))
-}
-
 /// Section 2.
 fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> {
     doc.body.push_str(
@@ -347,7 +338,7 @@ fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
          | speed | axle | static (kN) | peak (kN) | min (kN) | dominant frequency of the dynamic part (Hz) |\n|---|---|---|---|---|---|\n",
     );
     let v = one(inp.studies, Role::Validation)?;
-    let scn = scenario_of(inp.dir, &v.study.id)?;
+    let scn = &v.scenario;
     let base = scn
         .file
         .passes
@@ -360,7 +351,7 @@ fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
         for pv in &mut pass.vehicles {
             pv.speed_kmh = speed;
         }
-        let loads = simulate_pass(&scn, &pass).map_err(|e| ReportError(e.to_string()))?;
+        let loads = simulate_pass(scn, &pass).map_err(|e| ReportError(e.to_string()))?;
         let veh = &loads.vehicles[0];
         for a in &veh.result.axles {
             let _ = writeln!(
@@ -446,9 +437,13 @@ fn our_table(paper: &PaperTable, sweep: &StudyResult) -> Result<Vec<Vec<f64>>, R
 }
 
 /// Sections 3 and 4.
-fn table4(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), ReportError> {
+fn table4(
+    doc: &mut Doc,
+    inp: &Inputs<'_>,
+    sweep: &StudyResult,
+    ours: &[Vec<f64>],
+) -> Result<(), ReportError> {
     let paper = inp.paper;
-    let ours = our_table(paper, sweep)?;
     let _ = writeln!(
         doc.body,
         "\n## 3. Table 4: PPV vz against speed and distance\n\n\
@@ -464,10 +459,12 @@ fn table4(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), Re
     }
     let _ = writeln!(doc.body, "{head}\n{rule}");
     let (mut in2, mut in35, mut n) = (0, 0, 0);
+    let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
     for (i, x) in paper.x_m.iter().enumerate() {
         let _ = write!(doc.body, "| {x} |");
         for (&o, &p) in ours[i].iter().zip(&paper.ppv[i]) {
             let r = o / p;
+            (rmin, rmax) = (rmin.min(r), rmax.max(r));
             n += 1;
             in2 += usize::from((1.0 / FACTOR_LIMIT..=FACTOR_LIMIT).contains(&r));
             in35 += usize::from((r - 1.0).abs() <= GOAL_REL);
@@ -475,13 +472,6 @@ fn table4(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), Re
         }
         doc.body.push('\n');
     }
-    let ratios: Vec<f64> = (0..paper.x_m.len())
-        .flat_map(|i| (0..paper.speed_kmh.len()).map(move |j| (i, j)))
-        .map(|(i, j)| ours[i][j] / paper.ppv[i][j])
-        .collect();
-    let (rmin, rmax) = ratios
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
     let _ = writeln!(
         doc.body,
         "\n{in2} of {n} cells are within a factor {FACTOR_LIMIT} of the paper, {in35} within {:.0}%; \
@@ -1164,9 +1154,7 @@ fn grid_convergence(
 }
 
 /// Section 11.
-fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<(), ReportError> {
-    let paper = inp.paper;
-    let ours = our_table(paper, sweep)?;
+fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &StudyResult, ours: &[Vec<f64>]) {
     doc.body
         .push_str("\n## 11. Differences larger than 30% from the paper\n\n");
     let mut cells = Vec::new();
@@ -1181,7 +1169,7 @@ fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<()
     if cells.is_empty() {
         doc.body
             .push_str("No cell of Table 4 differs from the paper by more than 30%.\n");
-        return Ok(());
+        return;
     }
     doc.body
         .push_str("| X (m) | speed (km/h) | ours / paper |\n|---|---|---|\n");
@@ -1240,5 +1228,4 @@ fn discussion(doc: &mut Doc, inp: &Inputs<'_>, sweep: &StudyResult) -> Result<()
              model's behaviour at 1-2 Hz, where Rayleigh damping and constant Q differ most.\n"
         ));
     }
-    Ok(())
 }

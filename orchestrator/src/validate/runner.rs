@@ -95,18 +95,9 @@ pub fn reusable(files: &StudyFiles, text: &str) -> Option<Stamp> {
     (stamp.scenario_toml == text && files.run_dir.join("summary.json").is_file()).then_some(stamp)
 }
 
-/// Runs `study` (scenario `text`) unless a reusable run exists; returns its stamp.
-pub fn run_study(
-    exe: &Path,
-    dir: &Path,
-    study: &Study,
-    text: &str,
-    rerun: bool,
-) -> Result<(Stamp, bool), RunError> {
+/// Runs `study` (scenario `text`) and returns its stamp.
+pub fn run_study(exe: &Path, dir: &Path, study: &Study, text: &str) -> Result<Stamp, RunError> {
     let files = StudyFiles::of(dir, &study.id);
-    if !rerun && let Some(s) = reusable(&files, text) {
-        return Ok((s, true));
-    }
     for d in [
         files.scenario.parent(),
         files.run_dir.parent(),
@@ -151,7 +142,7 @@ pub fn run_study(
     };
     let json = serde_json::to_string_pretty(&stamp).expect("a stamp serialises");
     std::fs::write(&files.stamp, json).map_err(io(&files.stamp))?;
-    Ok((stamp, false))
+    Ok(stamp)
 }
 
 /// The commit this `roadvib` was built from (12 digits, `-dirty` for a
