@@ -80,7 +80,7 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         .iter()
         .map(|s| plan::scenario_text(s, &opts.scenarios, opts.grid))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut results = Vec::new();
+    let mut finished = Vec::new();
     for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
         let files = runner::StudyFiles::of(&opts.out, &study.id);
         let earlier = if opts.rerun {
@@ -113,11 +113,16 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
             stamp.wall_s,
             stamp.commit
         );
-        results.push(data::load(&opts.out, study, stamp, reused)?);
+        finished.push((*study, stamp, reused));
     }
     if !opts.only.is_empty() {
         return Ok(Vec::new());
     }
+    // read back only for the report: --only runs need no vehicle re-runs
+    let results = finished
+        .into_iter()
+        .map(|(study, stamp, reused)| data::load(&opts.out, study, stamp, reused))
+        .collect::<Result<Vec<_>, _>>()?;
     let paper = data::paper_table(&opts.table4)?;
     let inputs = report::Inputs {
         plan: opts.plan,
