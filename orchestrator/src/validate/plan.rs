@@ -100,6 +100,26 @@ pub struct Study {
     pub edit: Edit,
 }
 
+/// The passes of `speed-sweep.toml` the full plan runs as studies of their
+/// own (pass name, study id, what); its 30 km/h pass is the validation pass.
+pub const SWEEP_FD_PASSES: [(&str, &str, &str); 3] = [
+    (
+        "15kmh",
+        "speed-sweep-15kmh",
+        "15 km/h over the plateau (Table 4)",
+    ),
+    (
+        "45kmh",
+        "speed-sweep-45kmh",
+        "45 km/h over the plateau (Table 4)",
+    ),
+    (
+        "60kmh",
+        "speed-sweep-60kmh",
+        "60 km/h over the plateau (Table 4)",
+    ),
+];
+
 /// The pass of `speed-reducers.toml` that is the short hump (case 2).
 pub const HUMP_PASS: &str = "case2-short-hump";
 
@@ -119,14 +139,6 @@ pub fn studies(plan: Plan) -> Vec<Study> {
             what: "validation pass, layered engine",
             role: Role::OtherEngine,
             engine: Engine::Layered,
-            edit: e(),
-        },
-        Study {
-            id: "speed-sweep".into(),
-            scenario: "speed-sweep.toml",
-            what: "15, 30, 45, 60 km/h over the plateau (Table 4)",
-            role: Role::SpeedSweep,
-            engine: sweep,
             edit: e(),
         },
         Study {
@@ -222,6 +234,43 @@ pub fn studies(plan: Plan) -> Vec<Study> {
             },
         },
     ];
+    match plan {
+        // seconds on the layered engine: the shipped sweep as it is, one
+        // soil process for the four passes
+        Plan::Fast => list.insert(
+            1,
+            Study {
+                id: "speed-sweep".into(),
+                scenario: "speed-sweep.toml",
+                what: "15, 30, 45, 60 km/h over the plateau (Table 4)",
+                role: Role::SpeedSweep,
+                engine: sweep,
+                edit: e(),
+            },
+        ),
+        // Hours on the FD grid: one study per speed, so that each finished
+        // speed is kept (and archived) on its own, and the 30 km/h column is
+        // the validation pass, which is the same run (a test checks that the
+        // shipped files agree).
+        Plan::Full => {
+            for (k, &(pass, id, what)) in SWEEP_FD_PASSES.iter().enumerate() {
+                list.insert(
+                    1 + k,
+                    Study {
+                        id: id.into(),
+                        scenario: "speed-sweep.toml",
+                        what,
+                        role: Role::SpeedSweep,
+                        engine: sweep,
+                        edit: Edit {
+                            only_pass: Some(pass),
+                            ..e()
+                        },
+                    },
+                );
+            }
+        }
+    }
     for s in &mut list {
         if s.engine == Engine::Layered && s.role != Role::OtherEngine {
             s.id.push_str("-layered");
@@ -466,6 +515,48 @@ mod tests {
             Path::new(file).is_absolute() && Path::new(file).is_file(),
             "{file}"
         );
+    }
+
+    #[test]
+    fn the_sweeps_30_kmh_pass_is_the_validation_pass() {
+        // the full plan takes Table 4's 30 km/h column from the validation study
+        let strip = |text: String| {
+            let mut t: toml::Table = toml::from_str(&text).unwrap();
+            t.remove("name");
+            t.remove("description");
+            for p in t["pass"].as_array_mut().unwrap() {
+                p.as_table_mut().unwrap().remove("name");
+            }
+            t
+        };
+        let sweep30 = Study {
+            id: "speed-sweep-30kmh".into(),
+            scenario: "speed-sweep.toml",
+            what: "",
+            role: Role::SpeedSweep,
+            engine: Engine::Fd,
+            edit: Edit {
+                only_pass: Some("30kmh"),
+                ..Edit::default()
+            },
+        };
+        let validation = studies(Plan::Full)
+            .into_iter()
+            .find(|s| s.role == Role::Validation)
+            .unwrap();
+        for grid in [Grid::Shipped, Grid::Coarse] {
+            let a = scenario_text(&sweep30, &scenarios(), grid).unwrap();
+            let b = scenario_text(&validation, &scenarios(), grid).unwrap();
+            assert_eq!(strip(a), strip(b), "{grid:?}");
+        }
+        // and the full plan's per-speed studies are the sweep's other passes
+        let full = studies(Plan::Full);
+        let speeds: Vec<_> = full
+            .iter()
+            .filter(|s| s.role == Role::SpeedSweep)
+            .map(|s| s.edit.only_pass.unwrap())
+            .collect();
+        assert_eq!(speeds, ["15kmh", "45kmh", "60kmh"]);
     }
 
     #[test]

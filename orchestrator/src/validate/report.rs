@@ -167,9 +167,9 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
     let st = inp.studies;
     eigenfrequencies(&mut doc, inp)?;
     axle_loads_30_58(&mut doc, inp)?;
-    let sweep = one(st, Role::SpeedSweep)?;
-    let ours = our_table(inp.paper, sweep)?;
-    table4(&mut doc, inp, sweep, &ours)?;
+    let sweep = Sweep::of(st)?;
+    let ours = our_table(inp.paper, &sweep)?;
+    table4(&mut doc, inp, &sweep, &ours)?;
     reducers(&mut doc, one(st, Role::Reducers)?)?;
     suspensions(&mut doc, one(st, Role::Suspensions)?)?;
     contact_variants(&mut doc, st)?;
@@ -184,7 +184,7 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         one(st, Role::Validation)?,
         one(st, Role::FineGrid)?,
     )?;
-    discussion(&mut doc, inp.paper, sweep, &ours);
+    discussion(&mut doc, inp.paper, &sweep, &ours);
 
     let mut out = header(inp);
     out.push_str("\n## Results at a glance\n\n| check | met | numbers |\n|---|---|---|\n");
@@ -228,7 +228,8 @@ fn header(inp: &Inputs<'_>) -> String {
     match inp.plan {
         Plan::Full => s.push_str(
             "Plan: **full**. Every study runs on the finite-difference (FD) grid of the shipped \
-             scenarios; the layered (thin-layer) engine runs the validation pass as a check.\n",
+             scenarios; the layered (thin-layer) engine runs the validation pass as a check. The \
+             speed sweep runs one speed per study; its 30 km/h pass is the validation pass.\n",
         ),
         Plan::Fast => s.push_str(
             "Plan: **fast**. The speed sweep (Table 4), the speed reducers, the suspensions and \
@@ -415,15 +416,60 @@ fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
     Ok(())
 }
 
+/// The runs that make Table 4: the speed-sweep studies, and on the FD grid
+/// the validation pass, which is the sweep's 30 km/h pass (the full plan
+/// runs the FD sweep one speed per study).
+struct Sweep<'a> {
+    /// Their engine.
+    engine: Engine,
+    /// Their study ids, as `a`, `b` and `c`.
+    ids: String,
+    /// Their passes.
+    passes: Vec<&'a Pass>,
+}
+
+impl<'a> Sweep<'a> {
+    fn of(studies: &'a [StudyResult]) -> Result<Self, ReportError> {
+        let mut from = find(studies, Role::SpeedSweep);
+        let engine = from
+            .first()
+            .ok_or_else(|| ReportError("no speed-sweep study".into()))?
+            .study
+            .engine;
+        if let Ok(v) = one(studies, Role::Validation)
+            && v.study.engine == engine
+            && from.len() > 1
+        {
+            from.push(v);
+        }
+        let names: Vec<String> = from.iter().map(|s| format!("`{}`", s.study.id)).collect();
+        let ids = match names.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => names.join(""),
+        };
+        let passes = from.iter().flat_map(|s| &s.passes).collect();
+        Ok(Self {
+            engine,
+            ids,
+            passes,
+        })
+    }
+}
+
 /// Our Table 4: `ours[i][j]` at the paper's distance i and speed j.
-fn our_table(paper: &PaperTable, sweep: &StudyResult) -> Result<Vec<Vec<f64>>, ReportError> {
+fn our_table(paper: &PaperTable, sweep: &Sweep<'_>) -> Result<Vec<Vec<f64>>, ReportError> {
     let mut t = vec![vec![f64::NAN; paper.speed_kmh.len()]; paper.x_m.len()];
     for (j, &v) in paper.speed_kmh.iter().enumerate() {
         let p = sweep
             .passes
             .iter()
             .find(|p| (p.speed_kmh - v).abs() < 1e-6)
-            .ok_or_else(|| ReportError(format!("the speed sweep has no pass at {v} km/h")))?;
+            .ok_or_else(|| {
+                ReportError(format!(
+                    "the speed sweep ({}) has no pass at {v} km/h",
+                    sweep.ids
+                ))
+            })?;
         for (i, &x) in paper.x_m.iter().enumerate() {
             let r = p
                 .receivers
@@ -440,16 +486,21 @@ fn our_table(paper: &PaperTable, sweep: &StudyResult) -> Result<Vec<Vec<f64>>, R
 fn table4(
     doc: &mut Doc,
     inp: &Inputs<'_>,
-    sweep: &StudyResult,
+    sweep: &Sweep<'_>,
     ours: &[Vec<f64>],
 ) -> Result<(), ReportError> {
     let paper = inp.paper;
     let _ = writeln!(
         doc.body,
         "\n## 3. Table 4: PPV vz against speed and distance\n\n\
-         Study `{}` ({} engine). Each cell: ours / paper (mm/s) and their ratio.\n",
-        sweep.study.id,
-        sweep.study.engine.as_str()
+         {} {} ({} engine). Each cell: ours / paper (mm/s) and their ratio.\n",
+        if sweep.ids.contains(" and ") {
+            "Studies"
+        } else {
+            "Study"
+        },
+        sweep.ids,
+        sweep.engine.as_str()
     );
     let mut head = String::from("| X (m) |");
     let mut rule = String::from("|---|");
@@ -520,7 +571,7 @@ fn table4(
         },
     );
     // FD validation pass beside the sweep when the sweep is layered
-    if sweep.study.engine == Engine::Layered
+    if sweep.engine == Engine::Layered
         && let Ok(v) = one(inp.studies, Role::Validation)
         && let Ok(p) = first_pass(v)
     {
@@ -592,7 +643,7 @@ fn table4(
                 p,
                 &format!(
                     "PPV vz against distance ({} engine), with ln V = aX + b",
-                    sweep.study.engine.as_str()
+                    sweep.engine.as_str()
                 ),
                 &x,
                 &fits,
@@ -1154,7 +1205,7 @@ fn grid_convergence(
 }
 
 /// Section 11.
-fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &StudyResult, ours: &[Vec<f64>]) {
+fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &Sweep<'_>, ours: &[Vec<f64>]) {
     doc.body
         .push_str("\n## 11. Differences larger than 30% from the paper\n\n");
     let mut cells = Vec::new();
@@ -1182,7 +1233,7 @@ fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &StudyResult, ours: &[Ve
     let slow = cells.iter().filter(|c| c.1 <= 15.0).count();
     doc.body
         .push_str("\nLikely causes, by the pattern of the cells above:\n\n");
-    if sweep.study.engine == Engine::Layered {
+    if sweep.engine == Engine::Layered {
         doc.body.push_str(
             "- **The engine.** This Table 4 is the layered engine's: a horizontally layered \
              ground with the pavement spread over the whole surface and point loads, where the \
