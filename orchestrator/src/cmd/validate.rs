@@ -1,4 +1,4 @@
-//! `roadvib validate [--out DIR] [--docs FILE] [--fast] [--coarse]`: the
+//! `roadvib validate [--out DIR] [--docs FILE] [--fast] [--coarse] [--archive DIR]`: the
 //! seed study and its report (see [`crate::validate`]).
 
 use crate::cli::CliError;
@@ -34,6 +34,17 @@ pub struct ValidateArgs {
     /// Rerun every study even when a complete run of it exists.
     #[arg(long)]
     pub rerun: bool,
+    /// The archive of finished shipped-grid studies: each study's stamp,
+    /// summary.json and axle loads, committed with the document so that a
+    /// clean clone regenerates it without rerunning the FD studies. A study
+    /// is restored from it when its derived scenario is the same and git
+    /// finds no change of the code that makes runs since the commit that ran
+    /// it; every finished study is stored in it.
+    #[arg(long, default_value = "docs/validation/runs")]
+    pub archive: PathBuf,
+    /// Neither read nor write the archive.
+    #[arg(long)]
+    pub no_archive: bool,
     /// Run only these studies (by id; repeatable) and write no report.
     #[arg(long, value_name = "ID")]
     pub only: Vec<String>,
@@ -53,6 +64,7 @@ pub fn run(args: &ValidateArgs) -> Result<(), CliError> {
             Grid::Shipped
         },
         rerun: args.rerun,
+        archive: (!args.no_archive).then(|| args.archive.clone()),
         only: args.only.clone(),
     };
     match validate(&opts) {

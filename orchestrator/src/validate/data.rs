@@ -3,7 +3,7 @@
 //! vehicle model on the study's scenario, and the paper's Table 4.
 
 use super::plan::Study;
-use super::runner::{Stamp, StudyFiles};
+use super::runner::{Source, Stamp, StudyFiles};
 use crate::passes::{PassLoads, simulate_pass};
 use crate::results::{num, read_summary, text};
 use crate::scenario::Scenario;
@@ -62,8 +62,8 @@ pub struct StudyResult {
     pub study: Study,
     /// Its stamp.
     pub stamp: Stamp,
-    /// Whether the run was reused from an earlier `validate`.
-    pub reused: bool,
+    /// Where its results came from.
+    pub source: Source,
     /// Its passes with status `ok`.
     pub passes: Vec<Pass>,
     /// `summary.json` of the run.
@@ -93,7 +93,7 @@ pub fn load(
     dir: &Path,
     study: &Study,
     stamp: Stamp,
-    reused: bool,
+    source: Source,
 ) -> Result<StudyResult, DataError> {
     let files = StudyFiles::of(dir, &study.id);
     let summary = read_summary(&files.run_dir).map_err(|e| DataError(e.to_string()))?;
@@ -151,7 +151,7 @@ pub fn load(
     Ok(StudyResult {
         study: study.clone(),
         stamp,
-        reused,
+        source,
         passes,
         summary,
         scenario: scn,

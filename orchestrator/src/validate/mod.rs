@@ -8,13 +8,16 @@
 //! finished runs alone ([`data`]): no number in it is typed in, apart from
 //! the paper's and physics.md's reference values it compares against.
 
+pub mod archive;
 pub mod data;
 mod figures;
+pub mod fresh;
 pub mod plan;
 pub mod report;
 pub mod runner;
 
 use plan::{Grid, Plan};
+use runner::{Source, Stamp, StudyFiles};
 use std::path::PathBuf;
 
 /// What `roadvib validate` was asked to do.
@@ -34,6 +37,8 @@ pub struct Options {
     pub grid: Grid,
     /// Rerun studies even when a complete run of the same scenario exists.
     pub rerun: bool,
+    /// The archive of finished shipped-grid studies ([`archive`]), or none.
+    pub archive: Option<PathBuf>,
     /// Only these study ids (all when empty); the report needs all.
     pub only: Vec<String>,
 }
@@ -50,6 +55,9 @@ pub enum ValidateError {
     /// A finished run could not be read.
     #[error(transparent)]
     Data(#[from] data::DataError),
+    /// The archive could not be read or written.
+    #[error(transparent)]
+    Archive(#[from] archive::ArchiveError),
     /// The report could not be written.
     #[error(transparent)]
     Report(#[from] report::ReportError),
@@ -80,40 +88,65 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         .iter()
         .map(|s| plan::scenario_text(s, &opts.scenarios, opts.grid))
         .collect::<Result<Vec<_>, _>>()?;
+    let base = plan::scenarios_base(&opts.scenarios).map_err(|source| runner::RunError::Io {
+        path: opts.scenarios.clone(),
+        source,
+    })?;
+    let build = runner::build_commit();
+    // the archive holds results, not smoke tests
+    let archive = opts
+        .archive
+        .as_deref()
+        .filter(|_| opts.grid == Grid::Shipped);
     let mut finished = Vec::new();
     for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
         let files = runner::StudyFiles::of(&opts.out, &study.id);
-        let earlier = if opts.rerun {
-            None
-        } else {
-            runner::reusable(&files, text)
-        };
-        let reused = earlier.is_some();
-        let stamp = match earlier {
-            Some(stamp) => stamp,
+        let tag = format!("study {}/{} {}", k + 1, selected.len(), study.id);
+        let mut found = None;
+        if !opts.rerun {
+            let here = runner::reusable(&files, text, &base).map(|s| (s, Source::Reused));
+            let kept = || {
+                archive
+                    .and_then(|a| archive::stamp(a, &study.id))
+                    .filter(|s| s.is_of(text, &base))
+                    .map(|s| (s, Source::Archive))
+            };
+            let stands = |f: &(Stamp, Source)| still_stands(&tag, &f.0, &build);
+            found = here.filter(stands).or_else(|| kept().filter(stands));
+        }
+        let (stamp, source) = match found {
+            Some((stamp, Source::Archive)) => {
+                if let Some(a) = archive {
+                    archive::restore(a, &files, &stamp, text)?;
+                }
+                (stamp, Source::Archive)
+            }
+            Some(found) => found,
             None => {
                 eprintln!(
-                    "study {}/{} {} ({}, {} engine): running, log {}",
-                    k + 1,
-                    selected.len(),
-                    study.id,
+                    "{tag} ({}, {} engine): running, log {}",
                     study.what,
                     study.engine.as_str(),
                     files.log.display()
                 );
-                runner::run_study(&exe, &opts.out, study, text)?
+                let stamp = runner::run_study(&exe, &opts.out, study, text, &base)?;
+                (stamp, Source::Ran)
             }
         };
+        if let Some(a) = archive {
+            keep(a, &files, &stamp, text, &base)?;
+        }
         eprintln!(
-            "study {}/{} {}: {} ({:.0} s, commit {})",
-            k + 1,
-            selected.len(),
-            study.id,
-            if reused { "reused" } else { "done" },
+            "{tag}: {} ({:.0} s, commit {})",
+            match source {
+                Source::Ran => "done",
+                Source::Reused => "reused",
+                Source::Archive => "restored from the archive",
+            },
             stamp.wall_s,
             stamp.commit
         );
-        finished.push((*study, stamp, reused));
+        finished.push((*study, stamp, source));
     }
     if !opts.only.is_empty() {
         return Ok(Vec::new());
@@ -121,7 +154,7 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
     // read back only for the report: --only runs need no vehicle re-runs
     let results = finished
         .into_iter()
-        .map(|(study, stamp, reused)| data::load(&opts.out, study, stamp, reused))
+        .map(|(study, stamp, source)| data::load(&opts.out, study, stamp, source))
         .collect::<Result<Vec<_>, _>>()?;
     let paper = data::paper_table(&opts.table4)?;
     let inputs = report::Inputs {
@@ -134,4 +167,58 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         date_utc: runner::utc_now(),
     };
     Ok(report::write(&inputs, &opts.docs)?)
+}
+
+/// Whether the run of `stamp` still stands for this build's code (see
+/// [`fresh`]); says why not, or why git cannot tell.
+fn still_stands(tag: &str, stamp: &Stamp, build: &str) -> bool {
+    match fresh::freshness(&stamp.commit, build) {
+        fresh::Freshness::Fresh => true,
+        fresh::Freshness::Unknown(why) => {
+            eprintln!(
+                "{tag}: warning: reusing the run of commit {} although git cannot tell whether \
+                 the code that makes runs changed since ({why}); --rerun runs it again",
+                stamp.commit
+            );
+            true
+        }
+        fresh::Freshness::Changed(files) => {
+            let shown: Vec<&str> = files.iter().take(5).map(String::as_str).collect();
+            eprintln!(
+                "{tag}: the run of commit {} is out of date: {}{} changed since; running it again",
+                stamp.commit,
+                shown.join(", "),
+                if files.len() > shown.len() {
+                    format!(" and {} more", files.len() - shown.len())
+                } else {
+                    String::new()
+                }
+            );
+            false
+        }
+    }
+}
+
+/// Puts the finished study into the archive unless the archive already
+/// holds this very run.
+fn keep(
+    archive: &std::path::Path,
+    files: &StudyFiles,
+    stamp: &Stamp,
+    text: &str,
+    base: &str,
+) -> Result<(), archive::ArchiveError> {
+    let same = archive::stamp(archive, &stamp.id).is_some_and(|a| {
+        a.is_of(text, base) && a.commit == stamp.commit && a.finished_utc == stamp.finished_utc
+    });
+    if same {
+        return Ok(());
+    }
+    // a stamp of an older roadvib lacks the folder its text was derived
+    // against; it matched this text, so it is this checkout's
+    let mut stamp = stamp.clone();
+    if stamp.scenarios_dir.is_empty() {
+        stamp.scenarios_dir = base.to_string();
+    }
+    archive::store(archive, files, &stamp)
 }

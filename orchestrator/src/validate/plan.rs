@@ -334,11 +334,20 @@ pub fn scenario_text(study: &Study, scenarios_dir: &Path, grid: Grid) -> Result<
         path: path.clone(),
         message,
     };
-    let base = std::path::absolute(path.parent().unwrap_or(Path::new(".")))
+    let base = scenarios_base(scenarios_dir)
         .map_err(|e| shape(format!("cannot resolve the scenario folder: {e}")))?;
-    absolutize_files(&mut doc, &base);
+    absolutize_files(&mut doc, Path::new(&base));
     apply(&mut doc, study, grid).map_err(shape)?;
     toml::to_string(&doc).map_err(|e| shape(format!("cannot write the derived scenario: {e}")))
+}
+
+/// The absolute folder, as text without a trailing `/`, that the derived
+/// scenarios' `file` paths start with.
+pub fn scenarios_base(scenarios_dir: &Path) -> std::io::Result<String> {
+    let abs = std::path::absolute(scenarios_dir)?;
+    let text = abs.to_string_lossy();
+    let trimmed = text.trim_end_matches('/');
+    Ok(if trimmed.is_empty() { "/" } else { trimmed }.to_string())
 }
 
 /// Applies the study's engine and edit, and the coarse grid, to `doc`.

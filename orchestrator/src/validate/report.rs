@@ -271,7 +271,7 @@ fn runs_table(inp: &Inputs<'_>) -> String {
             r.stamp.commit,
             r.stamp.finished_utc,
             r.stamp.wall_s,
-            if r.reused { "yes" } else { "no" }
+            r.source.as_str()
         );
     }
     let _ = writeln!(

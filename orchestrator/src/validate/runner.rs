@@ -22,6 +22,11 @@ pub struct Stamp {
     pub id: String,
     /// The derived scenario exactly as run.
     pub scenario_toml: String,
+    /// The absolute scenarios folder its `file` paths were made absolute
+    /// against (empty in stamps of older `roadvib`s), so that the same study
+    /// derived in another checkout is recognised.
+    #[serde(default)]
+    pub scenarios_dir: String,
     /// Commit the `roadvib` that ran it was built from (its `summary.json`
     /// `git_commit`, 12 digits; `-dirty` for a modified tree, `unknown`
     /// outside a repository).
@@ -89,14 +94,62 @@ impl StudyFiles {
     }
 }
 
-/// The stamp of a complete run of exactly `text`, if there is one.
-pub fn reusable(files: &StudyFiles, text: &str) -> Option<Stamp> {
-    let stamp: Stamp = serde_json::from_str(&std::fs::read_to_string(&files.stamp).ok()?).ok()?;
-    (stamp.scenario_toml == text && files.run_dir.join("summary.json").is_file()).then_some(stamp)
+/// Where a study's results came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// This `validate` ran it.
+    Ran,
+    /// An earlier `validate` left it in the study folder.
+    Reused,
+    /// Restored from the archive ([`super::archive`]).
+    Archive,
 }
 
-/// Runs `study` (scenario `text`) and returns its stamp.
-pub fn run_study(exe: &Path, dir: &Path, study: &Study, text: &str) -> Result<Stamp, RunError> {
+impl Source {
+    /// For the runs table's `reused` column.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Source::Ran => "no",
+            Source::Reused => "yes",
+            Source::Archive => "yes (archive)",
+        }
+    }
+}
+
+/// `text` with the absolute scenarios folder `base` written as
+/// `<scenarios>`.
+fn portable(text: &str, base: &str) -> String {
+    text.replace(base, "<scenarios>")
+}
+
+impl Stamp {
+    /// Whether this stamp's run is of the scenario `text`, derived against
+    /// the absolute scenarios folder `base` (in this or another checkout).
+    pub fn is_of(&self, text: &str, base: &str) -> bool {
+        if self.scenarios_dir.is_empty() {
+            // an older stamp: only this checkout's own text is known to match
+            return self.scenario_toml == text;
+        }
+        portable(&self.scenario_toml, &self.scenarios_dir) == portable(text, base)
+    }
+}
+
+/// The stamp of a complete run of `text` (derived against `base`) in the
+/// study folder, if there is one.
+pub fn reusable(files: &StudyFiles, text: &str, base: &str) -> Option<Stamp> {
+    let stamp: Stamp = serde_json::from_str(&std::fs::read_to_string(&files.stamp).ok()?).ok()?;
+    (stamp.is_of(text, base) && files.run_dir.join("summary.json").is_file()).then_some(stamp)
+}
+
+/// Runs `study` (scenario `text`, derived against the absolute scenarios
+/// folder `base`) and returns its stamp.
+pub fn run_study(
+    exe: &Path,
+    dir: &Path,
+    study: &Study,
+    text: &str,
+    base: &str,
+) -> Result<Stamp, RunError> {
     let files = StudyFiles::of(dir, &study.id);
     for d in [
         files.scenario.parent(),
@@ -135,6 +188,7 @@ pub fn run_study(exe: &Path, dir: &Path, study: &Study, text: &str) -> Result<St
     let stamp = Stamp {
         id: study.id.clone(),
         scenario_toml: text.into(),
+        scenarios_dir: base.into(),
         commit: run_commit(&files.run_dir),
         version: env!("CARGO_PKG_VERSION").into(),
         wall_s: t.elapsed().as_secs_f64(),
@@ -199,6 +253,30 @@ pub fn utc_from_unix(secs: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_study_is_recognised_in_another_checkout_only_with_the_same_text() {
+        let stamp = Stamp {
+            id: "s".into(),
+            scenario_toml: "file = \"/a/main/scenarios/vehicles/v.toml\"\nh_m = 0.25\n".into(),
+            scenarios_dir: "/a/main/scenarios".into(),
+            commit: "0123456789ab".into(),
+            version: "0.1.0".into(),
+            wall_s: 1.0,
+            finished_utc: "2026-12-16T00:00:00Z".into(),
+        };
+        let here = "file = \"/tmp/clone/scenarios/vehicles/v.toml\"\nh_m = 0.25\n";
+        assert!(stamp.is_of(here, "/tmp/clone/scenarios"));
+        assert!(!stamp.is_of(&here.replace("0.25", "0.2"), "/tmp/clone/scenarios"));
+        assert!(!stamp.is_of(here, "/tmp/other/scenarios"));
+        // an old stamp without the folder compares the text as it is
+        let old = Stamp {
+            scenarios_dir: String::new(),
+            ..stamp.clone()
+        };
+        assert!(old.is_of(&stamp.scenario_toml, "/a/main/scenarios"));
+        assert!(!old.is_of(here, "/tmp/clone/scenarios"));
+    }
 
     #[test]
     fn commits_are_shortened_keeping_the_dirty_mark() {
