@@ -167,6 +167,58 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
 }
 
 #[test]
+fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studies() {
+    let dir = scratch("validate-full");
+    let out = dir.join("study");
+    let docs = dir.join("docs").join("validation.md");
+    let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
+    let o = roadvib(
+        BIN,
+        &[
+            "validate",
+            "--coarse",
+            "--out",
+            out.to_str().unwrap(),
+            "--docs",
+            docs.to_str().unwrap(),
+            "--table4",
+            table4.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "validate failed: {}", stderr(&o));
+    let doc = std::fs::read_to_string(&docs).expect("report written");
+    for s in SECTIONS {
+        assert!(doc.contains(s), "missing section {s:?}");
+    }
+    assert!(doc.contains("Plan: **full**"));
+    assert!(
+        doc.contains(
+            "Studies `speed-sweep-15kmh`, `speed-sweep-45kmh`, `speed-sweep-60kmh` and \
+             `validation` (fd engine)"
+        ),
+        "Table 4 must name its four FD studies"
+    );
+    let ratios = table4_ratios(&doc);
+    assert_eq!(ratios.len(), 6);
+    assert!(
+        ratios
+            .iter()
+            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
+    );
+    // every study but the engine check on the FD grid
+    let runs: Vec<&str> = doc[doc.find("## The runs").unwrap()..]
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .collect();
+    assert_eq!(runs.len(), 13);
+    for r in &runs {
+        let engine = r.split('|').nth(3).unwrap().trim();
+        let layered = r.starts_with("| `validation-layered`");
+        assert_eq!(engine, if layered { "layered" } else { "fd" }, "{r}");
+    }
+}
+
+#[test]
 fn bad_arguments_exit_2_with_a_clear_message() {
     let dir = scratch("validate-bad");
     let o = roadvib(
@@ -199,4 +251,61 @@ fn bad_arguments_exit_2_with_a_clear_message() {
         !dir.join("runs").exists(),
         "nothing runs when a scenario is broken"
     );
+}
+
+#[test]
+fn a_shipped_grid_study_is_archived_and_restored_in_another_study_folder() {
+    // the layered validation pass runs in seconds on the shipped settings
+    let dir = scratch("validate-archive");
+    let archive = dir.join("archive");
+    let run = |out: &str| {
+        roadvib(
+            BIN,
+            &[
+                "validate",
+                "--fast",
+                "--only",
+                "validation-layered",
+                "--out",
+                dir.join(out).to_str().unwrap(),
+                "--archive",
+                archive.to_str().unwrap(),
+            ],
+        )
+    };
+    let o = run("a");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("running"), "{}", stderr(&o));
+    let kept = archive.join("validation-layered");
+    for f in ["stamp.json", "summary.json", "30kmh/axle_loads.csv"] {
+        assert!(kept.join(f).is_file(), "{f} not archived");
+    }
+    // only what the report reads back, not the bulk of the run folder
+    let archived: Vec<_> = std::fs::read_dir(kept.join("30kmh"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(archived, ["axle_loads.csv"]);
+
+    // a fresh study folder (a clean clone) gets the run back from the archive
+    let o = run("b");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("restored from the archive") && !stderr(&o).contains("running"),
+        "{}",
+        stderr(&o)
+    );
+    let summary = |out: &str| {
+        std::fs::read_to_string(dir.join(out).join("runs/validation-layered/summary.json")).unwrap()
+    };
+    assert_eq!(summary("a"), summary("b"));
+
+    // an archived run of another scenario text is not restored
+    let stamp_file = kept.join("stamp.json");
+    let stamp = std::fs::read_to_string(&stamp_file).unwrap();
+    assert!(stamp.contains("h_m = 0.25"), "{stamp}");
+    std::fs::write(&stamp_file, stamp.replace("h_m = 0.25", "h_m = 0.3")).unwrap();
+    let o = run("c");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("running"), "{}", stderr(&o));
 }

@@ -133,8 +133,12 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
                 (stamp, Source::Ran)
             }
         };
-        if let Some(a) = archive {
-            keep(a, &files, &stamp, text, &base)?;
+        // the run is safe in the study folder: a failed copy costs only
+        // the archive entry, not the report
+        if let Some(a) = archive
+            && let Err(e) = keep(a, &files, &stamp, text, &base)
+        {
+            eprintln!("{tag}: warning: not archived: {e}");
         }
         eprintln!(
             "{tag}: {} ({:.0} s, commit {})",
