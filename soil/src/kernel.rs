@@ -545,12 +545,12 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
         let tx = taps(vx, g0, 1, n, true);
         let ty = taps(vy, g0, sy, n, false);
         if k == 0 {
-            let (cl, cm) = (&c.cl_ps[..n], &c.cm_ps[..n]);
+            let (p11, p12, p22) = (&c.ps11[..n], &c.ps12[..n], &c.ps22[..n]);
             for i in 0..n {
                 let ex = d::<F, O4>(&tx, i, c1, c2);
                 let ey = d::<F, O4>(&ty, i, c1, c2);
-                let a = fm::<F>(cm[i], ex, cl[i] * ey);
-                let b = fm::<F>(cm[i], ey, cl[i] * ex);
+                let a = fm::<F>(p11[i], ex, p12[i] * ey);
+                let b = fm::<F>(p22[i], ey, p12[i] * ex);
                 if D > 0 {
                     (t0[i], t1[i]) = (a, b);
                 } else {
@@ -562,17 +562,16 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
         } else {
             let szz = &mut szz[lo..][..n];
             let tz = taps(vz, g0, sz, n, false);
-            let (cl, cm) = (&c.cl[rw..][..n], &c.cm[rw..][..n]);
+            let (c11, c12, c13) = (&c.c11[rw..][..n], &c.c12[rw..][..n], &c.c13[rw..][..n]);
+            let (c22, c23, c33) = (&c.c22[rw..][..n], &c.c23[rw..][..n], &c.c33[rw..][..n]);
             for i in 0..n {
                 let ex = d::<F, O4>(&tx, i, c1, c2);
                 let ey = d::<F, O4>(&ty, i, c1, c2);
                 let ez = d::<F, O4>(&tz, i, c1, c2);
-                let lt = cl[i] * (ex + ey + ez);
-                let dm = cm[i] - cl[i];
                 let (a, b, e) = (
-                    fm::<F>(dm, ex, lt),
-                    fm::<F>(dm, ey, lt),
-                    fm::<F>(dm, ez, lt),
+                    fm::<F>(c11[i], ex, fm::<F>(c12[i], ey, c13[i] * ez)),
+                    fm::<F>(c12[i], ex, fm::<F>(c22[i], ey, c23[i] * ez)),
+                    fm::<F>(c13[i], ex, fm::<F>(c23[i], ey, c33[i] * ez)),
                 );
                 if D > 0 {
                     (t0[i], t1[i], t2[i]) = (a, b, e);
@@ -682,19 +681,20 @@ fn stress_pml<const F: bool, const O4: bool>(
                 let m = info.count;
                 let i0 = info.start;
                 let (l2, h2, r2, pr) = (i0, g0 + i0, rw + i0, k * m);
-                let (l, mm) = if k == 0 {
-                    (&c.cl_ps[i0..], &c.cm_ps[i0..])
+                // the coefficients of exx in sxx, syy, szz
+                let (kx, ky, kz) = if k == 0 {
+                    (&c.ps11[i0..], &c.ps12[i0..], &c.ps12[i0..])
                 } else {
-                    (&c.cl[r2..], &c.cm[r2..])
+                    (&c.c11[r2..], &c.c12[r2..], &c.c13[r2..])
                 };
                 let (ai, bi) = (&info.a_int[..m], &info.b_int[..m]);
                 let (ah, bh) = (&info.a_half[..m], &info.b_half[..m]);
                 let (q0, q1, q2) = (&mut p0[pr..][..m], &mut p1[pr..][..m], &mut p2[pr..][..m]);
                 psi::<F, O4, _>(q0, ah, bh, taps(vx, h2, 1, m, true), c1, c2);
-                axpy::<F>(&mut sxx[l2..], mm, q0);
-                axpy::<F>(&mut syy[l2..], l, q0);
+                axpy::<F>(&mut sxx[l2..], kx, q0);
+                axpy::<F>(&mut syy[l2..], ky, q0);
                 if k > 0 {
-                    axpy::<F>(&mut szz[l2..], l, q0);
+                    axpy::<F>(&mut szz[l2..], kz, q0);
                 }
                 psi::<F, O4, _>(q1, ai, bi, taps(vy, h2, 1, m, false), c1, c2);
                 axpy::<F>(&mut sxy[l2..], &c.cmxy[r2..], q1);
@@ -704,10 +704,11 @@ fn stress_pml<const F: bool, const O4: bool>(
             Axis::Y => {
                 let jj = j - info.start;
                 let pr = k * n;
-                let (l, mm) = if k == 0 {
-                    (&c.cl_ps[..], &c.cm_ps[..])
+                // the coefficients of eyy in sxx, syy, szz
+                let (kx, ky, kz) = if k == 0 {
+                    (&c.ps12[..], &c.ps22[..], &c.ps22[..])
                 } else {
-                    (&c.cl[rw..], &c.cm[rw..])
+                    (&c.c12[rw..], &c.c22[rw..], &c.c23[rw..])
                 };
                 let (ai, bi, ah, bh) = (
                     info.a_int[jj],
@@ -717,10 +718,10 @@ fn stress_pml<const F: bool, const O4: bool>(
                 );
                 let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
                 psi::<F, O4, _>(q0, ai, bi, taps(vy, g0, sy, n, false), c1, c2);
-                axpy::<F>(&mut sxx[..], l, q0);
-                axpy::<F>(&mut syy[..], mm, q0);
+                axpy::<F>(&mut sxx[..], kx, q0);
+                axpy::<F>(&mut syy[..], ky, q0);
                 if k > 0 {
-                    axpy::<F>(&mut szz[..], l, q0);
+                    axpy::<F>(&mut szz[..], kz, q0);
                 }
                 psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sy, n, true), c1, c2);
                 axpy::<F>(&mut sxy[..], &c.cmxy[rw..], q1);
@@ -733,7 +734,8 @@ fn stress_pml<const F: bool, const O4: bool>(
                 }
                 let kk = k - info.start;
                 let pr = kk * n;
-                let (l, mm) = (&c.cl[rw..], &c.cm[rw..]);
+                // the coefficients of ezz in sxx, syy, szz
+                let (kx, ky, kz) = (&c.c13[rw..], &c.c23[rw..], &c.c33[rw..]);
                 let (ai, bi, ah, bh) = (
                     info.a_int[kk],
                     info.b_int[kk],
@@ -742,9 +744,9 @@ fn stress_pml<const F: bool, const O4: bool>(
                 );
                 let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
                 psi::<F, O4, _>(q0, ai, bi, taps(vz, g0, sz, n, false), c1, c2);
-                axpy::<F>(&mut sxx[..], l, q0);
-                axpy::<F>(&mut syy[..], l, q0);
-                axpy::<F>(&mut szz[..], mm, q0);
+                axpy::<F>(&mut sxx[..], kx, q0);
+                axpy::<F>(&mut syy[..], ky, q0);
+                axpy::<F>(&mut szz[..], kz, q0);
                 psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sz, n, true), c1, c2);
                 axpy::<F>(&mut sxz[..], &c.cmxz[rw..], q1);
                 psi::<F, O4, _>(q2, ah, bh, taps(vy, g0, sz, n, true), c1, c2);

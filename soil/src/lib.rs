@@ -4,7 +4,9 @@
 //! Levander 1988): nine fields (vx, vy, vz, sxx, syy, szz, sxy, sxz, syz) in
 //! `f32`, 4th order (9/8, -1/24) or 2nd order in space, leapfrog in time.
 //!
-//! * Staggering and material storage: see [`model`].
+//! * Staggering and material storage: see [`model`]. Cells cut by material
+//!   interfaces take Backus' layered average, an orthorhombic stiffness
+//!   ([`medium`]), so the normal stresses use the six coefficients C11..C33.
 //! * Free surface: the plane of the normal stresses at depth index k = 0,
 //!   imposed by stress imaging: szz = 0 on the plane, szz, sxz, syz mirrored
 //!   antisymmetrically above it, vx, vy (and vz across the surface)
@@ -42,6 +44,7 @@ pub mod bench;
 mod kernel;
 pub mod layered;
 pub mod load;
+pub mod medium;
 pub mod model;
 pub mod solver;
 pub mod spec;

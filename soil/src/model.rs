@@ -23,6 +23,7 @@
 use serde::Serialize;
 
 use crate::BuildError;
+use crate::medium::{self, Effective};
 use crate::spec::{Absorbing, Bottom, DampingKind, Domain, Lateral, Material, SoilSpec};
 
 /// Halo width (cells) around every field array.
@@ -238,25 +239,24 @@ impl Ground {
     }
 
     /// Effective medium of the cell of size h centred on (x, d), clipped to
-    /// d >= 0: (arithmetic mean density, harmonic mean mu, harmonic mean
-    /// lambda + 2 mu).
-    pub fn average(&self, x: f64, d: f64, h: f64) -> (f64, f64, f64) {
+    /// d >= 0: arithmetic mean density and Backus' layered average of the
+    /// stiffness over SUBSAMPLES x SUBSAMPLES points (see [`medium`]).
+    pub fn average(&self, x: f64, d: f64, h: f64) -> Effective {
         let d_lo = (d - 0.5 * h).max(0.0);
         let d_hi = d + 0.5 * h;
         let n = SUBSAMPLES;
-        let (mut rho, mut imu, mut im) = (0.0, 0.0, 0.0);
-        for a in 0..n {
-            let xs = x - 0.5 * h + (a as f64 + 0.5) / n as f64 * h;
-            for b in 0..n {
-                let ds = d_lo + (b as f64 + 0.5) / n as f64 * (d_hi - d_lo);
-                let m = self.at(xs, ds);
-                rho += m.rho;
-                imu += 1.0 / m.mu;
-                im += 1.0 / (m.lambda + 2.0 * m.mu);
-            }
-        }
-        let nn = (n * n) as f64;
-        (rho / nn, nn / imu, nn / im)
+        let columns: Vec<Vec<&Material>> = (0..n)
+            .map(|a| {
+                let xs = x - 0.5 * h + (a as f64 + 0.5) / n as f64 * h;
+                (0..n)
+                    .map(|b| {
+                        let ds = d_lo + (b as f64 + 0.5) / n as f64 * (d_hi - d_lo);
+                        self.at(xs, ds)
+                    })
+                    .collect()
+            })
+            .collect();
+        medium::cell_average(&columns)
     }
 }
 

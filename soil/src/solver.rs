@@ -159,24 +159,34 @@ pub(crate) struct Coefs {
     pub cvx: Vec<f32>,
     pub cvy: Vec<f32>,
     pub cvz: Vec<f32>,
-    pub cl: Vec<f32>,
-    pub cm: Vec<f32>,
+    /// Normal-stress stiffness C11, C12, C13, C22, C23, C33 (see
+    /// [`crate::medium::Stiffness`]).
+    pub c11: Vec<f32>,
+    pub c12: Vec<f32>,
+    pub c13: Vec<f32>,
+    pub c22: Vec<f32>,
+    pub c23: Vec<f32>,
+    pub c33: Vec<f32>,
+    /// Shear stiffness at the sxy (C66), sxz (C55) and syz (C44) nodes.
     pub cmxy: Vec<f32>,
     pub cmxz: Vec<f32>,
     pub cmyz: Vec<f32>,
-    /// Plane-stress lambda and lambda + 2 mu on the surface row (len nx).
-    pub cl_ps: Vec<f32>,
-    pub cm_ps: Vec<f32>,
-    /// P and S speeds at normal-stress positions (dashpots).
+    /// Plane-stress stiffness on the surface row (szz = 0, len nx): the
+    /// coefficients of exx and eyy in sxx (ps11, ps12) and syy (ps12, ps22).
+    pub ps11: Vec<f32>,
+    pub ps12: Vec<f32>,
+    pub ps22: Vec<f32>,
+    /// P speed across the layers, sqrt(C33 / rho), and S speed, sqrt(C55 /
+    /// rho), at normal-stress positions (dashpots).
     pub vp: Vec<f32>,
     pub vs: Vec<f32>,
     /// Density at normal and vz positions (energy).
     pub rho_n: Vec<f32>,
     pub rho_x: Vec<f32>,
     pub rho_z: Vec<f32>,
-    /// Moduli for the energy (unrelaxed under constant Q).
-    pub lam: Vec<f32>,
-    pub mu_n: Vec<f32>,
+    /// Moduli for the energy (unrelaxed under constant Q, Pa): the normal
+    /// block C11, C12, C13, C22, C23, C33 and the shear moduli.
+    pub normal: Vec<[f32; 6]>,
     pub mu_xy: Vec<f32>,
     pub mu_xz: Vec<f32>,
     pub mu_yz: Vec<f32>,
@@ -434,33 +444,40 @@ impl Simulation {
             for i in 0..nx {
                 let xi = geo.x_of(i as f64);
                 let xh = geo.x_of(i as f64 + 0.5);
-                let (rho_n, mu_n, m_n) = ground.average(xh, di, h);
-                let lam = m_n - 2.0 * mu_n;
-                c.cl.push((qs * lam) as f32);
-                c.cm.push((qs * m_n) as f32);
-                c.cvy.push((q * a2 / rho_n) as f32);
-                c.vp.push((m_n / rho_n).sqrt() as f32);
-                c.vs.push((mu_n / rho_n).sqrt() as f32);
-                c.rho_n.push(rho_n as f32);
-                c.lam.push((qm * lam) as f32);
-                c.mu_n.push((qm * mu_n) as f32);
-                if k == 0 {
-                    c.cm_ps.push((qs * (m_n - lam * lam / m_n)) as f32);
-                    c.cl_ps.push((qs * (lam - lam * lam / m_n)) as f32);
+                let n = ground.average(xh, di, h);
+                let cn = n.c.normal();
+                for (v, x) in [
+                    &mut c.c11, &mut c.c12, &mut c.c13, &mut c.c22, &mut c.c23, &mut c.c33,
+                ]
+                .into_iter()
+                .zip(cn)
+                {
+                    v.push((qs * x) as f32);
                 }
-                let (rho_x, mu_xy, _) = ground.average(xi, di, h);
-                c.cvx.push((q * a2 / rho_x) as f32);
-                c.cmxy.push((qs * mu_xy) as f32);
-                c.rho_x.push(rho_x as f32);
-                c.mu_xy.push((qm * mu_xy) as f32);
-                let (_, mu_xz, _) = ground.average(xi, dh, h);
-                c.cmxz.push((qs * mu_xz) as f32);
-                c.mu_xz.push((qm * mu_xz) as f32);
-                let (rho_z, mu_yz, _) = ground.average(xh, dh, h);
-                c.cmyz.push((qs * mu_yz) as f32);
-                c.cvz.push((q * a2 / rho_z) as f32);
-                c.rho_z.push(rho_z as f32);
-                c.mu_yz.push((qm * mu_yz) as f32);
+                c.cvy.push((q * a2 / n.rho) as f32);
+                c.vp.push((n.c.c33 / n.rho).sqrt() as f32);
+                c.vs.push((n.c.c55 / n.rho).sqrt() as f32);
+                c.rho_n.push(n.rho as f32);
+                c.normal.push(cn.map(|x| (qm * x) as f32));
+                if k == 0 {
+                    let (p11, p12, p22) = n.c.plane_stress();
+                    c.ps11.push((qs * p11) as f32);
+                    c.ps12.push((qs * p12) as f32);
+                    c.ps22.push((qs * p22) as f32);
+                }
+                let xy = ground.average(xi, di, h);
+                c.cvx.push((q * a2 / xy.rho) as f32);
+                c.cmxy.push((qs * xy.c.c66) as f32);
+                c.rho_x.push(xy.rho as f32);
+                c.mu_xy.push((qm * xy.c.c66) as f32);
+                let xz = ground.average(xi, dh, h).c.c55;
+                c.cmxz.push((qs * xz) as f32);
+                c.mu_xz.push((qm * xz) as f32);
+                let yz = ground.average(xh, dh, h);
+                c.cmyz.push((qs * yz.c.c44) as f32);
+                c.cvz.push((q * a2 / yz.rho) as f32);
+                c.rho_z.push(yz.rho as f32);
+                c.mu_yz.push((qm * yz.c.c44) as f32);
             }
         }
         let len = geo.len();
@@ -1350,11 +1367,10 @@ impl Simulation {
                     // 1/2 sigma S_U sigma with the surface and staggering weights
                     let w = |t: [f64; 6]| {
                         let [sxx, syy, szz, sxy, sxz, syz] = t;
-                        let (l, mu) = (c.lam[m] as f64, c.mu_n[m] as f64);
-                        let tr = sxx + syy + szz;
-                        let wn = (sxx * sxx + syy * syy + szz * szz
-                            - l / (3.0 * l + 2.0 * mu) * tr * tr)
-                            / (4.0 * mu);
+                        let wn = crate::medium::normal_energy(
+                            c.normal[m].map(|x| x as f64),
+                            [sxx, syy, szz],
+                        );
                         let ws = wz * sxy * sxy / (2.0 * c.mu_xy[m] as f64)
                             + sxz * sxz / (2.0 * c.mu_xz[m] as f64)
                             + syz * syz / (2.0 * c.mu_yz[m] as f64);

@@ -33,35 +33,32 @@
 //!   relative RMS of the difference 7.5% and 8.0%; peaks at the same
 //!   instants within 2 ms; FD 1442 s, layered 1.0 s.
 //! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
-//!   RMS 10.0% and 17.4%.
+//!   RMS 10.0% and 17.4%; with the Backus average (2026-12-16) 1.041 and
+//!   1.034, 7.2% and 11.2%. (The validation grid was not re-run with it.)
 //!
 //! # The horizontal component (vx)
 //!
-//! vz agrees; vx does not on the validation ground. Measured 2026-12-14 on
-//! the coarse grid (PPV vx FD/layered at 8 and 16 m, printed by every case):
+//! On the homogeneous half-space (loam 3, PML) PPV vx FD/layered is 1.011
+//! at 8 m and 0.994 at 16 m (coarse grid, 2026-12-14), checked in CI by
+//! `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the FD
+//! Rayleigh wave's H/V on a homogeneous half-space is the ellipticity within
+//! 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial static
+//! limit is Boussinesq's (`layered_halfspace.rs`).
 //!
-//! * homogeneous half-space (loam 3, PML): 1.011 and 0.994, checked in CI
-//!   by `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the
-//!   FD Rayleigh wave's H/V on a homogeneous half-space is the ellipticity
-//!   within 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial
-//!   static limit is Boussinesq's (`layered_halfspace.rs`);
-//! * the subgrade alone (PML): 1.250 and 1.151 (vz 1.070, 1.071);
-//! * the validation ground, pavement spread (the CI case): 2.618 and 2.197
-//!   (vz 1.046, 1.049). The traces have the same shape and timing; the FD
-//!   ones are larger, more at high frequency (peak displacement ratio
-//!   1.4-1.6 against the velocity ratio 2.2-2.6).
-//!
-//! The likely cause is the FD engine's effective medium (`soil::model`,
-//! `average`): an isotropic harmonic mean of mu and lambda + 2 mu in each
-//! cell. For a cell cut by horizontal layers that is right for the normal
-//! and shear stiffness across the layers (C33, C44) but far too soft in
-//! their plane (C11, C66: a stiff layer's membrane stiffness is its
-//! arithmetic mean; the 0.15 m asphalt in a 0.25 m cell over crushed stone
-//! has a harmonic mu of about 400 MPa against an arithmetic 2100 MPa), so
-//! the thin stiff asphalt does not hold the surface's horizontal motion as
-//! it should. A transversely isotropic (Backus) average in the cut cells
-//! would fix it; not done yet. vz, the component the paper reports, is not
-//! affected beyond the tolerances above.
+//! On the validation ground the FD vx was 2.618 and 2.197 times the layered
+//! one (coarse grid, 2026-12-14; the subgrade alone 1.250 and 1.151) while
+//! vz agreed. The cause was the FD engine's effective medium: an isotropic
+//! harmonic mean of mu and lambda + 2 mu in each cell, right across
+//! horizontal layers (C33, C44) but far too soft along them (C11, C66: the
+//! 0.15 m asphalt in a cell over crushed stone had a harmonic mu of about
+//! 400 MPa against an arithmetic 2100 MPa), so the thin stiff asphalt did
+//! not hold the surface's horizontal motion. Since 2026-12-16 cut cells take
+//! Backus' layered average (`soil::medium`), and the coarse grid gives vx
+//! FD/layered 0.853 at 8 m and 0.985 at 16 m (vz 1.041 and 1.034, relative
+//! RMS 7.2% and 11.2%, against 10.0% and 17.4% before);
+//! `fd_matches_layered_on_the_coarse_grid` now checks vx within 20% too.
+//! The 8 m vx is 0.004 mm/s, a twentieth of vz there: the grid's 0.5 m
+//! cells hold the 0.15 m asphalt only as an average.
 //!
 //! The multiaxial damping acts on the velocities only: on the stresses too
 //! (an earlier variant) the layer creeps under the static part of the load
@@ -547,11 +544,19 @@ fn check(report: &Report) {
 /// halved in both: the same points per wavelength), a smaller domain with
 /// the validation scenario's boundaries (PML, 12 cells). x to 22 m (was 18
 /// m) keeps the 16 m receiver 6 m (12 cells) from the layer; measured
-/// 2026-12-14: PPV FD/layered 1.046 and 1.049, relative RMS 10.0% and
-/// 17.4%.
+/// 2026-12-16 (Backus-averaged cut cells): PPV vz FD/layered 1.041 and
+/// 1.034, relative RMS 7.2% and 11.2%; PPV vx FD/layered 0.853 and 0.985
+/// (2.618 and 2.197 with the isotropic average the grid used before).
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
-    check(&compare(&COARSE));
+    let report = compare(&COARSE);
+    check(&report);
+    for &(x, _, _, _, rx) in &report {
+        assert!(
+            (rx - 1.0).abs() < 0.20,
+            "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than 20%"
+        );
+    }
 }
 
 /// The CI grid and domain (see `fd_matches_layered_on_the_coarse_grid`).
@@ -572,9 +577,7 @@ const COARSE: Case = Case {
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
 /// coarse grid (measured 2026-12-14: vx FD/layered 1.011 at 8 m, 0.994 at
-/// 16 m; vz 0.999 and 0.983). On the layered validation ground the FD vx
-/// is 2.2-2.6 times the layered one while vz agrees (see the module docs:
-/// the isotropic harmonic averaging of the thin stiff asphalt).
+/// 16 m; vz 0.999 and 0.983).
 #[test]
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     let report = compare(&Case {

@@ -1145,17 +1145,15 @@ fn engines(doc: &mut Doc, fd: &StudyResult, lay: &StudyResult) -> Result<(), Rep
         let top = vx_ratio.iter().cloned().fold(0.0, f64::max);
         let _ = writeln!(
             doc.body,
-            "The horizontal component differs far more (vx layered / FD at most {top:.2}). Two \
-             causes add up: the stiff asphalt spread over the surface holds the surface's \
-             horizontal motion down in the layered model, which the 6.2 m strip does not do \
-             beside the road; and the FD grid's isotropic harmonic averaging of the 0.15 m asphalt \
-             makes the pavement far too soft in its own plane. On identical layered ground (the \
-             pavement spread in both engines) the FD vx is more than twice the layered one on the \
-             coarse grid while vz agrees, and on a homogeneous half-space the two agree in both \
-             components (`soil/tests/fd_vs_layered.rs`: its CI tests and the figures in its \
-             module docs). **The FD engine's \
-             horizontal PPV (x, y) near the pavement is therefore not validated and is likely \
-             too high;** vz, the component of Table 4, is."
+            "The horizontal component differs far more (vx layered / FD at most {top:.2}). The \
+             stiff asphalt spread over the surface holds the surface's horizontal motion down in \
+             the layered model, which the 6.2 m strip does not do beside the road. On identical \
+             layered ground (the pavement spread in both engines) the two engines agree in vx \
+             within 20% and in vz within 10% on the coarse grid, and on a homogeneous half-space \
+             within 10% in both (`soil/tests/fd_vs_layered.rs`: its CI tests and the figures in \
+             its module docs); the FD grid holds the thin asphalt by Backus' layered average of \
+             the cells it cuts (`soil/src/medium.rs`). So the difference here is the ground \
+             model, and the FD engine's horizontal PPV is the strip's."
         );
     }
     Ok(())

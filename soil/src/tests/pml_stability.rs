@@ -1,9 +1,10 @@
 //! Long-time stability of the CPML on layered ground.
 //!
 //! The classical CPML (multiaxial ratio 0) has exponentially growing modes
-//! on the validation ground: under the stiff asphalt layer in the corner of
-//! the x and y layers, and along a stiff interface that lies inside the
-//! bottom layer (measured on these small grids: the energy grows 100- to
+//! on the validation ground along a stiff interface that lies inside the
+//! bottom layer, and had them under the stiff asphalt layer in the corner
+//! of the x and y layers while the grid averaged the asphalt cells
+//! isotropically (measured on these small grids: the energy grows 100- to
 //! 1e6-fold per 0.05 s from about 0.25 s on). The multiaxial damping stops
 //! both; the energy then decays to the static residue of the pulse.
 
@@ -102,7 +103,8 @@ fn check_decays(name: &str, e: &[(f64, f64)], t_end_s: f64) {
 }
 
 /// The stiff asphalt layer (E 9150 MPa over 57 MPa loam) runs through the
-/// corner of the x and y layers. Classical CPML: grows from 0.25 s on.
+/// corner of the x and y layers (the classical CPML grew there under the
+/// isotropic average; see below).
 #[test]
 fn cpml_is_stable_under_a_stiff_surface_layer() {
     let e = energy_history(&ground(true, 6.0, 0.1), 1.0);
@@ -111,25 +113,41 @@ fn cpml_is_stable_under_a_stiff_surface_layer() {
 
 /// The domain ends at 6 m depth, so the interface to the stiff layer 5 (at
 /// 8.5 m, E 322 over 1288 MPa) lies inside the bottom layer. Classical
-/// CPML: grows along the interface from 0.2 s on.
+/// CPML: grew along the interface from 0.2 s on under the isotropic
+/// average.
 #[test]
 fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
     let e = energy_history(&ground(false, 6.0, 0.1), 0.8);
     check_decays("interface in the bottom layer, multiaxial 0.1", &e, 0.8);
 }
 
-/// The same two grounds with the classical CPML blow up: the check above
-/// can fail, and the multiaxial damping is what makes it pass.
+/// The classical CPML (no multiaxial damping) on the same two grounds.
+/// While the grid averaged cut cells isotropically (harmonic means of mu
+/// and of lambda + 2 mu: a cell holding the asphalt, or the stiff layer 5's
+/// top, far too soft along the layer) both grew 100- to 1e6-fold per 0.05 s
+/// from about 0.25 s on, and this test asserted that. With Backus' layered
+/// average (`crate::medium`) both decay (measured 2026-12-16: E(0.45 s) /
+/// E(0.15 s) = 4.3e-7 under the pavement, 2.4e-6 with the bottom
+/// interface): the growing modes lived in the mis-averaged cells. The
+/// multiaxial damping stays on by default (`soil.pml_multiaxial_ratio` 0.1)
+/// as a margin.
 #[test]
-fn classical_cpml_grows_on_these_grounds() {
+fn classical_cpml_decays_on_these_grounds_with_the_layered_average() {
     for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
         let e = energy_history(&ground(pavement, 6.0, 0.0), 0.45);
-        let e_ref = e.iter().find(|(t, _)| *t >= 0.15).unwrap().1;
-        let e_last = e.last().unwrap().1;
-        println!(
-            "classical CPML, {name}: E(end) / E(0.15 s) = {:.3e}",
-            e_last / e_ref
-        );
-        assert!(e_last > e_ref, "{name}: classical CPML stayed bounded");
+        check_decays(&format!("{name}, classical CPML"), &e, 0.45);
     }
+}
+
+/// `check_decays` fails on an energy that grows after the pulse has left.
+#[test]
+#[should_panic(expected = "the energy grew")]
+fn the_decay_check_rejects_a_growing_energy() {
+    let e: Vec<(f64, f64)> = (0..10)
+        .map(|i| {
+            let t = 0.05 * i as f64;
+            (t, if t < 0.3 { 1.0 } else { 1e-6 * 10f64.powi(i) })
+        })
+        .collect();
+    check_decays("synthetic", &e, 0.45);
 }
