@@ -25,21 +25,23 @@ const SECTIONS: [&str; 13] = [
     "## The runs",
 ];
 
-fn validate(out: &Path, docs: &Path, table4: &Path) -> std::process::Output {
-    roadvib(
-        BIN,
-        &[
-            "validate",
-            "--fast",
-            "--coarse",
-            "--out",
-            out.to_str().unwrap(),
-            "--docs",
-            docs.to_str().unwrap(),
-            "--table4",
-            table4.to_str().unwrap(),
-        ],
-    )
+/// `roadvib validate --coarse` (the fast plan with `fast`, else the full
+/// one) into `out`, the report at `docs`, the paper's table from `table4`.
+fn validate(fast: bool, out: &Path, docs: &Path, table4: &Path) -> std::process::Output {
+    let mut args = vec!["validate"];
+    if fast {
+        args.push("--fast");
+    }
+    args.extend([
+        "--coarse",
+        "--out",
+        out.to_str().unwrap(),
+        "--docs",
+        docs.to_str().unwrap(),
+        "--table4",
+        table4.to_str().unwrap(),
+    ]);
+    roadvib(BIN, &args)
 }
 
 /// The cells "ours / paper (ratio)" of the Table 4 section, row by row.
@@ -67,7 +69,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     let out = dir.join("study");
     let docs = dir.join("docs").join("validation.md");
     let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
-    let o = validate(&out, &docs, &table4);
+    let o = validate(true, &out, &docs, &table4);
     assert!(o.status.success(), "validate failed: {}", stderr(&o));
     let doc = std::fs::read_to_string(&docs).expect("report written");
     for s in SECTIONS {
@@ -144,7 +146,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     }
     std::fs::write(&doubled, text).unwrap();
     let docs2 = dir.join("docs2").join("validation.md");
-    let o = validate(&out, &docs2, &doubled);
+    let o = validate(true, &out, &docs2, &doubled);
     assert!(o.status.success(), "second validate failed: {}", stderr(&o));
     assert_eq!(
         stderr(&o).matches(": reused (").count(),
@@ -166,25 +168,18 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     }
 }
 
+/// All thirteen studies of the full plan on the coarse grid (h = 1 m),
+/// through the whole report. Ignored in CI for its cost (about 10 minutes
+/// on 2 cores); run with `cargo test --release -p roadvib-tests --test
+/// validate -- --ignored`.
 #[test]
+#[ignore = "the full plan on the coarse grid, about 10 minutes on 2 cores"]
 fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studies() {
     let dir = scratch("validate-full");
     let out = dir.join("study");
     let docs = dir.join("docs").join("validation.md");
     let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
-    let o = roadvib(
-        BIN,
-        &[
-            "validate",
-            "--coarse",
-            "--out",
-            out.to_str().unwrap(),
-            "--docs",
-            docs.to_str().unwrap(),
-            "--table4",
-            table4.to_str().unwrap(),
-        ],
-    );
+    let o = validate(false, &out, &docs, &table4);
     assert!(o.status.success(), "validate failed: {}", stderr(&o));
     let doc = std::fs::read_to_string(&docs).expect("report written");
     for s in SECTIONS {

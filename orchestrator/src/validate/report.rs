@@ -424,6 +424,8 @@ struct Sweep<'a> {
     engine: Engine,
     /// Their study ids, as `a`, `b` and `c`.
     ids: String,
+    /// How many studies `ids` names.
+    count: usize,
     /// Their passes.
     passes: Vec<&'a Pass>,
 }
@@ -451,6 +453,7 @@ impl<'a> Sweep<'a> {
         Ok(Self {
             engine,
             ids,
+            count: from.len(),
             passes,
         })
     }
@@ -494,11 +497,7 @@ fn table4(
         doc.body,
         "\n## 3. Table 4: PPV vz against speed and distance\n\n\
          {} {} ({} engine). Each cell: ours / paper (mm/s) and their ratio.\n",
-        if sweep.ids.contains(" and ") {
-            "Studies"
-        } else {
-            "Study"
-        },
+        if sweep.count > 1 { "Studies" } else { "Study" },
         sweep.ids,
         sweep.engine.as_str()
     );
