@@ -304,3 +304,62 @@ fn a_shipped_grid_study_is_archived_and_restored_in_another_study_folder() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("running"), "{}", stderr(&o));
 }
+
+/// SIGTERM to `roadvib validate` stops the study's `roadvib run` and with
+/// it the run's soil and vehicle processes: nothing keeps computing.
+#[test]
+fn a_stopped_validate_leaves_no_run_behind() {
+    let dir = scratch("validate-stop");
+    let out = dir.join("study");
+    let mut v = std::process::Command::new(BIN)
+        .current_dir(repo_root())
+        .args([
+            "validate",
+            "--coarse",
+            "--only",
+            "validation",
+            "--no-archive",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("start validate");
+    // the run has started when validate has a child `roadvib run`, and
+    // the run has its soil process
+    let t0 = std::time::Instant::now();
+    let run = loop {
+        let run = children_of(v.id())
+            .into_iter()
+            .find(|p| cmdline(*p).contains(" run "));
+        if let Some(r) = run
+            && !children_of(r).is_empty()
+        {
+            break r;
+        }
+        if let Some(st) = v.try_wait().expect("poll validate") {
+            panic!("validate ended before its run started: {st}");
+        }
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "validate started no run with children"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let grandchildren = children_of(run);
+    let k = std::process::Command::new("kill")
+        .args(["-TERM", &v.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(k.success());
+    let status = v.wait().expect("validate ends");
+    assert!(!status.success(), "a stopped validate does not succeed");
+    let t1 = std::time::Instant::now();
+    while alive(run) || grandchildren.iter().any(|p| alive(*p)) {
+        assert!(
+            t1.elapsed().as_secs() < 20,
+            "the run ({run}) or its children {grandchildren:?} outlived validate"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}

@@ -174,12 +174,14 @@ fn coarse_validation_case_shows_the_seed_trends() {
     // before the FD grid took Backus' average of cut cells (2026-12-16) and
     // gives 0.891 since: PPV flattens from 12 to 16 m (0.72 to 0.68 mm/s).
     // Not the truncated domain: x to 26 m instead of 21 gives r^2 0.892,
-    // depth 15 m instead of 10 gives 0.892. The paper's own Table 4 at 30
-    // km/h gives 0.999 over 4-16 m but 0.895 over 4-24 m (0.894 at 60
-    // km/h, 0.898 at 45), so the law itself is approximate at these
-    // distances. r^2 is printed here and checked on the shipped grid by
-    // `roadvib validate` (its "attenuation fit r² above 0.9" criterion);
-    // issue 8 stays open on it.
+    // depth 15 m instead of 10 gives 0.892. Over these distances the
+    // paper's own Table 4 at 30 km/h is exponential (r^2 0.999), so this
+    // coarse model is less so than the paper's; the shipped grid (h = 0.25
+    // m, 40 Hz) gives 0.928 over 4-24 m, where the paper itself gives
+    // 0.895. The criterion is therefore not met by this CI case, and the
+    // threshold is not lowered to hide it: r^2 is printed here, checked on
+    // the shipped grid by `roadvib validate` (its "attenuation fit r² above
+    // 0.9" criterion), and issue 8 stays open on it.
     let paper_rate = paper_rate_30kmh(&X_M);
     for pass in ["30kmh", "60kmh"] {
         let a = read_json(&out.join(pass).join("attenuation.json"));

@@ -21,6 +21,14 @@ pub const RUN_CODE: &[&str] = &[
     "scenarios/vehicles",
     ":(exclude)orchestrator/src/validate",
     ":(exclude)orchestrator/src/cmd/validate.rs",
+    // tests, benchmarks and documents make no run
+    ":(exclude)soil/src/tests",
+    ":(exclude)soil/tests",
+    ":(exclude)vehicle/tests",
+    ":(exclude)vehicle/benches",
+    ":(exclude)protocol/tests",
+    ":(exclude)orchestrator/tests",
+    ":(exclude,glob)**/*.md",
 ];
 
 /// What git says about a run's commit against this build's.
@@ -134,5 +142,16 @@ mod tests {
             freshness("a355a39~1", "cb9b87c"),
             Freshness::Changed(_)
         ));
+        // 21097c9 and 044150b changed only tests, the README, validate code
+        // and soil/PERFORMANCE.md after f040008 changed the soil kernel
+        if git(&["rev-parse", "--verify", "-q", "f040008~1^{commit}"]).is_some()
+            && git(&["rev-parse", "--verify", "-q", "044150b^{commit}"]).is_some()
+        {
+            assert_eq!(freshness("f040008", "044150b"), Freshness::Fresh);
+            assert!(matches!(
+                freshness("f040008~1", "044150b"),
+                Freshness::Changed(_)
+            ));
+        }
     }
 }

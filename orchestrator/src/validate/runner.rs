@@ -50,6 +50,12 @@ pub enum RunError {
         /// The reason.
         source: std::io::Error,
     },
+    /// Stopped by Ctrl-C or SIGTERM; the study's run was killed.
+    #[error("study {id}: stopped (Ctrl-C or SIGTERM); its run was killed")]
+    Interrupted {
+        /// Study id.
+        id: String,
+    },
     /// `roadvib run` failed.
     #[error("study {id}: `roadvib run` exited with {status}; see {}", log.display())]
     Failed {
@@ -167,7 +173,7 @@ pub fn run_study(
     let log = std::fs::File::create(&files.log).map_err(io(&files.log))?;
     let log2 = log.try_clone().map_err(io(&files.log))?;
     let t = Instant::now();
-    let status = Command::new(exe)
+    let mut child = Command::new(exe)
         .arg("run")
         .arg(&files.scenario)
         .arg("--out")
@@ -176,8 +182,26 @@ pub fn run_study(
         .stdin(Stdio::null())
         .stdout(log)
         .stderr(log2)
-        .status()
+        .spawn()
         .map_err(io(exe))?;
+    // Stopping validate (Ctrl-C, SIGTERM) stops the run it is waiting for:
+    // a plain wait would leave the run (and its soil and vehicle processes)
+    // computing for an hour with nobody to read it. The run's own children
+    // watch it and exit when it is killed.
+    let stop = crate::cosim::orchestrate::interrupt_flag();
+    let status = loop {
+        if let Some(s) = child.try_wait().map_err(io(exe))? {
+            break s;
+        }
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(RunError::Interrupted {
+                id: study.id.clone(),
+            });
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
     if !status.success() {
         return Err(RunError::Failed {
             id: study.id.clone(),

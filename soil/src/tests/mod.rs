@@ -5,6 +5,7 @@ mod boundaries;
 mod input;
 mod kernel;
 mod lamb;
+mod medium;
 mod plane;
 mod pml_stability;
 

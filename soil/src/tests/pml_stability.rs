@@ -1,12 +1,12 @@
 //! Long-time stability of the CPML on layered ground.
 //!
-//! The classical CPML (multiaxial ratio 0) has exponentially growing modes
-//! on the validation ground along a stiff interface that lies inside the
-//! bottom layer, and had them under the stiff asphalt layer in the corner
-//! of the x and y layers while the grid averaged the asphalt cells
-//! isotropically (measured on these small grids: the energy grows 100- to
-//! 1e6-fold per 0.05 s from about 0.25 s on). The multiaxial damping stops
-//! both; the energy then decays to the static residue of the pulse.
+//! The classical CPML (multiaxial ratio 0) had exponentially growing modes
+//! on the validation ground while the grid averaged cut cells
+//! isotropically: under the stiff asphalt layer in the corner of the x and
+//! y layers, and along a stiff interface inside the bottom layer (the
+//! energy grew 100- to 1e6-fold per 0.05 s from about 0.25 s on). With
+//! Backus' layered average both decay over the 0.45 s checked here; the
+//! multiaxial damping (the default) decays on both over 0.8-1.0 s.
 
 use super::{base, ricker};
 use crate::spec::{DampingKind, DampingSpec, SoilSpec};
