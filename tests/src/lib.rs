@@ -195,6 +195,24 @@ pub fn children_of(pid: u32) -> Vec<u32> {
     out
 }
 
+/// Waits until a child of `pid` whose command line contains `what` runs.
+pub fn wait_child(pid: u32, what: &str) -> u32 {
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(c) = children_of(pid)
+            .into_iter()
+            .find(|c| cmdline(*c).contains(what))
+        {
+            return c;
+        }
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(60),
+            "no {what} child appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
 /// The command line of a process, arguments joined by spaces.
 pub fn cmdline(pid: u32) -> String {
     std::fs::read(format!("/proc/{pid}/cmdline"))

@@ -195,24 +195,6 @@ fn spawn_run(scn: &Path, out: &Path) -> std::process::Child {
         .expect("spawn roadvib run")
 }
 
-/// Waits until a child of `pid` whose command line contains `what` runs.
-fn wait_child(pid: u32, what: &str) -> u32 {
-    let t0 = Instant::now();
-    loop {
-        if let Some(c) = children_of(pid)
-            .into_iter()
-            .find(|c| cmdline(*c).contains(what))
-        {
-            return c;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "no {what} child appeared"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
 fn kill(pid: u32, signal: &str) {
     let _ = Command::new("kill")
         .args([signal, &pid.to_string()])

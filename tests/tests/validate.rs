@@ -323,29 +323,13 @@ fn a_stopped_validate_leaves_no_run_behind() {
         .arg("--out")
         .arg(&out)
         .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
         .spawn()
         .expect("start validate");
     // the run has started when validate has a child `roadvib run`, and
     // the run has its soil process
-    let t0 = std::time::Instant::now();
-    let run = loop {
-        let run = children_of(v.id())
-            .into_iter()
-            .find(|p| cmdline(*p).contains(" run "));
-        if let Some(r) = run
-            && !children_of(r).is_empty()
-        {
-            break r;
-        }
-        if let Some(st) = v.try_wait().expect("poll validate") {
-            panic!("validate ended before its run started: {st}");
-        }
-        assert!(
-            t0.elapsed().as_secs() < 60,
-            "validate started no run with children"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    };
+    let run = wait_child(v.id(), " run ");
+    wait_child(run, "soil serve");
     let grandchildren = children_of(run);
     let k = std::process::Command::new("kill")
         .args(["-TERM", &v.id().to_string()])
