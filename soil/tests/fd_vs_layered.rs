@@ -34,12 +34,16 @@
 //!   instants within 2 ms; FD 1442 s, layered 1.0 s.
 //! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
 //!   RMS 10.0% and 17.4%; with the Backus average (2026-12-16) 1.041 and
-//!   1.034, 7.2% and 11.2%. (The validation grid was not re-run with it.)
+//!   1.034, 7.2% and 11.2%; on the shorter CI domain of 2026-12-16 (y +-9
+//!   m, the load over +-7 m instead of +-12 and +-10) 1.033 and 1.051,
+//!   6.8% and 11.8%. (The validation grid was not re-run with the Backus
+//!   average.)
 //!
 //! # The horizontal component (vx)
 //!
 //! On the homogeneous half-space (loam 3, PML) PPV vx FD/layered is 1.011
-//! at 8 m and 0.994 at 16 m (coarse grid, 2026-12-14), checked in CI by
+//! at 8 m and 0.994 at 16 m (coarse grid, 2026-12-14; 1.014 and 0.995 on
+//! the shorter CI domain), checked in CI by
 //! `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the FD
 //! Rayleigh wave's H/V on a homogeneous half-space is the ellipticity within
 //! 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial static
@@ -55,7 +59,8 @@
 //! not hold the surface's horizontal motion. Since 2026-12-16 cut cells take
 //! Backus' layered average (`soil::medium`), and the coarse grid gives vx
 //! FD/layered 0.853 at 8 m and 0.985 at 16 m (vz 1.041 and 1.034, relative
-//! RMS 7.2% and 11.2%, against 10.0% and 17.4% before);
+//! RMS 7.2% and 11.2%, against 10.0% and 17.4% before; on the shorter CI
+//! domain vx 0.883 and 0.942);
 //! `fd_matches_layered_on_the_coarse_grid` now checks vx within 20% too.
 //! The 8 m vx is 0.004 mm/s, a twentieth of vz there: the grid's 0.5 m
 //! cells hold the 0.15 m asphalt only as an average.
@@ -543,10 +548,15 @@ fn check(report: &Report) {
 /// CI version: h = 0.5 m at 20 Hz (the validation grid's 0.25 m at 40 Hz
 /// halved in both: the same points per wavelength), a smaller domain with
 /// the validation scenario's boundaries (PML, 12 cells). x to 22 m (was 18
-/// m) keeps the 16 m receiver 6 m (12 cells) from the layer; measured
-/// 2026-12-16 (Backus-averaged cut cells): PPV vz FD/layered 1.041 and
-/// 1.034, relative RMS 7.2% and 11.2%; PPV vx FD/layered 0.853 and 0.985
-/// (2.618 and 2.197 with the isotropic average the grid used before).
+/// m) keeps the 16 m receiver 6 m (12 cells) from the layer. The load runs
+/// over y +-7 m in y +-9 m (2 m from the layer, as before; +-10 in +-12
+/// until 2026-12-16, cut for the CI budget: 28,500 steps instead of
+/// 37,500 on 16% fewer cells): the hump pulse at 0.84 s and its 0.5 s of
+/// ringing end before the switch-off ramp starts at 1.28 s. Measured
+/// 2026-12-16 (Backus-averaged cut cells, this domain): PPV vz FD/layered
+/// 1.033 and 1.051, relative RMS 6.8% and 11.8%; PPV vx FD/layered 0.883
+/// and 0.942 (on the longer domain 0.853 and 0.985; 2.618 and 2.197 with
+/// the isotropic average the grid used before).
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&COARSE);
@@ -565,9 +575,9 @@ const COARSE: Case = Case {
     h_m: 0.5,
     f_max_hz: 20.0,
     x_extent_m: 22.0,
-    y_half_m: 12.0,
+    y_half_m: 9.0,
     depth_m: 12.0,
-    path_half_m: 10.0,
+    path_half_m: 7.0,
     absorbing: "pml",
     ground: Ground::Validation,
     damping: DAMPING,
@@ -576,8 +586,9 @@ const COARSE: Case = Case {
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
-/// coarse grid (measured 2026-12-14: vx FD/layered 1.011 at 8 m, 0.994 at
-/// 16 m; vz 0.999 and 0.983).
+/// coarse grid (measured 2026-12-16 on the CI domain: vx FD/layered 1.014
+/// at 8 m, 0.995 at 16 m; vz 1.017 and 1.009, relative RMS 8.1% and
+/// 13.7%).
 #[test]
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     let report = compare(&Case {

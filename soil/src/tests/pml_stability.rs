@@ -5,8 +5,12 @@
 //! isotropically: under the stiff asphalt layer in the corner of the x and
 //! y layers, and along a stiff interface inside the bottom layer (the
 //! energy grew 100- to 1e6-fold per 0.05 s from about 0.25 s on). With
-//! Backus' layered average both decay over the 0.45 s checked here; the
-//! multiaxial damping (the default) decays on both over 0.8-1.0 s.
+//! Backus' layered average both decay over the 0.5 s checked here; the
+//! multiaxial damping (the default) decays on both over the 0.6 s checked
+//! (these runs went to 1.0 and 0.8 s until 2026-12-16 and decayed there
+//! too; 0.6 s, 15,000 steps, keeps the CI budget and is still more than
+//! twice the time the old growing modes took to show: 100-fold per 0.05 s
+//! from 0.25 s on).
 
 use super::{base, ricker};
 use crate::spec::{DampingKind, DampingSpec, SoilSpec};
@@ -14,13 +18,14 @@ use crate::{Parallelism, Simulation, WheelLoad};
 
 /// The validation subgrade (physics.md section 5), optionally under the
 /// pavement layers spread over the whole surface, at h = 0.25 m and 40 Hz,
-/// a small half domain (6 m from the road centre, y +-6 m) with 12-cell
-/// CPMLs, constant Q of 3% (the FD-against-layered setting).
+/// a small half domain (4 m from the road centre, y +-4 m; 6 m until
+/// 2026-12-16, cut for the CI budget) with 12-cell CPMLs, constant Q of 3%
+/// (the FD-against-layered setting).
 fn ground(pavement: bool, depth_m: f64, multiaxial: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = 6.0;
-    s.y_min_m = -6.0;
-    s.y_max_m = 6.0;
+    s.x_extent_m = 4.0;
+    s.y_min_m = -4.0;
+    s.y_max_m = 4.0;
     s.depth_m = depth_m;
     s.pml_multiaxial_ratio = multiaxial;
     // the layers of the validation-ground example (physics.md section 5)
@@ -107,8 +112,8 @@ fn check_decays(name: &str, e: &[(f64, f64)], t_end_s: f64) {
 /// isotropic average; see below).
 #[test]
 fn cpml_is_stable_under_a_stiff_surface_layer() {
-    let e = energy_history(&ground(true, 6.0, 0.1), 1.0);
-    check_decays("pavement, multiaxial 0.1", &e, 1.0);
+    let e = energy_history(&ground(true, 6.0, 0.1), 0.6);
+    check_decays("pavement, multiaxial 0.1", &e, 0.6);
 }
 
 /// The domain ends at 6 m depth, so the interface to the stiff layer 5 (at
@@ -117,8 +122,8 @@ fn cpml_is_stable_under_a_stiff_surface_layer() {
 /// average.
 #[test]
 fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
-    let e = energy_history(&ground(false, 6.0, 0.1), 0.8);
-    check_decays("interface in the bottom layer, multiaxial 0.1", &e, 0.8);
+    let e = energy_history(&ground(false, 6.0, 0.1), 0.6);
+    check_decays("interface in the bottom layer, multiaxial 0.1", &e, 0.6);
 }
 
 /// The classical CPML (no multiaxial damping) on the same two grounds.
@@ -127,15 +132,16 @@ fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
 /// top, far too soft along the layer) both grew 100- to 1e6-fold per 0.05 s
 /// from about 0.25 s on, and this test asserted that. With Backus' layered
 /// average (`crate::medium`) both decay (measured 2026-12-16: E(0.45 s) /
-/// E(0.15 s) = 4.3e-7 under the pavement, 2.4e-6 with the bottom
-/// interface): the growing modes lived in the mis-averaged cells. The
+/// E(0.15 s) = 6.0e-7 under the pavement, 3.5e-6 with the bottom
+/// interface, in this 4 m box; 4.3e-7 and 2.4e-6 in the 6 m box): the
+/// growing modes lived in the mis-averaged cells. The
 /// multiaxial damping stays on by default (`soil.pml_multiaxial_ratio` 0.1)
 /// as a margin.
 #[test]
 fn classical_cpml_decays_on_these_grounds_with_the_layered_average() {
     for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
-        let e = energy_history(&ground(pavement, 6.0, 0.0), 0.45);
-        check_decays(&format!("{name}, classical CPML"), &e, 0.45);
+        let e = energy_history(&ground(pavement, 6.0, 0.0), 0.5);
+        check_decays(&format!("{name}, classical CPML"), &e, 0.5);
     }
 }
 
