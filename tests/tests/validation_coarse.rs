@@ -17,6 +17,11 @@
 //! each pass on its own road): the short hump gives the highest axle loads,
 //! dominated by axle hop, the cushion and the trapezoidal plateau are
 //! dominated by body modes (physics.md section 6).
+//!
+//! Time: 271 s on 2 cores (clean clone, 2026-12-16), over the 3
+//! minutes. h = 0.625 m for 16 Hz was tried to cut it and breaks the
+//! distance trend (at 30 km/h PPV 0.672 mm/s at 12 m, 0.705 at 16 m), so
+//! the grid stays at the validation grid's points per wavelength.
 
 use roadvib_tests::*;
 use serde_json::Value;

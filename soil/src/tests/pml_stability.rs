@@ -136,8 +136,12 @@ fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
 /// interface, in this 4 m box; 4.3e-7 and 2.4e-6 in the 6 m box): the
 /// growing modes lived in the mis-averaged cells. The
 /// multiaxial damping stays on by default (`soil.pml_multiaxial_ratio` 0.1)
-/// as a margin.
+/// as a margin. Not in CI (about 2 minutes on 2 cores): no shipped
+/// scenario uses the classical CPML, and the default's stability on the
+/// same grounds is checked in CI above; run it with
+/// `cargo test --release -p roadvib-soil --lib classical_cpml -- --ignored`.
 #[test]
+#[ignore = "the classical CPML (not a shipped setting), about 2 minutes on 2 cores"]
 fn classical_cpml_decays_on_these_grounds_with_the_layered_average() {
     for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
         let e = energy_history(&ground(pavement, 6.0, 0.0), 0.5);

@@ -1,0 +1,16 @@
+//! The command-line system tests in one test binary: each module was its
+//! own binary until 2026-12-16, and each binary links the whole `roadvib`
+//! library (soil, faer, iceoryx2, plotters), so one binary instead of eight
+//! saves seven links in CI. The co-simulation, `quick.toml` and the
+//! validation tests keep their own binaries (`cosim`, `quick`, `validate`,
+//! `validation_coarse`): they run real processes and long FD runs, and are
+//! named on their own in the README.
+
+mod bad_inputs;
+mod check;
+mod dispersion;
+mod fuzz_inputs;
+mod layered_engine;
+mod report;
+mod snapshots;
+mod vehicle_cli;
