@@ -47,6 +47,19 @@ pub fn run_scenario(bin: &str, scn: &Path, out: &Path, extra: &[&str]) -> Output
     roadvib(bin, &args)
 }
 
+/// `roadvib run <scn> --out <out> [extra...]` with the binary `bin`, which
+/// must succeed (the panic shows its standard error); returns its output.
+pub fn run_ok(bin: &str, scn: &Path, out: &Path, extra: &[&str]) -> Output {
+    let o = run_scenario(bin, scn, out, extra);
+    assert!(
+        o.status.success(),
+        "roadvib run {} failed: {}",
+        scn.display(),
+        stderr(&o)
+    );
+    o
+}
+
 /// A JSON file, parsed.
 pub fn read_json(path: &Path) -> serde_json::Value {
     let text =

@@ -2,22 +2,14 @@
 //! to end and writes what the co-simulation issue promises.
 
 use roadvib_tests::*;
+use std::path::Path;
 
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 
 #[test]
 fn the_quick_scenario_runs_end_to_end() {
     let out = scratch("quick").join("out");
-    let o = roadvib(
-        BIN,
-        &[
-            "run",
-            "scenarios/quick.toml",
-            "--out",
-            &out.to_string_lossy(),
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, Path::new("scenarios/quick.toml"), &out, &[]);
     let s: serde_json::Value = summary(&out);
     assert_eq!(s["complete"], true);
     for key in ["h_m", "dt_s", "cells", "substeps_per_window"] {

@@ -2,14 +2,18 @@
 //! Volvo FL6 over the traffic plateau at 30 and 60 km/h on the ground of
 //! `scenarios/lombaert2003-plateau.toml`, with the grid coarsened to h =
 //! 0.5 m for 20 Hz (the same points per wavelength as the validation grid
-//! at 40 Hz) and the domain cut to receivers up to 16 m (5 m from the
-//! lateral PML). Before the CPML fix of the damped stress update, this
-//! case blew up in the bottom PML at 0.7 s: it is also that regression test. It checks
-//! physics-level properties, not stored numbers: PPV rises with speed at
-//! every distance and falls with distance at every speed, the exponential
-//! attenuation rate of the validation pass is within a factor 2 of the
-//! paper's (r^2 is printed: see the test for why it is not asserted), and the front
-//! axle load is dominated by the body modes (its dominant frequency, from a
+//! at 40 Hz), the same receiver line (4-24 m), and a shorter pass: the
+//! truck starts with its front axle 1 m before the plateau instead of 5 m
+//! (on a flat road in static equilibrium its dynamic loads are zero, and
+//! the ground only takes the dynamic part, so the 4 m dropped are 0.48 s
+//! of an idle ground at 30 km/h), and the domain ends 7 m behind the
+//! plateau instead of 14. Before the CPML fix of the damped stress update,
+//! this case blew up in the bottom PML at 0.7 s: it is also that regression
+//! test. It checks physics-level properties, not stored numbers: PPV rises
+//! with speed at every distance and falls with distance at every speed, the
+//! exponential attenuation fit has r^2 above 0.9 at both speeds and its
+//! rate at 30 km/h is within a factor 2 of the paper's, and the front axle
+//! load is dominated by the body modes (its dominant frequency, from a
 //! plain DFT in the test, in the band of the truck's bounce and pitch modes
 //! from its eigenvalue problem, far below axle hop).
 //!
@@ -18,10 +22,11 @@
 //! dominated by axle hop, the cushion and the trapezoidal plateau are
 //! dominated by body modes (physics.md section 6).
 //!
-//! Time: 271 s on 2 cores (clean clone, 2026-12-16), over the issue's 3
-//! minutes. h = 0.625 m for 16 Hz was tried to cut it and breaks the
-//! distance trend (at 30 km/h PPV 0.672 mm/s at 12 m, 0.705 at 16 m), so
-//! the grid stays at the validation grid's points per wavelength.
+//! Time: 2 min 23 s on 2 cores shared with a full-grid FD run (2026-12-18;
+//! the former case, receivers to 16 m and the default 5 m approach, took
+//! 3-4.5 minutes alone). Measured then: PPV z at 30 km/h 1.83, 1.02, 0.72,
+//! 0.70, 0.56, 0.37 mm/s (the shipped grid's validation run: 1.94, 0.99,
+//! 0.71, 0.65, 0.51, 0.36), r^2 0.933 at both speeds.
 
 use roadvib_tests::*;
 use serde_json::Value;
@@ -29,8 +34,12 @@ use std::path::Path;
 
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 
-/// Distances of the coarse case's receivers from the road centre, m.
-const X_M: [f64; 4] = [4.0, 8.0, 12.0, 16.0];
+/// Distances of the coarse case's receivers from the road centre, m (the
+/// validation case's line).
+const X_M: [f64; 6] = [4.0, 8.0, 12.0, 16.0, 20.0, 24.0];
+
+/// Distance (m) of the front axle before the plateau at the start of a pass.
+const APPROACH_M: f64 = 1.0;
 
 /// The coarse scenario text derived from the validation scenario.
 fn coarse_scenario() -> String {
@@ -47,8 +56,10 @@ fn coarse_scenario() -> String {
         ("h_m = 0.25", "h_m = 0.5"),
         ("f_max_hz = 40.0", "f_max_hz = 20.0"),
         ("f2_hz = 40.0", "f2_hz = 20.0"),
-        ("x_extent_m = 26.0", "x_extent_m = 21.0"),
-        ("y_min_m = -14.0", "y_min_m = -11.0"),
+        // receivers to 24 m, 5 m from the lateral PML
+        ("x_extent_m = 26.0", "x_extent_m = 29.0"),
+        // the rear axle starts 6.2 m before the plateau
+        ("y_min_m = -14.0", "y_min_m = -7.0"),
         ("y_max_m = 14.0", "y_max_m = 11.0"),
         ("depth_m = 15.0", "depth_m = 10.0"),
         ("pml_cells = 12", "pml_cells = 8"),
@@ -56,10 +67,22 @@ fn coarse_scenario() -> String {
         assert!(soil.contains(from), "the validation scenario has {from:?}");
         soil = soil.replace(from, to);
     }
+    // The centre of gravity's start: the front axle APPROACH_M before the
+    // plateau (which starts at y = 0), l1 ahead of the centre of gravity.
+    let truck: toml::Value = toml::from_str(
+        &std::fs::read_to_string(vehicles.join("volvo-fl6.toml")).expect("read the truck"),
+    )
+    .expect("the truck file is TOML");
+    let l1 = truck["axle"][0]["cg_offset_m"].as_float().expect("l1");
+    assert!(
+        full.contains("start_m = 0.0"),
+        "the plateau starts at y = 0"
+    );
+    let start_y_m = -APPROACH_M - l1;
     let mut text = head.to_string();
     for v in [30.0, 60.0] {
         text.push_str(&format!(
-            "[[pass]]\nname = \"{v}kmh\"\ncontact = \"linear\"\n[[pass.vehicle]]\nfile = \"{}/volvo-fl6.toml\"\nspeed_kmh = {v}\n\n",
+            "[[pass]]\nname = \"{v}kmh\"\ncontact = \"linear\"\n[[pass.vehicle]]\nfile = \"{}/volvo-fl6.toml\"\nspeed_kmh = {v}\nstart_y_m = {start_y_m}\n\n",
             vehicles.display()
         ));
     }
@@ -140,16 +163,7 @@ fn coarse_validation_case_shows_the_seed_trends() {
     let scn = dir.join("coarse.toml");
     std::fs::write(&scn, coarse_scenario()).expect("write scenario");
     let out = dir.join("out");
-    let o = roadvib(
-        BIN,
-        &[
-            "run",
-            &scn.to_string_lossy(),
-            "--out",
-            &out.to_string_lossy(),
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn, &out, &[]);
     let summary = read_json(&out.join("summary.json"));
     let ppv = |p: usize| -> Vec<f64> {
         summary["passes"][p]["receivers"]
@@ -170,23 +184,15 @@ fn coarse_validation_case_shows_the_seed_trends() {
             "PPV falls with distance: {p:?}"
         );
     }
-    // The exponential law ln(PPV) = a X + b: PPV decays at both speeds,
-    // and at 30 km/h (the validation pass) the decay rate a is within a
-    // factor 2 of the paper's own (its Table 4 over the same distances;
-    // a factor 2 is the issue's tolerance for each Table 4 cell).
-    //
-    // The issue also asks for r^2 > 0.9 here. This coarse case gave 0.905
-    // before the FD grid took Backus' average of cut cells (2026-12-16) and
-    // gives 0.891 since: PPV flattens from 12 to 16 m (0.72 to 0.68 mm/s).
-    // Not the truncated domain: x to 26 m instead of 21 gives r^2 0.892,
-    // depth 15 m instead of 10 gives 0.892. Over these distances the
-    // paper's own Table 4 at 30 km/h is exponential (r^2 0.999), so this
-    // coarse model is less so than the paper's; the shipped grid (h = 0.25
-    // m, 40 Hz) gives 0.928 over 4-24 m, where the paper itself gives
-    // 0.895. The criterion is therefore not met by this CI case, and the
-    // threshold is not lowered to hide it: r^2 is printed here, checked on
-    // the shipped grid by `roadvib validate` (its "attenuation fit r² above
-    // 0.9" criterion), and issue 8 stays open on it.
+    // The exponential law ln(PPV) = a X + b (physics.md section 6): a good
+    // fit (r^2 above 0.9, the issue's bound) at both speeds, PPV decaying,
+    // and at 30 km/h (the validation pass) the decay rate a within a factor
+    // 2 of the paper's own (its Table 4 over the same distances; a factor 2
+    // is the issue's tolerance for each Table 4 cell). The receivers span
+    // 4-24 m as in the validation case: over 4-16 m alone PPV falls fast
+    // from 4 to 8 m and flattens from 12 to 16 m, and r^2 is 0.88 there on
+    // the shipped grid too, so a shorter line would test the line, not the
+    // model.
     let paper_rate = paper_rate_30kmh(&X_M);
     for pass in ["30kmh", "60kmh"] {
         let a = read_json(&out.join(pass).join("attenuation.json"));
@@ -194,6 +200,7 @@ fn coarse_validation_case_shows_the_seed_trends() {
         let rate = a["z"]["exponential"]["a"].as_f64().expect("a");
         println!("{pass}: ln(PPV z) = {rate:.4} X + b, r^2 = {r2:.3}");
         assert!(rate < 0.0, "{pass}: PPV decays with distance");
+        assert!(r2 > 0.9, "{pass}: r^2 {r2:.3} of the exponential fit");
         if pass == "30kmh" {
             println!("paper, 30 km/h, same distances: a = {paper_rate:.4} 1/m");
             let q = rate / paper_rate;

@@ -41,16 +41,7 @@ fn run_dir() -> &'static Path {
         let scn = dir.join("scenario.toml");
         std::fs::write(&scn, text).expect("write scenario");
         let out = dir.join("out");
-        let o = roadvib(
-            BIN,
-            &[
-                "run",
-                &scn.to_string_lossy(),
-                "--out",
-                &out.to_string_lossy(),
-            ],
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
+        run_ok(BIN, &scn, &out, &[]);
         out
     })
 }

@@ -42,22 +42,10 @@ fn runs() -> &'static (PathBuf, PathBuf, String) {
     RUNS.get_or_init(|| {
         let dir = scratch("snapshots");
         let scn = scenario(&dir);
-        let scn = scn.to_string_lossy();
         let local = dir.join("local");
-        let o = roadvib(
-            BIN,
-            &[
-                "run",
-                &scn,
-                "--out",
-                &local.to_string_lossy(),
-                "--in-process",
-            ],
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
+        run_ok(BIN, &scn, &local, &["--in-process"]);
         let cosim = dir.join("cosim");
-        let o = roadvib(BIN, &["run", &scn, "--out", &cosim.to_string_lossy()]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        let o = run_ok(BIN, &scn, &cosim, &[]);
         (local, cosim, stderr(&o))
     })
 }
