@@ -1,6 +1,5 @@
 //! Road obstacles: shapes, exact footprint averages, bands, CSV profiles.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,6 +1,5 @@
 //! ISO 8608 roughness: PSD level, reproducibility, track independence.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
 use std::path::Path;
 

@@ -1,9 +1,8 @@
 //! Static loads: closed-form axle shares, total weight, and a flat-road run
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 //! that must stay at the static loads.
-mod common;
 
-use common::load;
+use crate::common::load;
 use vehicle::road::{Road, TyreContact};
 use vehicle::sim::{PassInput, simulate};
 use vehicle::{ContactLaw, G_M_S2};

@@ -1,7 +1,7 @@
 //! Broken vehicle files, road specs and pass inputs: each error names the key
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 //! (and line/column for TOML syntax and schema errors).
-mod common;
+use crate::common;
 
 use vehicle::road::{RoadSpec, TyreContact};
 use vehicle::sim::{PassInput, simulate};

@@ -1,8 +1,7 @@
 //! The four-speed plateau sweep of the Volvo FL6 must take well under a second
 //! (release builds; a debug build only reports the time).
-mod common;
 
-use common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, plateau_road};
 use vehicle::ContactLaw;
 use vehicle::road::TyreContact;
 use vehicle::sim::{PassInput, simulate};

@@ -1,8 +1,7 @@
 //! Lift-off over the validation plateau at 30 km/h (physics.md section 3).
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
-use common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, plateau_road};
 use vehicle::ContactLaw;
 use vehicle::road::TyreContact;
 use vehicle::sim::{PassInput, simulate};

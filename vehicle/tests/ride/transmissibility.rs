@@ -8,7 +8,7 @@
 //! With s = i w, D_s = -w^2 ms + s cs + ks, D_u = -w^2 mu + s cs + ks + kt,
 //! N = s cs + ks:  Zs/Zr = kt N / (D_u D_s - N^2),  Zu/Zr = kt D_s / (D_u D_s - N^2),
 //! and the dynamic tyre force kt (Zr - Zu) / (kt Zr) = 1 - Zu/Zr.
-mod common;
+use crate::common;
 
 use num_complex::Complex;
 use vehicle::ContactLaw;

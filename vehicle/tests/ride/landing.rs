@@ -1,7 +1,7 @@
 //! Unilateral contact: free flight after the road drops away, landing, and
 //! settling at the static equilibrium of the lowered road.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use vehicle::sim::Stepper;
 use vehicle::{ContactLaw, G_M_S2};

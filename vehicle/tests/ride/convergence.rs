@@ -1,8 +1,7 @@
 //! Time-step convergence of the Newmark integrator on the smooth sine hump.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
-use common::{kmh, load, sine_hump_road};
+use crate::common::{kmh, load, sine_hump_road};
 use vehicle::ContactLaw;
 use vehicle::road::TyreContact;
 use vehicle::sim::{PassInput, simulate};

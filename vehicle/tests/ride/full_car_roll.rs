@@ -1,8 +1,7 @@
 //! Full car: a symmetric obstacle excites no roll, a one-track obstacle does.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
-use common::{kmh, load};
+use crate::common::{kmh, load};
 use vehicle::ContactLaw;
 use vehicle::road::{Band, ObstacleSpec, Road, RoadSpec, TyreContact};
 use vehicle::sim::{PassInput, simulate};

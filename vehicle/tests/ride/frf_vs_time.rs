@@ -1,8 +1,7 @@
 //! Time domain (Newmark) against the independent frequency-domain solution.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
-use common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, plateau_road};
 use vehicle::ContactLaw;
 use vehicle::frf::dynamic_axle_loads_n;
 use vehicle::road::{Band, ObstacleSpec, Road, RoadSpec, TyreContact};

@@ -1,8 +1,8 @@
 //! Modal analysis against physics.md and closed forms.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
-use common::load;
+use crate::common::load;
 
 #[test]
 fn volvo_fl6_undamped_frequencies_match_physics_md() {

@@ -1,9 +1,8 @@
 //! Every shipped vehicle file parses; the documented road example parses;
 //! driving the Stepper window by window reproduces `simulate`.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
 
-use common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, plateau_road};
 use vehicle::road::{Road, RoadSpec, TyreContact};
 use vehicle::sim::{PassInput, Stepper, simulate};
 use vehicle::{ContactLaw, ModelKind};
