@@ -47,7 +47,7 @@
 //! `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the FD
 //! Rayleigh wave's H/V on a homogeneous half-space is the ellipticity within
 //! 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial static
-//! limit is Boussinesq's (`layered_halfspace.rs`).
+//! limit is Boussinesq's (`layered/halfspace.rs`).
 //!
 //! On the validation ground the FD vx was 2.618 and 2.197 times the layered
 //! one (coarse grid, 2026-12-14; the subgrade alone 1.250 and 1.151) while
