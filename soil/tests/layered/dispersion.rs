@@ -2,36 +2,14 @@
 //! independent secular-function root; sublayer convergence; timing on the
 //! physics.md subgrade.
 
+use crate::{mat, rayleigh_ratio};
 use soil::layered::{LayeredGround, ThinLayerOptions};
 use soil::{LayerSpec, Material};
 use std::f64::consts::PI;
 
-fn mat(vs: f64, nu: f64, rho: f64) -> Material {
-    let mu = rho * vs * vs;
-    let lambda = 2.0 * mu * nu / (1.0 - 2.0 * nu);
-    Material {
-        name: "m".into(),
-        rho,
-        lambda,
-        mu,
-        vp: ((lambda + 2.0 * mu) / rho).sqrt(),
-        vs,
-    }
-}
-
+/// Rayleigh speed (m/s) of a homogeneous half-space of `m`.
 fn rayleigh_speed(m: &Material) -> f64 {
-    let eta2 = (m.vs / m.vp).powi(2);
-    let f = |x: f64| x.powi(3) - 8.0 * x * x + 8.0 * (3.0 - 2.0 * eta2) * x - 16.0 * (1.0 - eta2);
-    let (mut a, mut b) = (1e-6, 1.0 - 1e-12);
-    for _ in 0..200 {
-        let c = 0.5 * (a + b);
-        if f(a) * f(c) <= 0.0 {
-            b = c;
-        } else {
-            a = c;
-        }
-    }
-    m.vs * (0.5 * (a + b)).sqrt()
+    m.vs * rayleigh_ratio((m.vs / m.vp).powi(2))
 }
 
 /// Real 6x6 secular determinant of a layer (thickness h) over a half-space

@@ -1,51 +1,26 @@
 //! Thin-layer engine on a homogeneous half-space (nu = 0.25): Rayleigh
 //! speed, Lamb's problem against Pekeris' closed form, static limit.
 
+use crate::{mat, rayleigh_ratio};
 use num_complex::Complex64;
-use soil::Material;
 use soil::layered::{LayeredGround, ThinLayerOptions};
 use std::f64::consts::PI;
 
 const VS: f64 = 200.0;
 const RHO: f64 = 2000.0;
 
-fn mat(vs: f64, nu: f64, rho: f64) -> Material {
-    let mu = rho * vs * vs;
-    let lambda = 2.0 * mu * nu / (1.0 - 2.0 * nu);
-    Material {
-        name: "m".into(),
-        rho,
-        lambda,
-        mu,
-        vp: ((lambda + 2.0 * mu) / rho).sqrt(),
-        vs,
-    }
-}
-
 fn half_space(opts: ThinLayerOptions) -> LayeredGround {
     LayeredGround::new(&[mat(VS, 0.25, RHO)], &[], &[0.0], opts).unwrap()
 }
 
-/// Rayleigh speed ratio: root in (0, 1) of the cubic of physics.md, by
-/// bisection (independent of the thin-layer code).
-fn rayleigh_ratio(nu: f64) -> f64 {
-    let eta2 = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu));
-    let f = |x: f64| x.powi(3) - 8.0 * x * x + 8.0 * (3.0 - 2.0 * eta2) * x - 16.0 * (1.0 - eta2);
-    let (mut a, mut b) = (1e-6, 1.0 - 1e-12);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if f(a) * f(m) <= 0.0 {
-            b = m;
-        } else {
-            a = m;
-        }
-    }
-    (0.5 * (a + b)).sqrt()
+/// Rayleigh speed ratio c_R / vs of a half-space of Poisson's ratio `nu`.
+fn rayleigh_ratio_nu(nu: f64) -> f64 {
+    rayleigh_ratio((1.0 - 2.0 * nu) / (2.0 * (1.0 - nu)))
 }
 
 #[test]
 fn fundamental_mode_is_the_rayleigh_wave() {
-    let cr = rayleigh_ratio(0.25);
+    let cr = rayleigh_ratio_nu(0.25);
     assert!((cr - 0.919402).abs() < 1e-6, "{cr}");
     let g = half_space(ThinLayerOptions::default());
     for f in [2.0, 10.0, 40.0, 80.0] {

@@ -1,26 +1,14 @@
 //! Moving loads on the thin-layer ground: quasi-static limit (Boussinesq),
 //! superposition, a 30 km/h pass on the subgrade (finite, causal), timing.
 
+use crate::mat;
 use num_complex::Complex64;
 use soil::layered::{
     LayeredGround, MovingLoadOptions, ThinLayerOptions, WheelHistories, WheelHistory,
     receiver_velocities, receiver_velocities_cases,
 };
-use soil::{LayerSpec, Material, ReceiverSpec};
+use soil::{LayerSpec, ReceiverSpec};
 use std::f64::consts::PI;
-
-fn mat(vs: f64, nu: f64, rho: f64) -> Material {
-    let mu = rho * vs * vs;
-    let lambda = 2.0 * mu * nu / (1.0 - 2.0 * nu);
-    Material {
-        name: "m".into(),
-        rho,
-        lambda,
-        mu,
-        vp: ((lambda + 2.0 * mu) / rho).sqrt(),
-        vs,
-    }
-}
 
 fn rec(name: &str, x: f64, y: f64) -> ReceiverSpec {
     ReceiverSpec {
