@@ -2,9 +2,9 @@
 //! independent secular-function root; sublayer convergence; timing on the
 //! physics.md subgrade.
 
-use crate::{mat, rayleigh_ratio};
+use crate::{mat, rayleigh_ratio, subgrade_layers};
+use soil::Material;
 use soil::layered::{LayeredGround, ThinLayerOptions};
-use soil::{LayerSpec, Material};
 use std::f64::consts::PI;
 
 /// Rayleigh speed (m/s) of a homogeneous half-space of `m`.
@@ -226,30 +226,11 @@ fn layer_over_half_space() {
     assert!(curves.len() >= 2, "{curves:?}");
 }
 
-fn subgrade() -> Vec<LayerSpec> {
-    let l = |t: f64, nu: f64, rho: f64, e: f64| LayerSpec {
-        name: None,
-        thickness_m: t,
-        e_mpa: Some(e),
-        poisson: Some(nu),
-        vp_m_s: None,
-        vs_m_s: None,
-        density_kg_m3: rho,
-    };
-    vec![
-        l(0.5, 0.33, 1900.0, 57.0),
-        l(0.5, 0.33, 1900.0, 133.0),
-        l(1.5, 0.33, 1900.0, 223.0),
-        l(6.0, 0.47, 2000.0, 322.0),
-        l(1.0, 0.47, 2000.0, 1288.0),
-    ]
-}
-
 #[test]
 fn sublayer_convergence_on_the_subgrade() {
     let ground = |n: f64, growth: f64| {
         LayeredGround::from_layer_specs(
-            &subgrade(),
+            &subgrade_layers(),
             &[0.03],
             ThinLayerOptions {
                 sublayers_per_wavelength: n,
@@ -291,7 +272,8 @@ fn sublayer_convergence_on_the_subgrade() {
 #[test]
 fn subgrade_dispersion_timing() {
     let g =
-        LayeredGround::from_layer_specs(&subgrade(), &[0.03], ThinLayerOptions::default()).unwrap();
+        LayeredGround::from_layer_specs(&subgrade_layers(), &[0.03], ThinLayerOptions::default())
+            .unwrap();
     let freqs: Vec<f64> = (1..=80).map(f64::from).collect();
     let t = std::time::Instant::now();
     let curves = g.dispersion(&freqs).unwrap();

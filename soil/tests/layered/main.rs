@@ -7,7 +7,7 @@ mod engine;
 mod halfspace;
 mod moving;
 
-use soil::Material;
+use soil::{LayerSpec, Material};
 
 /// An isotropic material of shear speed `vs` (m/s), Poisson's ratio `nu`
 /// and density `rho` (kg/m^3).
@@ -39,4 +39,25 @@ fn rayleigh_ratio(eta2: f64) -> f64 {
         }
     }
     (0.5 * (a + b)).sqrt()
+}
+
+/// The physics.md section 5 subgrade (loam 1-3, layers 4 and 5), from the
+/// surface down; the last layer is the half-space.
+fn subgrade_layers() -> Vec<LayerSpec> {
+    let l = |t: f64, nu: f64, rho: f64, e: f64| LayerSpec {
+        name: None,
+        thickness_m: t,
+        e_mpa: Some(e),
+        poisson: Some(nu),
+        vp_m_s: None,
+        vs_m_s: None,
+        density_kg_m3: rho,
+    };
+    vec![
+        l(0.5, 0.33, 1900.0, 57.0),
+        l(0.5, 0.33, 1900.0, 133.0),
+        l(1.5, 0.33, 1900.0, 223.0),
+        l(6.0, 0.47, 2000.0, 322.0),
+        l(1.0, 0.47, 2000.0, 1288.0),
+    ]
 }

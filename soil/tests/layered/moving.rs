@@ -1,13 +1,13 @@
 //! Moving loads on the thin-layer ground: quasi-static limit (Boussinesq),
 //! superposition, a 30 km/h pass on the subgrade (finite, causal), timing.
 
-use crate::mat;
+use crate::{mat, subgrade_layers};
 use num_complex::Complex64;
+use soil::ReceiverSpec;
 use soil::layered::{
     LayeredGround, MovingLoadOptions, ThinLayerOptions, WheelHistories, WheelHistory,
     receiver_velocities, receiver_velocities_cases,
 };
-use soil::{LayerSpec, ReceiverSpec};
 use std::f64::consts::PI;
 
 fn rec(name: &str, x: f64, y: f64) -> ReceiverSpec {
@@ -144,23 +144,8 @@ fn slow_load_gives_the_boussinesq_quasi_static_response() {
 }
 
 fn subgrade() -> LayeredGround {
-    let l = |t: f64, nu: f64, rho: f64, e: f64| LayerSpec {
-        name: None,
-        thickness_m: t,
-        e_mpa: Some(e),
-        poisson: Some(nu),
-        vp_m_s: None,
-        vs_m_s: None,
-        density_kg_m3: rho,
-    };
-    let specs = [
-        l(0.5, 0.33, 1900.0, 57.0),
-        l(0.5, 0.33, 1900.0, 133.0),
-        l(1.5, 0.33, 1900.0, 223.0),
-        l(6.0, 0.47, 2000.0, 322.0),
-        l(1.0, 0.47, 2000.0, 1288.0),
-    ];
-    LayeredGround::from_layer_specs(&specs, &[0.03], ThinLayerOptions::default()).unwrap()
+    LayeredGround::from_layer_specs(&subgrade_layers(), &[0.03], ThinLayerOptions::default())
+        .unwrap()
 }
 
 #[test]
