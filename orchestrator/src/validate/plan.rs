@@ -71,6 +71,10 @@ pub enum Role {
     FineGrid,
     /// Table 4: four speeds.
     SpeedSweep,
+    /// The speed sweep on the other engine (the layered one, in the full
+    /// plan): a check of Table 4's attenuation that has neither the FD
+    /// grid's lateral boundaries nor its finite depth.
+    SweepOtherEngine,
     /// The three speed reducers.
     Reducers,
     /// Air against leaf suspension.
@@ -253,6 +257,18 @@ pub fn studies(plan: Plan) -> Vec<Study> {
         // the validation pass, which is the same run (a test checks that the
         // shipped files agree).
         Plan::Full => {
+            // seconds: the whole sweep on the layered engine, beside the FD one
+            list.insert(
+                1,
+                Study {
+                    id: "speed-sweep".into(),
+                    scenario: "speed-sweep.toml",
+                    what: "15, 30, 45, 60 km/h over the plateau, layered engine (a check of Table 4)",
+                    role: Role::SweepOtherEngine,
+                    engine: Engine::Layered,
+                    edit: e(),
+                },
+            );
             for (k, &(pass, id, what)) in SWEEP_FD_PASSES.iter().enumerate() {
                 list.insert(
                     1 + k,
@@ -272,6 +288,7 @@ pub fn studies(plan: Plan) -> Vec<Study> {
         }
     }
     for s in &mut list {
+        // the fast plan's sweep and the full plan's check are one study
         if s.engine == Engine::Layered && s.role != Role::OtherEngine {
             s.id.push_str("-layered");
         }
@@ -280,7 +297,7 @@ pub fn studies(plan: Plan) -> Vec<Study> {
     // validation pass is the first FD result to look at.
     if plan == Plan::Full {
         list.sort_by_key(|s| match s.role {
-            Role::OtherEngine => 0,
+            Role::OtherEngine | Role::SweepOtherEngine => 0,
             Role::Validation => 1,
             _ => 2,
         });
@@ -574,10 +591,21 @@ mod tests {
             let fd = matches!(s.role, Role::Validation | Role::TwoWay | Role::FineGrid);
             assert_eq!(s.engine == Engine::Fd, fd, "{}", s.id);
         }
-        assert!(
-            studies(Plan::Full)
-                .iter()
-                .all(|s| (s.engine == Engine::Fd) != (s.role == Role::OtherEngine))
+        assert!(studies(Plan::Full).iter().all(|s| (s.engine == Engine::Fd)
+            != matches!(s.role, Role::OtherEngine | Role::SweepOtherEngine)));
+        // the full plan's layered sweep is the fast plan's sweep, one study
+        let full_check = studies(Plan::Full)
+            .into_iter()
+            .find(|s| s.role == Role::SweepOtherEngine)
+            .unwrap();
+        let fast_sweep = studies(Plan::Fast)
+            .into_iter()
+            .find(|s| s.role == Role::SpeedSweep)
+            .unwrap();
+        assert_eq!(full_check.id, fast_sweep.id);
+        assert_eq!(
+            scenario_text(&full_check, &scenarios(), Grid::Shipped).unwrap(),
+            scenario_text(&fast_sweep, &scenarios(), Grid::Shipped).unwrap()
         );
     }
 }

@@ -33,6 +33,10 @@ pub const DISCUSS_REL: f64 = 0.30;
 /// ... and the grid-convergence change at 8 and 16 m below this.
 pub const GRID_REL: f64 = 0.10;
 
+/// The attenuation fit's r² should be above this at every speed (issue 8
+/// asks it of the CI case; the report asks it of the full study too).
+pub const R2_LIMIT: f64 = 0.9;
+
 /// Why the report could not be written.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -167,9 +171,17 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
     let st = inp.studies;
     eigenfrequencies(&mut doc, inp)?;
     axle_loads_30_58(&mut doc, inp)?;
-    let sweep = Sweep::of(st)?;
+    let sweep = Sweep::of(st, Role::SpeedSweep)?;
     let ours = our_table(inp.paper, &sweep)?;
-    table4(&mut doc, inp, &sweep, &ours)?;
+    // the full plan's layered sweep, a check of the FD grid's Table 4
+    let other = match Sweep::of(st, Role::SweepOtherEngine) {
+        Ok(s) => {
+            let t = our_table(inp.paper, &s)?;
+            Some((s, t))
+        }
+        Err(_) => None,
+    };
+    table4(&mut doc, inp, &sweep, &ours, other.as_ref())?;
     reducers(&mut doc, one(st, Role::Reducers)?)?;
     suspensions(&mut doc, one(st, Role::Suspensions)?)?;
     contact_variants(&mut doc, st)?;
@@ -228,8 +240,9 @@ fn header(inp: &Inputs<'_>) -> String {
     match inp.plan {
         Plan::Full => s.push_str(
             "Plan: **full**. Every study runs on the finite-difference (FD) grid of the shipped \
-             scenarios; the layered (thin-layer) engine runs the validation pass as a check. The \
-             speed sweep runs one speed per study; its 30 km/h pass is the validation pass.\n",
+             scenarios; the layered (thin-layer) engine runs the validation pass and the speed \
+             sweep as a check. The FD speed sweep runs one speed per study; its 30 km/h pass is \
+             the validation pass.\n",
         ),
         Plan::Fast => s.push_str(
             "Plan: **fast**. The speed sweep (Table 4), the speed reducers, the suspensions and \
@@ -431,11 +444,14 @@ struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    fn of(studies: &'a [StudyResult]) -> Result<Self, ReportError> {
-        let mut from = find(studies, Role::SpeedSweep);
+    /// The sweep of the studies of `role` ([`Role::SpeedSweep`] or
+    /// [`Role::SweepOtherEngine`]), with the validation pass as its 30 km/h
+    /// pass when it ran on the same engine.
+    fn of(studies: &'a [StudyResult], role: Role) -> Result<Self, ReportError> {
+        let mut from = find(studies, role);
         let engine = from
             .first()
-            .ok_or_else(|| ReportError("no speed-sweep study".into()))?
+            .ok_or_else(|| ReportError(format!("no study of role {role:?}")))?
             .study
             .engine;
         if let Ok(v) = one(studies, Role::Validation)
@@ -491,6 +507,7 @@ fn table4(
     inp: &Inputs<'_>,
     sweep: &Sweep<'_>,
     ours: &[Vec<f64>],
+    other: Option<&(Sweep<'_>, Vec<Vec<f64>>)>,
 ) -> Result<(), ReportError> {
     let paper = inp.paper;
     let _ = writeln!(
@@ -598,11 +615,29 @@ fn table4(
         }
     }
 
+    if let Some((os, ot)) = other {
+        other_engine_table(doc, paper, os, ot);
+    }
+
     // section 4: attenuation
     doc.body.push_str(
         "\n## 4. PPV against distance, with the attenuation fit ln(V) = aX + b\n\n\
-         | speed | a (1/m), ours | b, ours | r², ours | a (1/m), paper | b, paper | r², paper |\n|---|---|---|---|---|---|---|\n",
+         | speed | a (1/m), ours | b, ours | r², ours | a (1/m), paper | b, paper | r², paper |",
     );
+    if let Some((os, _)) = other {
+        let _ = write!(doc.body, " r², {} engine |", os.engine.as_str());
+    }
+    doc.body.push_str("\n|---|---|---|---|---|---|---|");
+    if other.is_some() {
+        doc.body.push_str("---|");
+    }
+    doc.body.push('\n');
+    let other_fit = |j: usize| {
+        other.and_then(|(_, t)| {
+            let col: Vec<f64> = t.iter().map(|row| row[j]).collect();
+            fit_exponential(&paper.x_m, &col).ok()
+        })
+    };
     let mut fits = Vec::new();
     let mut min_r2 = f64::INFINITY;
     for (j, v) in paper.speed_kmh.iter().enumerate() {
@@ -621,18 +656,41 @@ fn table4(
         };
         let (a, b, r2) = cell(f);
         let (pa, pb, pr2) = cell(fp);
-        let _ = writeln!(
+        let _ = write!(
             doc.body,
             "| {v} km/h | {a} | {b} | {r2} | {pa} | {pb} | {pr2} |"
         );
+        if other.is_some() {
+            let _ = write!(doc.body, " {} |", cell(other_fit(j)).2);
+        }
+        doc.body.push('\n');
         min_r2 = min_r2.min(f.map_or(f64::NAN, |f| f.r2));
         fits.push((format!("{v} km/h"), col, f));
     }
     doc.check(
         "attenuation fit r² above 0.9 at every speed",
-        min_r2 > 0.9,
+        min_r2 > R2_LIMIT,
         format!("smallest r² {min_r2:.3}"),
     );
+    let below: Vec<usize> = (0..paper.speed_kmh.len())
+        .filter(|&j| fits[j].2.is_none_or(|f| f.r2 <= R2_LIMIT))
+        .collect();
+    if !below.is_empty() {
+        doc.body
+            .push_str("\nWhere our fit's r² is not above 0.9, the step between neighbouring receivers over which PPV falls least:\n\n");
+    }
+    for j in below {
+        let col = &fits[j].1;
+        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+        weak_attenuation(
+            doc,
+            &paper.x_m,
+            paper.speed_kmh[j],
+            col,
+            &pcol,
+            other.map(|(s, t)| (s.engine, t.iter().map(|row| row[j]).collect())),
+        );
+    }
     let x = paper.x_m.clone();
     doc.figure(
         "ppv_vs_distance.png",
@@ -665,6 +723,111 @@ fn table4(
         |p| figures::ppv_distance(p, "The paper's Table 4, with ln V = aX + b", &x, &pfits),
     );
     Ok(())
+}
+
+/// The other engine's Table 4 (section 3), as ratios to the paper and to
+/// our primary engine.
+fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec<f64>]) {
+    let _ = writeln!(
+        doc.body,
+        "\nThe same sweep on the {} engine (study {}): a horizontally layered ground, the \
+         pavement over the whole surface and point loads, with neither lateral boundaries nor a \
+         finite depth. Each cell: PPV (mm/s) and its ratio to the paper.\n",
+        s.engine.as_str(),
+        s.ids
+    );
+    let mut head = String::from("| X (m) |");
+    let mut rule = String::from("|---|");
+    for v in &paper.speed_kmh {
+        let _ = write!(head, " {v} km/h |");
+        rule.push_str("---|");
+    }
+    let _ = writeln!(doc.body, "{head}\n{rule}");
+    for (i, x) in paper.x_m.iter().enumerate() {
+        let _ = write!(doc.body, "| {x} |");
+        for (&o, &p) in t[i].iter().zip(&paper.ppv[i]) {
+            let _ = write!(doc.body, " {} ({:.2}) |", g(o), o / p);
+        }
+        doc.body.push('\n');
+    }
+}
+
+/// Relative fall of PPV from receiver `i` to `i + 1`, 1 (negative: a rise).
+fn fall(col: &[f64], i: usize) -> f64 {
+    1.0 - col[i + 1] / col[i]
+}
+
+/// The index `i` of the step `i -> i + 1` over which `col` falls least.
+fn flattest_step(col: &[f64]) -> usize {
+    (0..col.len().saturating_sub(1))
+        .min_by(|&a, &b| fall(col, a).total_cmp(&fall(col, b)))
+        .unwrap_or(0)
+}
+
+/// "falls by 12.3%" or "rises by 4.0%".
+fn fall_text(f: f64) -> String {
+    if f >= 0.0 {
+        format!("falls by {:.1}%", 100.0 * f)
+    } else {
+        format!("rises by {:.1}%", -100.0 * f)
+    }
+}
+
+/// Section 4: one speed whose attenuation fit is poor, its flattest step
+/// beside the paper's and, when it ran, the other engine's over the same
+/// step. The verdict's rule: the other engine "flattens too" when it falls
+/// by less than half of what the paper's column falls over that step.
+fn weak_attenuation(
+    doc: &mut Doc,
+    x_m: &[f64],
+    speed_kmh: f64,
+    ours: &[f64],
+    paper: &[f64],
+    other: Option<(Engine, Vec<f64>)>,
+) {
+    if ours.len() < 2 || ours.len() != x_m.len() {
+        return;
+    }
+    let i = flattest_step(ours);
+    let pi = flattest_step(paper);
+    let (xa, xb) = (x_m[i], x_m[i + 1]);
+    let _ = write!(
+        doc.body,
+        "- **{speed_kmh} km/h.** From {xa} to {xb} m our PPV {} ({} to {} mm/s); the paper's \
+         {} there. The paper's own flattest step is {} to {} m, where it {}.",
+        fall_text(fall(ours, i)),
+        g(ours[i]),
+        g(ours[i + 1]),
+        fall_text(fall(paper, i)),
+        x_m[pi],
+        x_m[pi + 1],
+        fall_text(fall(paper, pi)),
+    );
+    if let Some((engine, col)) = other.filter(|(_, c)| c.len() == ours.len()) {
+        let f = fall(&col, i);
+        let r2 = fit_exponential(x_m, &col).map_or("-".into(), |f| format!("{:.3}", f.r2));
+        let _ = write!(
+            doc.body,
+            " The {} engine over the same step {} (its r² at this speed: {r2}).",
+            engine.as_str(),
+            fall_text(f)
+        );
+        if f < 0.5 * fall(paper, i) {
+            doc.body.push_str(
+                " It flattens there too, with neither lateral boundaries nor a finite depth, so \
+                 the flat step belongs to the wave field of the pass (the waves of the two axles \
+                 and of the plateau's two ramps add with a phase that changes with distance), \
+                 not to the FD grid's boundaries; the paper's column has such a step too.",
+            );
+        } else {
+            doc.body.push_str(
+                " It falls there as the paper does, so the flat step is likely the FD grid's: \
+                 the slow pass's body-mode waves (1-2 Hz) are long against the PMLs and the \
+                 grid's depth, which absorb them least.",
+            );
+        }
+    }
+    doc.body.push('\n');
 }
 
 /// Per pass: (name, front peak kN, front dynamic amplitude kN, dominant
