@@ -168,7 +168,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     }
 }
 
-/// All thirteen studies of the full plan on the coarse grid (h = 1 m),
+/// All fourteen studies of the full plan on the coarse grid (h = 1 m),
 /// through the whole report. Ignored in CI for its cost (about 10 minutes
 /// on 2 cores); run with `cargo test --release -p roadvib-tests --test
 /// validate -- --ignored`.
@@ -200,15 +200,21 @@ fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studi
             .iter()
             .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
     );
-    // every study but the engine check on the FD grid
+    assert!(
+        doc.contains("The same sweep on the layered engine (study `speed-sweep-layered`)"),
+        "section 3 must show the layered engine's sweep beside the FD one"
+    );
+    assert!(doc.contains("r², layered engine |"));
+    // every study but the two engine checks on the FD grid
     let runs: Vec<&str> = doc[doc.find("## The runs").unwrap()..]
         .lines()
         .filter(|l| l.starts_with("| `"))
         .collect();
-    assert_eq!(runs.len(), 13);
+    assert_eq!(runs.len(), 14);
     for r in &runs {
         let engine = r.split('|').nth(3).unwrap().trim();
-        let layered = r.starts_with("| `validation-layered`");
+        let layered =
+            r.starts_with("| `validation-layered`") || r.starts_with("| `speed-sweep-layered`");
         assert_eq!(engine, if layered { "layered" } else { "fd" }, "{r}");
     }
 }

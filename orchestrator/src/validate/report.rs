@@ -1440,3 +1440,82 @@ fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &Sweep<'_>, ours: &[Vec<
         ));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc() -> Doc {
+        Doc {
+            body: String::new(),
+            checks: Vec::new(),
+            fig_dir: PathBuf::new(),
+            fig_rel: String::new(),
+            figures: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_flattest_step_is_the_smallest_relative_fall() {
+        // falls of 50%, 10%, -5% (a rise) and 20%
+        let col = [4.0, 2.0, 1.8, 1.89, 1.512];
+        assert_eq!(flattest_step(&col), 2);
+        assert!((fall(&col, 2) + 0.05).abs() < 1e-12);
+        assert!((fall(&col, 3) - 0.2).abs() < 1e-12);
+        assert_eq!(fall_text(-0.05), "rises by 5.0%");
+        assert_eq!(fall_text(0.1), "falls by 10.0%");
+    }
+
+    #[test]
+    fn the_other_engines_verdict_follows_its_rule() {
+        let x = [4.0, 8.0, 12.0, 16.0];
+        // ours flat from 8 to 12 m; the paper falls by 20% there
+        let ours = [1.0, 0.5, 0.499, 0.3];
+        let paper = [1.0, 0.5, 0.4, 0.3];
+        // the other engine falls by 5% there: less than half of 20%
+        let mut d = doc();
+        weak_attenuation(
+            &mut d,
+            &x,
+            15.0,
+            &ours,
+            &paper,
+            Some((Engine::Layered, vec![1.0, 0.5, 0.475, 0.3])),
+        );
+        assert!(
+            d.body.contains("From 8 to 12 m our PPV falls by 0.2%"),
+            "{}",
+            d.body
+        );
+        assert!(
+            d.body.contains("the paper's falls by 20.0% there"),
+            "{}",
+            d.body
+        );
+        assert!(
+            d.body.contains("over the same step falls by 5.0%"),
+            "{}",
+            d.body
+        );
+        assert!(d.body.contains("It flattens there too"), "{}", d.body);
+        // by 15%: more than half of 20%
+        let mut d = doc();
+        weak_attenuation(
+            &mut d,
+            &x,
+            15.0,
+            &ours,
+            &paper,
+            Some((Engine::Layered, vec![1.0, 0.5, 0.425, 0.3])),
+        );
+        assert!(
+            d.body.contains("It falls there as the paper does"),
+            "{}",
+            d.body
+        );
+        // without the other engine, no verdict
+        let mut d = doc();
+        weak_attenuation(&mut d, &x, 15.0, &ours, &paper, None);
+        assert!(!d.body.contains("It f"), "{}", d.body);
+    }
+}
