@@ -33,6 +33,11 @@ pub const DISCUSS_REL: f64 = 0.30;
 /// ... and the grid-convergence change at 8 and 16 m below this.
 pub const GRID_REL: f64 = 0.10;
 
+/// Section 11 calls a discussed cell a step in the paper's column when the
+/// paper's relative fall into the cell exceeds ours by more than this and
+/// its fall out of the cell is below ours.
+pub const PAPER_STEP_FALL: f64 = 0.15;
+
 /// The attenuation fit's r² should be above this at every speed (issue 8
 /// asks it of the CI case; the report asks it of the full study too).
 pub const R2_LIMIT: f64 = 0.9;
@@ -196,7 +201,7 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         one(st, Role::Validation)?,
         one(st, Role::FineGrid)?,
     )?;
-    discussion(&mut doc, inp.paper, &sweep, &ours);
+    discussion(&mut doc, inp.paper, &sweep, &ours, other.as_ref());
 
     let mut out = header(inp);
     out.push_str("\n## Results at a glance\n\n| check | met | numbers |\n|---|---|---|\n");
@@ -1365,7 +1370,13 @@ fn grid_convergence(
 }
 
 /// Section 11.
-fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &Sweep<'_>, ours: &[Vec<f64>]) {
+fn discussion(
+    doc: &mut Doc,
+    paper: &PaperTable,
+    sweep: &Sweep<'_>,
+    ours: &[Vec<f64>],
+    other: Option<&(Sweep<'_>, Vec<Vec<f64>>)>,
+) {
     doc.body
         .push_str("\n## 11. Differences larger than 30% from the paper\n\n");
     let mut cells = Vec::new();
@@ -1382,11 +1393,61 @@ fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &Sweep<'_>, ours: &[Vec<
             .push_str("No cell of Table 4 differs from the paper by more than 30%.\n");
         return;
     }
-    doc.body
-        .push_str("| X (m) | speed (km/h) | ours / paper |\n|---|---|---|\n");
-    for (x, v, r) in &cells {
-        let _ = writeln!(doc.body, "| {x} | {v} | {r:.2} |");
+    // How each cell sits against its neighbours along the receiver line:
+    // a paper value out of line with its own column shows as a fall into
+    // the cell unlike the fall out of it.
+    let _ = write!(
+        doc.body,
+        "Falls are of PPV along the receiver line, from the previous receiver into the cell and \
+         from the cell to the next one, ours / the paper's.\n\n\
+         | X (m) | speed (km/h) | ours / paper | fall into the cell | fall out of the cell |"
+    );
+    if let Some((os, _)) = other {
+        let _ = write!(doc.body, " {} engine / paper |", os.engine.as_str());
     }
+    doc.body.push_str("\n|---|---|---|---|---|");
+    if other.is_some() {
+        doc.body.push_str("---|");
+    }
+    doc.body.push('\n');
+    let nx = paper.x_m.len();
+    for (x, v, r) in &cells {
+        let i = paper.x_m.iter().position(|p| p == x).unwrap_or(0);
+        let j = paper.speed_kmh.iter().position(|p| p == v).unwrap_or(0);
+        let ocol: Vec<f64> = ours.iter().map(|row| row[j]).collect();
+        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+        let step = |k: usize| {
+            format!(
+                "{:.0}% / {:.0}%",
+                100.0 * fall(&ocol, k),
+                100.0 * fall(&pcol, k)
+            )
+        };
+        let into = if i > 0 { step(i - 1) } else { "-".into() };
+        let out = if i + 1 < nx { step(i) } else { "-".into() };
+        let _ = write!(doc.body, "| {x} | {v} | {r:.2} | {into} | {out} |");
+        if let Some((_, t)) = other {
+            let _ = write!(doc.body, " {:.2} |", t[i][j] / paper.ppv[i][j]);
+        }
+        doc.body.push('\n');
+    }
+    // cells where the paper's column drops into the receiver and then
+    // flattens, against ours: a step in the paper's column, not in ours
+    let paper_step: Vec<String> = cells
+        .iter()
+        .filter(|&&(x, v, _)| {
+            let i = paper.x_m.iter().position(|&p| p == x).unwrap_or(0);
+            let j = paper.speed_kmh.iter().position(|&p| p == v).unwrap_or(0);
+            if i == 0 || i + 1 >= paper.x_m.len() {
+                return false;
+            }
+            let ocol: Vec<f64> = ours.iter().map(|row| row[j]).collect();
+            let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+            fall(&pcol, i - 1) > fall(&ocol, i - 1) + PAPER_STEP_FALL
+                && fall(&pcol, i) < fall(&ocol, i)
+        })
+        .map(|&(x, v, _)| format!("{x} m at {v} km/h"))
+        .collect();
     let high_far = cells.iter().filter(|c| c.2 > 1.0 && c.0 >= 12.0).count();
     let low_far = cells.iter().filter(|c| c.2 < 1.0 && c.0 >= 12.0).count();
     let near = cells.iter().filter(|c| c.0 < 12.0).count();
@@ -1400,6 +1461,19 @@ fn discussion(doc: &mut Doc, paper: &PaperTable, sweep: &Sweep<'_>, ours: &[Vec<
              paper's model (and our FD grid) holds a 6.2 m pavement strip with footprint loads. \
              Section 3 puts the FD grid's 30 km/h column beside it and section 9 compares the two \
              engines on the validation pass.\n",
+        );
+    }
+    if !paper_step.is_empty() {
+        let _ = writeln!(
+            doc.body,
+            "- **A step in the paper's column ({}).** Into this receiver the paper's PPV falls by \
+             more than {:.0} points more than ours, and out of it by less than ours: the paper's \
+             column drops to the receiver and then flattens, where ours falls evenly. The \
+             difference there lies in the shape of the paper's column (its mesh grading and \
+             its boundaries, below) more than in a level of ours; see the cell's neighbours in \
+             section 3.",
+            paper_step.join(", "),
+            100.0 * PAPER_STEP_FALL
         );
     }
     if high_far > 0 {
@@ -1517,5 +1591,48 @@ mod tests {
         let mut d = doc();
         weak_attenuation(&mut d, &x, 15.0, &ours, &paper, None);
         assert!(!d.body.contains("It f"), "{}", d.body);
+    }
+
+    #[test]
+    fn a_cell_where_the_papers_column_steps_is_named_as_such() {
+        // one speed; the paper drops 40% into 16 m and 5% out, ours 8% and 20%
+        let paper = PaperTable {
+            x_m: vec![12.0, 16.0, 20.0],
+            speed_kmh: vec![30.0],
+            ppv: vec![vec![0.8], vec![0.48], vec![0.456]],
+        };
+        let ours = vec![vec![0.70], vec![0.644], vec![0.515]];
+        let sweep = Sweep {
+            engine: Engine::Fd,
+            ids: "`s`".into(),
+            count: 1,
+            passes: Vec::new(),
+        };
+        let mut d = doc();
+        discussion(&mut d, &paper, &sweep, &ours, None);
+        assert!(
+            d.body.contains("| 16 | 30 | 1.34 | 8% / 40% | 20% / 5% |"),
+            "{}",
+            d.body
+        );
+        assert!(
+            d.body
+                .contains("A step in the paper's column (16 m at 30 km/h)"),
+            "{}",
+            d.body
+        );
+        // the same cell level, but the paper's column falls as ours does
+        let paper = PaperTable {
+            ppv: vec![vec![0.6], vec![0.48], vec![0.384]],
+            ..paper
+        };
+        let mut d = doc();
+        discussion(&mut d, &paper, &sweep, &ours, None);
+        assert!(d.body.contains("| 16 | 30 | 1.34 |"), "{}", d.body);
+        assert!(
+            !d.body.contains("A step in the paper's column"),
+            "{}",
+            d.body
+        );
     }
 }
