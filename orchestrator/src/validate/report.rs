@@ -625,18 +625,21 @@ fn table4(
     }
 
     // section 4: attenuation
-    doc.body.push_str(
-        "\n## 4. PPV against distance, with the attenuation fit ln(V) = aX + b\n\n\
-         | speed | a (1/m), ours | b, ours | r², ours | a (1/m), paper | b, paper | r², paper |",
-    );
-    if let Some((os, _)) = other {
-        let _ = write!(doc.body, " r², {} engine |", os.engine.as_str());
-    }
-    doc.body.push_str("\n|---|---|---|---|---|---|---|");
-    if other.is_some() {
-        doc.body.push_str("---|");
-    }
-    doc.body.push('\n');
+    doc.body
+        .push_str("\n## 4. PPV against distance, with the attenuation fit ln(V) = aX + b\n\n");
+    let mut cols: Vec<String> = [
+        "speed",
+        "a (1/m), ours",
+        "b, ours",
+        "r², ours",
+        "a (1/m), paper",
+        "b, paper",
+        "r², paper",
+    ]
+    .map(String::from)
+    .into();
+    cols.extend(other.map(|(os, _)| format!("r², {} engine", os.engine.as_str())));
+    table_head(&mut doc.body, &cols);
     let other_fit = |j: usize| {
         other.and_then(|(_, t)| {
             let col: Vec<f64> = t.iter().map(|row| row[j]).collect();
@@ -741,13 +744,9 @@ fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec
         s.engine.as_str(),
         s.ids
     );
-    let mut head = String::from("| X (m) |");
-    let mut rule = String::from("|---|");
-    for v in &paper.speed_kmh {
-        let _ = write!(head, " {v} km/h |");
-        rule.push_str("---|");
-    }
-    let _ = writeln!(doc.body, "{head}\n{rule}");
+    let mut cols = vec!["X (m)".to_string()];
+    cols.extend(paper.speed_kmh.iter().map(|v| format!("{v} km/h")));
+    table_head(&mut doc.body, &cols);
     for (i, x) in paper.x_m.iter().enumerate() {
         let _ = write!(doc.body, "| {x} |");
         for (&o, &p) in t[i].iter().zip(&paper.ppv[i]) {
@@ -755,6 +754,16 @@ fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec
         }
         doc.body.push('\n');
     }
+}
+
+/// Appends a Markdown table's header row and rule for `columns`.
+fn table_head(body: &mut String, columns: &[String]) {
+    let _ = writeln!(
+        body,
+        "| {} |\n|{}",
+        columns.join(" | "),
+        "---|".repeat(columns.len())
+    );
 }
 
 /// Relative fall of PPV from receiver `i` to `i + 1`, 1 (negative: a rise).
@@ -1396,20 +1405,21 @@ fn discussion(
     // How each cell sits against its neighbours along the receiver line:
     // a paper value out of line with its own column shows as a fall into
     // the cell unlike the fall out of it.
-    let _ = write!(
-        doc.body,
+    doc.body.push_str(
         "Falls are of PPV along the receiver line, from the previous receiver into the cell and \
-         from the cell to the next one, ours / the paper's.\n\n\
-         | X (m) | speed (km/h) | ours / paper | fall into the cell | fall out of the cell |"
+         from the cell to the next one, ours / the paper's.\n\n",
     );
-    if let Some((os, _)) = other {
-        let _ = write!(doc.body, " {} engine / paper |", os.engine.as_str());
-    }
-    doc.body.push_str("\n|---|---|---|---|---|");
-    if other.is_some() {
-        doc.body.push_str("---|");
-    }
-    doc.body.push('\n');
+    let mut cols: Vec<String> = [
+        "X (m)",
+        "speed (km/h)",
+        "ours / paper",
+        "fall into the cell",
+        "fall out of the cell",
+    ]
+    .map(String::from)
+    .into();
+    cols.extend(other.map(|(os, _)| format!("{} engine / paper", os.engine.as_str())));
+    table_head(&mut doc.body, &cols);
     let nx = paper.x_m.len();
     for (x, v, r) in &cells {
         let i = paper.x_m.iter().position(|p| p == x).unwrap_or(0);
@@ -1546,51 +1556,29 @@ mod tests {
         // ours flat from 8 to 12 m; the paper falls by 20% there
         let ours = [1.0, 0.5, 0.499, 0.3];
         let paper = [1.0, 0.5, 0.4, 0.3];
+        // the text for the other engine's PPV at 12 m (none: no other engine)
+        let text = |other_12m: Option<f64>| {
+            let mut d = doc();
+            let other = other_12m.map(|v| (Engine::Layered, vec![1.0, 0.5, v, 0.3]));
+            weak_attenuation(&mut d, &x, 15.0, &ours, &paper, other);
+            d.body
+        };
         // the other engine falls by 5% there: less than half of 20%
-        let mut d = doc();
-        weak_attenuation(
-            &mut d,
-            &x,
-            15.0,
-            &ours,
-            &paper,
-            Some((Engine::Layered, vec![1.0, 0.5, 0.475, 0.3])),
-        );
-        assert!(
-            d.body.contains("From 8 to 12 m our PPV falls by 0.2%"),
-            "{}",
-            d.body
-        );
-        assert!(
-            d.body.contains("the paper's falls by 20.0% there"),
-            "{}",
-            d.body
-        );
-        assert!(
-            d.body.contains("over the same step falls by 5.0%"),
-            "{}",
-            d.body
-        );
-        assert!(d.body.contains("It flattens there too"), "{}", d.body);
+        let t = text(Some(0.475));
+        for part in [
+            "From 8 to 12 m our PPV falls by 0.2%",
+            "the paper's falls by 20.0% there",
+            "over the same step falls by 5.0%",
+            "It flattens there too",
+        ] {
+            assert!(t.contains(part), "{part:?} not in {t}");
+        }
         // by 15%: more than half of 20%
-        let mut d = doc();
-        weak_attenuation(
-            &mut d,
-            &x,
-            15.0,
-            &ours,
-            &paper,
-            Some((Engine::Layered, vec![1.0, 0.5, 0.425, 0.3])),
-        );
-        assert!(
-            d.body.contains("It falls there as the paper does"),
-            "{}",
-            d.body
-        );
+        let t = text(Some(0.425));
+        assert!(t.contains("It falls there as the paper does"), "{t}");
         // without the other engine, no verdict
-        let mut d = doc();
-        weak_attenuation(&mut d, &x, 15.0, &ours, &paper, None);
-        assert!(!d.body.contains("It f"), "{}", d.body);
+        let t = text(None);
+        assert!(!t.contains("It f"), "{t}");
     }
 
     #[test]
