@@ -778,6 +778,15 @@ fn flattest_step(col: &[f64]) -> usize {
         .unwrap_or(0)
 }
 
+/// `v` with four significant digits (a small step must not print as none).
+fn sig4(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return g(v);
+    }
+    let decimals = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// "falls by 12.3%" or "rises by 4.0%".
 fn fall_text(f: f64) -> String {
     if f >= 0.0 {
@@ -810,8 +819,8 @@ fn weak_attenuation(
         "- **{speed_kmh} km/h.** From {xa} to {xb} m our PPV {} ({} to {} mm/s); the paper's \
          {} there. The paper's own flattest step is {} to {} m, where it {}.",
         fall_text(fall(ours, i)),
-        g(ours[i]),
-        g(ours[i + 1]),
+        sig4(ours[i]),
+        sig4(ours[i + 1]),
         fall_text(fall(paper, i)),
         x_m[pi],
         x_m[pi + 1],
@@ -829,7 +838,7 @@ fn weak_attenuation(
         if f < 0.5 * fall(paper, i) {
             doc.body.push_str(
                 " It flattens there too, with neither lateral boundaries nor a finite depth, so \
-                 the flat step belongs to the wave field of the pass (the waves of the two axles \
+                 the flat step likely belongs to the wave field of the pass (the waves of the two axles \
                  and of the plateau's two ramps add with a phase that changes with distance), \
                  not to the FD grid's boundaries; the paper's column has such a step too.",
             );
@@ -1458,6 +1467,7 @@ fn discussion(
         })
         .map(|&(x, v, _)| format!("{x} m at {v} km/h"))
         .collect();
+    let cells_n = |n: usize| format!("{n} cell{}", if n == 1 { "" } else { "s" });
     let high_far = cells.iter().filter(|c| c.2 > 1.0 && c.0 >= 12.0).count();
     let low_far = cells.iter().filter(|c| c.2 < 1.0 && c.0 >= 12.0).count();
     let near = cells.iter().filter(|c| c.0 < 12.0).count();
@@ -1488,39 +1498,43 @@ fn discussion(
     }
     if high_far > 0 {
         doc.body.push_str(&format!(
-            "- **Ours above the paper at 12 m and beyond ({high_far} cells).** The paper's mesh grows \
+            "- **Ours above the paper at 12 m and beyond ({}).** The paper's mesh grows \
              from 0.3 m near the road toward its boundaries, so its far field is resolved by fewer \
              points per wavelength than ours (h uniform); a coarse mesh damps and disperses the short \
              waves numerically. Its Rayleigh damping also varies with frequency (it rises below the \
              lower of its two frequencies, where the body-mode band of 1-2 Hz lies), whereas our \
              constant Q holds the ratio over 2-40 Hz. And its viscous dashpots on the lateral \
-             boundaries absorb less at oblique incidence than the PML; reflections would raise the \
-             far field, not lower it, so that is not the cause here.\n"
+             boundaries absorb less at oblique incidence than the PML; their reflections would raise \
+             the paper's far field, so they do not explain ours being the higher.\n",
+            cells_n(high_far)
         ));
     }
     if low_far > 0 {
         doc.body.push_str(&format!(
-            "- **Ours below the paper at 12 m and beyond ({low_far} cells).** The paper's rigid base at \
+            "- **Ours below the paper at 12 m and beyond ({}).** The paper's rigid base at \
              15 m reflects the downgoing waves back to the surface, and its dashpots reflect part of \
              the waves that reach the lateral boundaries; our absorbing base and PML let that energy \
              go, as a real half-space does. The field data at 8 and 16 m (physics.md section 6) are \
-             of the same order as the table, so the table itself carries this uncertainty.\n"
+             of the same order as the table, so the table itself carries this uncertainty.\n",
+            cells_n(low_far)
         ));
     }
     if near > 0 {
         doc.body.push_str(&format!(
-            "- **Differences within 8 m ({near} cells).** Near the road the result depends most on how \
+            "- **Differences within 8 m ({}).** Near the road the result depends most on how \
              the load reaches the ground: the footprint (0.3 m x 0.3 m in the paper's model and our FD grid, point loads in the layered engine), the pavement \
              strip (held by effective-medium averaging of the cells the 0.15 m asphalt cuts in our \
              grid) and the contact model (section 7 shows how much lift-off and the footprint filter \
-             change the PPV).\n"
+             change the PPV).\n",
+            cells_n(near)
         ));
     }
     if slow > 0 {
         doc.body.push_str(&format!(
-            "- **At 15 km/h ({slow} cells).** At the lowest speed the axle loads are smallest and \
+            "- **At 15 km/h ({}).** At the lowest speed the axle loads are smallest and \
              dominated by the body modes; the ground response is then most sensitive to the damping \
-             model's behaviour at 1-2 Hz, where Rayleigh damping and constant Q differ most.\n"
+             model's behaviour at 1-2 Hz, where Rayleigh damping and constant Q differ most.\n",
+            cells_n(slow)
         ));
     }
 }
@@ -1548,6 +1562,9 @@ mod tests {
         assert!((fall(&col, 3) - 0.2).abs() < 1e-12);
         assert_eq!(fall_text(-0.05), "rises by 5.0%");
         assert_eq!(fall_text(0.1), "falls by 10.0%");
+        assert_eq!(sig4(0.13486), "0.1349");
+        assert_eq!(sig4(2.0), "2.000");
+        assert_eq!(sig4(188.04), "188.0");
     }
 
     #[test]
