@@ -512,6 +512,9 @@ mod tests {
             ] {
                 assert!(list.iter().any(|s| s.role == role), "{role:?}");
             }
+            // the layered check of the FD sweep only where the sweep is FD
+            let check = list.iter().any(|s| s.role == Role::SweepOtherEngine);
+            assert_eq!(check, plan == Plan::Full, "{plan:?}");
         }
     }
 

@@ -38,6 +38,10 @@ pub const GRID_REL: f64 = 0.10;
 /// its fall out of the cell is below ours.
 pub const PAPER_STEP_FALL: f64 = 0.15;
 
+/// Section 4 calls a step between neighbouring receivers flat when PPV
+/// falls over it by less than this, 1.
+pub const FLAT_STEP_FALL: f64 = 0.10;
+
 /// The attenuation fit's r² should be above this at every speed (issue 8
 /// asks it of the CI case; the report asks it of the full study too).
 pub const R2_LIMIT: f64 = 0.9;
@@ -180,10 +184,9 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
     let ours = our_table(inp.paper, &sweep)?;
     // the full plan's layered sweep, a check of the FD grid's Table 4
     let other = match Sweep::of(st, Role::SweepOtherEngine) {
-        Ok(s) => {
-            let t = our_table(inp.paper, &s)?;
-            Some((s, t))
-        }
+        // a check only: a layered sweep without some pass or receiver
+        // leaves the check out rather than the report
+        Ok(s) => our_table(inp.paper, &s).ok().map(|t| (s, t)),
         Err(_) => None,
     };
     table4(&mut doc, inp, &sweep, &ours, other.as_ref())?;
@@ -675,17 +678,23 @@ fn table4(
         min_r2 = min_r2.min(f.map_or(f64::NAN, |f| f.r2));
         fits.push((format!("{v} km/h"), col, f));
     }
+    // a speed whose fit failed (a zero or missing PPV) fails the check
+    let all_fit = fits.iter().all(|f| f.2.is_some());
     doc.check(
         "attenuation fit r² above 0.9 at every speed",
-        min_r2 > R2_LIMIT,
-        format!("smallest r² {min_r2:.3}"),
+        all_fit && min_r2 > R2_LIMIT,
+        if all_fit {
+            format!("smallest r² {min_r2:.3}")
+        } else {
+            "a fit failed (zero or missing PPV)".into()
+        },
     );
     let below: Vec<usize> = (0..paper.speed_kmh.len())
         .filter(|&j| fits[j].2.is_none_or(|f| f.r2 <= R2_LIMIT))
         .collect();
     if !below.is_empty() {
         doc.body
-            .push_str("\nWhere our fit's r² is not above 0.9, the step between neighbouring receivers over which PPV falls least:\n\n");
+            .push_str("\nWhere our fit's r² is not above 0.9 (or there is no fit), the step between neighbouring receivers over which PPV falls least:\n\n");
     }
     for j in below {
         let col = &fits[j].1;
@@ -733,8 +742,7 @@ fn table4(
     Ok(())
 }
 
-/// The other engine's Table 4 (section 3), as ratios to the paper and to
-/// our primary engine.
+/// The other engine's Table 4 (section 3): PPV and its ratio to the paper.
 fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec<f64>]) {
     let _ = writeln!(
         doc.body,
@@ -771,9 +779,11 @@ fn fall(col: &[f64], i: usize) -> f64 {
     1.0 - col[i + 1] / col[i]
 }
 
-/// The index `i` of the step `i -> i + 1` over which `col` falls least.
+/// The index `i` of the step `i -> i + 1` over which `col` falls least,
+/// among the steps with a finite fall (0 when none has).
 fn flattest_step(col: &[f64]) -> usize {
     (0..col.len().saturating_sub(1))
+        .filter(|&k| fall(col, k).is_finite())
         .min_by(|&a, &b| fall(col, a).total_cmp(&fall(col, b)))
         .unwrap_or(0)
 }
@@ -789,7 +799,9 @@ fn sig4(v: f64) -> String {
 
 /// "falls by 12.3%" or "rises by 4.0%".
 fn fall_text(f: f64) -> String {
-    if f >= 0.0 {
+    if !f.is_finite() {
+        "has no finite step".into()
+    } else if f >= 0.0 {
         format!("falls by {:.1}%", 100.0 * f)
     } else {
         format!("rises by {:.1}%", -100.0 * f)
@@ -798,8 +810,11 @@ fn fall_text(f: f64) -> String {
 
 /// Section 4: one speed whose attenuation fit is poor, its flattest step
 /// beside the paper's and, when it ran, the other engine's over the same
-/// step. The verdict's rule: the other engine "flattens too" when it falls
-/// by less than half of what the paper's column falls over that step.
+/// step. The verdict's rule: none when the paper's column falls by less
+/// than [`FLAT_STEP_FALL`] over that step itself (then every model is flat
+/// there); else the other engine "flattens too" when it falls by less than
+/// half of what the paper's column falls, and "falls as the paper does"
+/// otherwise.
 fn weak_attenuation(
     doc: &mut Doc,
     x_m: &[f64],
@@ -826,6 +841,10 @@ fn weak_attenuation(
         x_m[pi + 1],
         fall_text(fall(paper, pi)),
     );
+    if fall(paper, pi) < FLAT_STEP_FALL {
+        doc.body
+            .push_str(" So the paper's column has a flat step of its own.");
+    }
     if let Some((engine, col)) = other.filter(|(_, c)| c.len() == ours.len()) {
         let f = fall(&col, i);
         let r2 = fit_exponential(x_m, &col).map_or("-".into(), |f| format!("{:.3}", f.r2));
@@ -835,18 +854,24 @@ fn weak_attenuation(
             engine.as_str(),
             fall_text(f)
         );
-        if f < 0.5 * fall(paper, i) {
+        let pf = fall(paper, i);
+        if pf.is_nan() || pf < FLAT_STEP_FALL {
+            doc.body.push_str(
+                " The paper's column is about as flat over this step, so no model's boundaries \
+                 are singled out by it.",
+            );
+        } else if f < 0.5 * pf {
             doc.body.push_str(
                 " It flattens there too, with neither lateral boundaries nor a finite depth, so \
                  the flat step likely belongs to the wave field of the pass (the waves of the two axles \
                  and of the plateau's two ramps add with a phase that changes with distance), \
-                 not to the FD grid's boundaries; the paper's column has such a step too.",
+                 not to the FD grid's boundaries.",
             );
         } else {
             doc.body.push_str(
                 " It falls there as the paper does, so the flat step is likely the FD grid's: \
-                 the slow pass's body-mode waves (1-2 Hz) are long against the PMLs and the \
-                 grid's depth, which absorb them least.",
+                 the body-mode waves (1-2 Hz) are long against the PMLs and the grid's depth, \
+                 which absorb them least.",
             );
         }
     }
@@ -1462,7 +1487,8 @@ fn discussion(
             }
             let ocol: Vec<f64> = ours.iter().map(|row| row[j]).collect();
             let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
-            fall(&pcol, i - 1) > fall(&ocol, i - 1) + PAPER_STEP_FALL
+            ours[i][j] > paper.ppv[i][j]
+                && fall(&pcol, i - 1) > fall(&ocol, i - 1) + PAPER_STEP_FALL
                 && fall(&pcol, i) < fall(&ocol, i)
         })
         .map(|&(x, v, _)| format!("{x} m at {v} km/h"))
@@ -1486,12 +1512,12 @@ fn discussion(
     if !paper_step.is_empty() {
         let _ = writeln!(
             doc.body,
-            "- **A step in the paper's column ({}).** Into this receiver the paper's PPV falls by \
-             more than {:.0} points more than ours, and out of it by less than ours: the paper's \
-             column drops to the receiver and then flattens, where ours falls evenly. The \
-             difference there lies in the shape of the paper's column (its mesh grading and \
-             its boundaries, below) more than in a level of ours; see the cell's neighbours in \
-             section 3.",
+            "- **A step in the paper's column ({}).** Ours is above the paper there; into the \
+             receiver the paper's PPV falls by more than {:.0} points more than ours, and out of \
+             it by less than ours: the paper's column drops to the receiver and then flattens, \
+             which ours does not. The difference there lies in the shape of the paper's column \
+             (its mesh grading and its boundaries, below) more than in a level of ours; see the \
+             neighbouring cells in section 3.",
             paper_step.join(", "),
             100.0 * PAPER_STEP_FALL
         );
@@ -1582,6 +1608,7 @@ mod tests {
         };
         // the other engine falls by 5% there: less than half of 20%
         let t = text(Some(0.475));
+        assert!(!t.contains("a flat step of its own"), "{t}");
         for part in [
             "From 8 to 12 m our PPV falls by 0.2%",
             "the paper's falls by 20.0% there",
@@ -1593,6 +1620,18 @@ mod tests {
         // by 15%: more than half of 20%
         let t = text(Some(0.425));
         assert!(t.contains("It falls there as the paper does"), "{t}");
+        // the paper's column flat over the step too: no model singled out
+        let mut d = doc();
+        let flat_paper = [1.0, 0.5, 0.49, 0.3];
+        let other = Some((Engine::Layered, vec![1.0, 0.5, 0.45, 0.3]));
+        weak_attenuation(&mut d, &x, 15.0, &ours, &flat_paper, other);
+        assert!(
+            d.body.contains("about as flat over this step"),
+            "{}",
+            d.body
+        );
+        assert!(!d.body.contains("It f"), "{}", d.body);
+        assert!(d.body.contains("a flat step of its own"), "{}", d.body);
         // without the other engine, no verdict
         let t = text(None);
         assert!(!t.contains("It f"), "{t}");
