@@ -169,11 +169,11 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
 }
 
 /// All fourteen studies of the full plan on the coarse grid (h = 1 m),
-/// through the whole report. Ignored in CI for its cost (about 10 minutes
+/// through the whole report. Ignored in CI for its cost (about 3 minutes
 /// on 2 cores); run with `cargo test --release -p roadvib-tests --test
 /// validate -- --ignored`.
 #[test]
-#[ignore = "the full plan on the coarse grid, about 10 minutes on 2 cores"]
+#[ignore = "the full plan on the coarse grid, about 3 minutes on 2 cores"]
 fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studies() {
     let dir = scratch("validate-full");
     let out = dir.join("study");
