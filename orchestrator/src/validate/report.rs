@@ -526,13 +526,7 @@ fn table4(
         sweep.ids,
         sweep.engine.as_str()
     );
-    let mut head = String::from("| X (m) |");
-    let mut rule = String::from("|---|");
-    for v in &paper.speed_kmh {
-        let _ = write!(head, " {v} km/h |");
-        rule.push_str("---|");
-    }
-    let _ = writeln!(doc.body, "{head}\n{rule}");
+    table_head(&mut doc.body, &speed_columns(paper));
     let (mut in2, mut in35, mut n) = (0, 0, 0);
     let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
     for (i, x) in paper.x_m.iter().enumerate() {
@@ -643,17 +637,13 @@ fn table4(
     .into();
     cols.extend(other.map(|(os, _)| format!("r², {} engine", os.engine.as_str())));
     table_head(&mut doc.body, &cols);
-    let other_fit = |j: usize| {
-        other.and_then(|(_, t)| {
-            let col: Vec<f64> = t.iter().map(|row| row[j]).collect();
-            fit_exponential(&paper.x_m, &col).ok()
-        })
-    };
+    let other_fit =
+        |j: usize| other.and_then(|(_, t)| fit_exponential(&paper.x_m, &column(t, j)).ok());
     let mut fits = Vec::new();
     let mut min_r2 = f64::INFINITY;
     for (j, v) in paper.speed_kmh.iter().enumerate() {
-        let col: Vec<f64> = ours.iter().map(|row| row[j]).collect();
-        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+        let col = column(ours, j);
+        let pcol = column(&paper.ppv, j);
         let f = fit_exponential(&paper.x_m, &col).ok();
         let fp = fit_exponential(&paper.x_m, &pcol).ok();
         let cell = |f: Option<ExpFit>| {
@@ -698,14 +688,14 @@ fn table4(
     }
     for j in below {
         let col = &fits[j].1;
-        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
+        let pcol = column(&paper.ppv, j);
         weak_attenuation(
             doc,
             &paper.x_m,
             paper.speed_kmh[j],
             col,
             &pcol,
-            other.map(|(s, t)| (s.engine, t.iter().map(|row| row[j]).collect())),
+            other.map(|(s, t)| (s.engine, column(t, j))),
         );
     }
     let x = paper.x_m.clone();
@@ -752,9 +742,7 @@ fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec
         s.engine.as_str(),
         s.ids
     );
-    let mut cols = vec!["X (m)".to_string()];
-    cols.extend(paper.speed_kmh.iter().map(|v| format!("{v} km/h")));
-    table_head(&mut doc.body, &cols);
+    table_head(&mut doc.body, &speed_columns(paper));
     for (i, x) in paper.x_m.iter().enumerate() {
         let _ = write!(doc.body, "| {x} |");
         for (&o, &p) in t[i].iter().zip(&paper.ppv[i]) {
@@ -762,6 +750,13 @@ fn other_engine_table(doc: &mut Doc, paper: &PaperTable, s: &Sweep<'_>, t: &[Vec
         }
         doc.body.push('\n');
     }
+}
+
+/// The column names of a Table 4 layout: the distance, then each speed.
+fn speed_columns(paper: &PaperTable) -> Vec<String> {
+    let mut cols = vec!["X (m)".to_string()];
+    cols.extend(paper.speed_kmh.iter().map(|v| format!("{v} km/h")));
+    cols
 }
 
 /// Appends a Markdown table's header row and rule for `columns`.
@@ -772,6 +767,11 @@ fn table_head(body: &mut String, columns: &[String]) {
         columns.join(" | "),
         "---|".repeat(columns.len())
     );
+}
+
+/// Column `j` (one speed) of a table indexed `[distance][speed]`.
+fn column(t: &[Vec<f64>], j: usize) -> Vec<f64> {
+    t.iter().map(|row| row[j]).collect()
 }
 
 /// Relative fall of PPV from receiver `i` to `i + 1`, 1 (negative: a rise).
@@ -1455,44 +1455,41 @@ fn discussion(
     cols.extend(other.map(|(os, _)| format!("{} engine / paper", os.engine.as_str())));
     table_head(&mut doc.body, &cols);
     let nx = paper.x_m.len();
-    for (x, v, r) in &cells {
-        let i = paper.x_m.iter().position(|p| p == x).unwrap_or(0);
-        let j = paper.speed_kmh.iter().position(|p| p == v).unwrap_or(0);
-        let ocol: Vec<f64> = ours.iter().map(|row| row[j]).collect();
-        let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
-        let step = |k: usize| {
-            format!(
-                "{:.0}% / {:.0}%",
-                100.0 * fall(&ocol, k),
-                100.0 * fall(&pcol, k)
-            )
+    let mut paper_step = Vec::new();
+    for &(x, v, r) in &cells {
+        let i = paper.x_m.iter().position(|&p| p == x).unwrap_or(0);
+        let j = paper.speed_kmh.iter().position(|&p| p == v).unwrap_or(0);
+        let ocol = column(ours, j);
+        let pcol = column(&paper.ppv, j);
+        // (ours, the paper's) relative fall over step k
+        let step = |k: usize| (fall(&ocol, k), fall(&pcol, k));
+        let into = (i > 0).then(|| step(i - 1));
+        let out = (i + 1 < nx).then(|| step(i));
+        let text = |f: Option<(f64, f64)>| {
+            f.map_or("-".into(), |(o, p)| {
+                format!("{:.0}% / {:.0}%", 100.0 * o, 100.0 * p)
+            })
         };
-        let into = if i > 0 { step(i - 1) } else { "-".into() };
-        let out = if i + 1 < nx { step(i) } else { "-".into() };
-        let _ = write!(doc.body, "| {x} | {v} | {r:.2} | {into} | {out} |");
+        let _ = write!(
+            doc.body,
+            "| {x} | {v} | {r:.2} | {} | {} |",
+            text(into),
+            text(out)
+        );
         if let Some((_, t)) = other {
             let _ = write!(doc.body, " {:.2} |", t[i][j] / paper.ppv[i][j]);
         }
         doc.body.push('\n');
+        // the paper's column drops into the receiver and then flattens,
+        // against ours: a step in the paper's column, not in ours
+        if let (Some((o_in, p_in)), Some((o_out, p_out))) = (into, out)
+            && r > 1.0
+            && p_in > o_in + PAPER_STEP_FALL
+            && p_out < o_out
+        {
+            paper_step.push(format!("{x} m at {v} km/h"));
+        }
     }
-    // cells where the paper's column drops into the receiver and then
-    // flattens, against ours: a step in the paper's column, not in ours
-    let paper_step: Vec<String> = cells
-        .iter()
-        .filter(|&&(x, v, _)| {
-            let i = paper.x_m.iter().position(|&p| p == x).unwrap_or(0);
-            let j = paper.speed_kmh.iter().position(|&p| p == v).unwrap_or(0);
-            if i == 0 || i + 1 >= paper.x_m.len() {
-                return false;
-            }
-            let ocol: Vec<f64> = ours.iter().map(|row| row[j]).collect();
-            let pcol: Vec<f64> = paper.ppv.iter().map(|row| row[j]).collect();
-            ours[i][j] > paper.ppv[i][j]
-                && fall(&pcol, i - 1) > fall(&ocol, i - 1) + PAPER_STEP_FALL
-                && fall(&pcol, i) < fall(&ocol, i)
-        })
-        .map(|&(x, v, _)| format!("{x} m at {v} km/h"))
-        .collect();
     let cells_n = |n: usize| format!("{n} cell{}", if n == 1 { "" } else { "s" });
     let high_far = cells.iter().filter(|c| c.2 > 1.0 && c.0 >= 12.0).count();
     let low_far = cells.iter().filter(|c| c.2 < 1.0 && c.0 >= 12.0).count();
