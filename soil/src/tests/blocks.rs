@@ -467,10 +467,11 @@ fn validation_ground(x_extent: f64, y_half: f64, depth: f64) -> SoilSpec {
 }
 
 /// Energy after the source stops, every `every` steps, on the validation
-/// ground with the automatic blocks: the CPML crosses the interface on four
+/// ground with the automatic blocks in a box `x_extent` from the road
+/// centre and +-`y_half` along it: the CPML crosses the interface on four
 /// sides and the bottom layer is in the coarse block.
-fn stability(steps: usize, every: usize) -> Vec<f64> {
-    let spec = validation_ground(6.0, 5.0, 9.0);
+fn stability(steps: usize, every: usize, x_extent: f64, y_half: f64) -> Vec<f64> {
+    let spec = validation_ground(x_extent, y_half, 9.0);
     let mut sim = Simulation::build(&spec, &[], 1e-3, PAR).unwrap();
     assert_eq!(sim.plan().blocks.len(), 2);
     let load = WheelLoad {
@@ -523,14 +524,19 @@ fn assert_never_grows(e: &[f64]) {
     );
 }
 
+/// 20,000 steps (0.77 s of ground motion) in a box of x 4 m, y +-3 m
+/// (the pavement, 3.1 m from the centre, inside it; 6 m and +-5 m until
+/// 2026-12-19, cut for the CI budget: 0.6 times the cells; the CPMLs
+/// around it are the same).
 #[test]
 fn blocks_stable_on_the_validation_ground() {
-    assert_never_grows(&stability(20_000, 500));
+    assert_never_grows(&stability(20_000, 500, 4.0, 3.0));
 }
 
-/// The long run: 200,000 steps (7.7 s of ground motion).
+/// The long run: 200,000 steps (7.7 s of ground motion) in the larger box
+/// (x 6 m, y +-5 m).
 #[test]
 #[ignore = "about 10 minutes on 2 cores"]
 fn blocks_stable_on_the_validation_ground_long() {
-    assert_never_grows(&stability(200_000, 2_000));
+    assert_never_grows(&stability(200_000, 2_000, 6.0, 5.0));
 }

@@ -10,22 +10,29 @@
 //! (these runs went to 1.0 and 0.8 s until 2026-12-16 and decayed there
 //! too; 0.6 s, 15,000 steps, keeps the CI budget and is still more than
 //! twice the time the old growing modes took to show: 100-fold per 0.05 s
-//! from 0.25 s on).
+//! from 0.25 s on). Since 2026-12-19 the CI box ends 3 m from the road
+//! centre instead of 4 m (0.74 times the cells; the 3 m CPMLs, the layers
+//! in them and the 0.6 s are unchanged); the 4 m box for 1.0 s is
+//! `cpml_is_stable_long` (`--ignored`).
 
 use super::{PAR, base, ricker};
 use crate::spec::{DampingKind, DampingSpec, SoilSpec};
 use crate::{Simulation, WheelLoad};
 
+/// The CI box's distance from the road centre to the lateral CPMLs (m).
+const CI_HALF_M: f64 = 3.0;
+
 /// The validation subgrade (physics.md section 5), optionally under the
 /// pavement layers spread over the whole surface, at h = 0.25 m and 40 Hz,
-/// a small half domain (4 m from the road centre, y +-4 m; 6 m until
-/// 2026-12-16, cut for the CI budget) with 12-cell CPMLs, constant Q of 3%
-/// (the FD-against-layered setting).
-fn ground(pavement: bool, depth_m: f64, multiaxial: f64) -> SoilSpec {
+/// a small half domain (`half_m` from the road centre, y +-`half_m`: 3 m
+/// in CI since 2026-12-19, 4 m before, 6 m until 2026-12-16, cut for the CI
+/// budget; the 3 m CPMLs around it are the same) with 12-cell CPMLs,
+/// constant Q of 3% (the FD-against-layered setting).
+fn ground(pavement: bool, depth_m: f64, multiaxial: f64, half_m: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = 4.0;
-    s.y_min_m = -4.0;
-    s.y_max_m = 4.0;
+    s.x_extent_m = half_m;
+    s.y_min_m = -half_m;
+    s.y_max_m = half_m;
     s.depth_m = depth_m;
     s.pml_multiaxial_ratio = multiaxial;
     // the layers of the validation-ground example (physics.md section 5)
@@ -113,7 +120,7 @@ fn check_decays(name: &str, e: &[(f64, f64)], t_end_s: f64) {
 /// isotropic average; see below).
 #[test]
 fn cpml_is_stable_under_a_stiff_surface_layer() {
-    let e = energy_history(&ground(true, 6.0, 0.1), 0.6);
+    let e = energy_history(&ground(true, 6.0, 0.1, CI_HALF_M), 0.6);
     check_decays("pavement, multiaxial 0.1", &e, 0.6);
 }
 
@@ -123,7 +130,7 @@ fn cpml_is_stable_under_a_stiff_surface_layer() {
 /// average.
 #[test]
 fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
-    let e = energy_history(&ground(false, 6.0, 0.1), 0.6);
+    let e = energy_history(&ground(false, 6.0, 0.1, CI_HALF_M), 0.6);
     check_decays("interface in the bottom layer, multiaxial 0.1", &e, 0.6);
 }
 
@@ -145,8 +152,23 @@ fn cpml_is_stable_with_an_interface_inside_the_bottom_layer() {
 #[ignore = "the classical CPML (not a shipped setting), about 2 minutes on 2 cores"]
 fn classical_cpml_decays_on_these_grounds_with_the_layered_average() {
     for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
-        let e = energy_history(&ground(pavement, 6.0, 0.0), 0.5);
+        let e = energy_history(&ground(pavement, 6.0, 0.0, 4.0), 0.5);
         check_decays(&format!("{name}, classical CPML"), &e, 0.5);
+    }
+}
+
+/// The default CPML on both grounds in the 4 m box of 2026-12-16 to
+/// 2026-12-19, for 1.0 s (the length these runs had until 2026-12-16).
+/// Not in CI (about 10 minutes, one core): the two tests above check the
+/// same grounds and the same CPMLs in the 3 m box for 0.6 s; run it with
+/// `cargo test --release -p roadvib-soil --lib cpml_is_stable_long --
+/// --ignored`.
+#[test]
+#[ignore = "the CI grounds in a larger box for longer, about 10 minutes"]
+fn cpml_is_stable_long() {
+    for (pavement, name) in [(true, "pavement"), (false, "bottom interface")] {
+        let e = energy_history(&ground(pavement, 6.0, 0.1, 4.0), 1.0);
+        check_decays(&format!("{name}, multiaxial 0.1, 4 m box"), &e, 1.0);
     }
 }
 
