@@ -36,6 +36,12 @@ fn python() -> &'static Path {
         let req = root.join("clients/python/requirements-test.txt");
         let want = std::fs::read_to_string(&req).expect("requirements-test.txt");
         let stamp = venv.join("roadvib-requirements.txt");
+        // `.ci/run` prepares the same venv while the workspace builds,
+        // holding this lock (flock(1) on the same file): wait for it.
+        std::fs::create_dir_all(root.join("target")).expect("create target/");
+        let lock = std::fs::File::create(root.join("target/python-venv.lock"))
+            .expect("create target/python-venv.lock");
+        lock.lock().expect("lock target/python-venv.lock");
         if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
             make_venv(&venv);
             sh(
@@ -73,6 +79,7 @@ fn python() -> &'static Path {
                 .arg(&copy),
             "pip install ./clients/python",
         );
+        drop(lock);
         py
     })
 }
