@@ -359,14 +359,17 @@ fn names_a_key(message: &str) -> bool {
 
 /// Whether `message` holds `key` as a key, not inside a word: after a
 /// `.`, a backquote, a space or a line start, and before a space, a
-/// backquote, `=`, `:`, `,`, `)`, `[` (an array element) or a line end (so `name` is not found in
-/// "names").
+/// backquote, `=`, `:`, `,`, `)`, `[` (an array element) or a line end (so
+/// `name` is not found in "names").
 fn names(message: &str, key: &str) -> bool {
     message.match_indices(key).any(|(i, _)| {
         let before = message[..i].chars().next_back();
         let after = message[i + key.len()..].chars().next();
         matches!(before, None | Some('.' | '`' | ' ' | '\n' | '|' | '('))
-            && matches!(after, None | Some(' ' | '`' | '=' | ':' | ',' | ')' | '[' | '\n'))
+            && matches!(
+                after,
+                None | Some(' ' | '`' | '=' | ':' | ',' | ')' | '[' | '\n')
+            )
     })
 }
 
