@@ -33,14 +33,14 @@ pub fn write_surface_scalar(
     }
     let spacing = |c: &[f64]| if c.len() > 1 { c[1] - c[0] } else { 1.0 };
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "# vtk DataFile Version 3.0")?;
-    writeln!(w, "{}", one_line(title))?;
-    writeln!(w, "ASCII")?;
-    writeln!(w, "DATASET STRUCTURED_POINTS")?;
-    writeln!(w, "DIMENSIONS {nx} {ny} 1")?;
-    writeln!(w, "ORIGIN {} {} 0", x_m[0], y_m[0])?;
-    writeln!(w, "SPACING {} {} 1", spacing(x_m), spacing(y_m))?;
-    writeln!(w, "POINT_DATA {}", nx * ny)?;
+    header(
+        &mut w,
+        title,
+        "ASCII",
+        [nx, ny, 1],
+        [x_m[0], y_m[0], 0.0],
+        [spacing(x_m), spacing(y_m), 1.0],
+    )?;
     writeln!(w, "SCALARS {name} float 1")?;
     writeln!(w, "LOOKUP_TABLE default")?;
     for row in values.chunks(nx) {
@@ -48,6 +48,27 @@ pub fn write_surface_scalar(
         writeln!(w, "{}", line.join(" "))?;
     }
     w.flush()
+}
+
+/// The legacy header of a structured-points data set with `dims` points
+/// from `origin` (m) at `spacing` (m), up to its `POINT_DATA` line.
+fn header(
+    w: &mut impl Write,
+    title: &str,
+    encoding: &str,
+    dims: [usize; 3],
+    origin: [f64; 3],
+    spacing: [f64; 3],
+) -> std::io::Result<()> {
+    let [nx, ny, nz] = dims;
+    writeln!(w, "# vtk DataFile Version 3.0")?;
+    writeln!(w, "{}", one_line(title))?;
+    writeln!(w, "{encoding}")?;
+    writeln!(w, "DATASET STRUCTURED_POINTS")?;
+    writeln!(w, "DIMENSIONS {nx} {ny} {nz}")?;
+    writeln!(w, "ORIGIN {} {} {}", origin[0], origin[1], origin[2])?;
+    writeln!(w, "SPACING {} {} {}", spacing[0], spacing[1], spacing[2])?;
+    writeln!(w, "POINT_DATA {}", nx * ny * nz)
 }
 
 /// Writes the velocity of the physical volume (mm/s vectors named
@@ -70,20 +91,14 @@ pub fn write_volume_velocity(
     }
     let h = field.h_m;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "# vtk DataFile Version 3.0")?;
-    writeln!(w, "{}", one_line(title))?;
-    writeln!(w, "BINARY")?;
-    writeln!(w, "DATASET STRUCTURED_POINTS")?;
-    writeln!(w, "DIMENSIONS {nx} {ny} {nz}")?;
-    writeln!(
-        w,
-        "ORIGIN {} {} {}",
-        field.x0_m,
-        field.y0_m,
-        -((nz - 1) as f64) * h
+    header(
+        &mut w,
+        title,
+        "BINARY",
+        [nx, ny, nz],
+        [field.x0_m, field.y0_m, -((nz - 1) as f64) * h],
+        [h; 3],
     )?;
-    writeln!(w, "SPACING {h} {h} {h}")?;
-    writeln!(w, "POINT_DATA {n}")?;
     writeln!(w, "VECTORS velocity_mm_s float")?;
     for v in &field.v_m_s {
         for c in v {
