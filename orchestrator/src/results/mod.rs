@@ -1,4 +1,4 @@
-//! Results of a finished run, rebuilt from its files alone (issue 5).
+//! Results of a finished run, rebuilt from its files alone.
 //!
 //! [`write_all`] reads only what `roadvib run` wrote into a result folder
 //! (`summary.json` and, per pass, `receivers.csv`, `axle_loads.csv` and

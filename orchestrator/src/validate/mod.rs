@@ -1,4 +1,4 @@
-//! `roadvib validate`: runs the seed study (issue 8) and writes the
+//! `roadvib validate`: runs the seed study and writes the
 //! validation report.
 //!
 //! The study is a list of runs ([`plan`]) derived from the shipped

@@ -24,7 +24,8 @@ pub const PAPER_MODES_HZ: [f64; 4] = [1.4, 1.9, 10.8, 12.4];
 /// validation plateau at 30 km/h swings between about these values, kN.
 pub const PHYSICS_MD_FRONT_RANGE_KN: (f64, f64) = (-19.0, 70.0);
 
-/// Issue 8's limits: every Table 4 cell within this factor of the paper ...
+/// The validation's acceptance limits: every Table 4 cell within this
+/// factor of the paper ...
 pub const FACTOR_LIMIT: f64 = 2.0;
 /// ... the goal within this relative difference ...
 pub const GOAL_REL: f64 = 0.35;
@@ -42,8 +43,8 @@ pub const PAPER_STEP_FALL: f64 = 0.15;
 /// falls over it by less than this, 1.
 pub const FLAT_STEP_FALL: f64 = 0.10;
 
-/// The attenuation fit's r² should be above this at every speed (issue 8
-/// asks it of the CI case; the report asks it of the full study too).
+/// The attenuation fit's r² should be above this at every speed (the CI
+/// case must meet it; the report asks it of the full study too).
 pub const R2_LIMIT: f64 = 0.9;
 
 /// Why the report could not be written.
