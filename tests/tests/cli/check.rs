@@ -215,3 +215,36 @@ fn run_dry_run_prints_the_plan_and_writes_nothing() {
     assert!(!out.exists(), "a dry run wrote {}", out.display());
     assert!(!std::path::PathBuf::from(format!("{}.incomplete", out.display())).exists());
 }
+
+/// A grid of blocks gets the warning that blocks are not yet validated
+/// against the uniform grid, naming the table and where the evidence is; the
+/// uniform grid (quick.toml as shipped) does not.
+#[test]
+fn grid_blocks_are_flagged_as_not_yet_validated() {
+    let path = quick_variant(
+        "check-blocks",
+        &[(
+            "[soil.damping]",
+            "[soil.grid]\nkind = \"blocks\"\n[[soil.grid.block]]\ntop_m = 3.0\nfactor = 2\n\n[soil.damping]",
+        )],
+    );
+    let d = check_json(&path);
+    let w: Vec<&str> = d["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|x| x.as_str())
+        .filter(|x| x.starts_with("[soil.grid]"))
+        .collect();
+    assert_eq!(w.len(), 1, "{}", d["warnings"]);
+    assert!(
+        w[0].contains("not yet validated") && w[0].contains("soil/PERFORMANCE.md"),
+        "{}",
+        w[0]
+    );
+    assert!(
+        d["soil"]["blocks"].as_array().unwrap().len() == 2,
+        "{}",
+        d["soil"]
+    );
+}
