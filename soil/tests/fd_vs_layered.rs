@@ -1,5 +1,5 @@
 //! The finite-difference engine against the thin-layer (layered) engine on
-//! the same ground (issue 7, "the check that matters").
+//! the same ground: the check that matters for the FD engine.
 //!
 //! The validation ground (physics.md section 5) with the pavement spread
 //! over the whole surface: the three pavement layers (asphalt 0.15 m,

@@ -1,4 +1,4 @@
-//! `roadvib validate` (issue 8) end to end on the coarse smoke-test grid:
+//! `roadvib validate` end to end on the coarse smoke-test grid:
 //! every study runs through `roadvib run`, the report has every section
 //! and figure, a second call reuses the runs, and the report's numbers come
 //! from its inputs (a changed Table 4 changes the ratios).

@@ -1,4 +1,4 @@
-//! A coarse version of the seed's validation case (issue 8), run in CI: the
+//! A coarse version of the seed's validation case, run in CI: the
 //! Volvo FL6 over the traffic plateau at 30 and 60 km/h on the ground of
 //! `scenarios/lombaert2003-plateau.toml`, with the grid coarsened to h =
 //! 0.5 m for 20 Hz (the same points per wavelength as the validation grid

@@ -1,4 +1,4 @@
-//! Result files of a run (issue 5): tables, plots and report.md written by
+//! Result files of a run: tables, plots and report.md written by
 //! `roadvib run`, rebuilt by `roadvib report`, compared by `roadvib compare`.
 
 use roadvib_tests::*;
