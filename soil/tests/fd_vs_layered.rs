@@ -438,10 +438,18 @@ fn compare(c: &Case) -> Report {
 
     // FD engine: one coupling window per sample.
     let t = Instant::now();
-    // One thread: `cargo test` runs this file's two CI tests side by side,
-    // one per core, and a pool per test would put two threads on each core.
-    let mut sim =
-        Simulation::build(&spec, &receivers, DT, Parallelism::Sequential).expect("FD build");
+    // `cargo test` runs this file's two CI tests side by side. The
+    // homogeneous one is done in about a sixth of the layered ground's
+    // time, so the layered ground takes every core (a second core idle for
+    // most of the run otherwise) and the homogeneous one a single thread.
+    // The pool gives the same bits as one thread (the soil crate's
+    // `kernel::rayon_equals_sequential`).
+    let par = if c.ground == Ground::Homogeneous {
+        Parallelism::Sequential
+    } else {
+        Parallelism::Rayon(0)
+    };
+    let mut sim = Simulation::build(&spec, &receivers, DT, par).expect("FD build");
     let plan = sim.plan().clone();
     println!(
         "  FD grid {} x {} x {} = {} cells, dt {:.3e} s ({} per window), {} steps, limiting layer {}, min {:.1} points per shear wavelength ({})",
