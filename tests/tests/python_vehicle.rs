@@ -44,17 +44,10 @@ fn python() -> &'static Path {
         lock.lock().expect("lock target/python-venv.lock");
         if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
             make_venv(&venv);
-            sh(
-                Command::new(&py)
-                    .args([
-                        "-m",
-                        "pip",
-                        "install",
-                        "--quiet",
-                        "--disable-pip-version-check",
-                        "-r",
-                    ])
-                    .arg(&req),
+            pip_install(
+                &py,
+                &["-r"],
+                &req,
                 "pip install -r clients/python/requirements-test.txt",
             );
             std::fs::write(&stamp, &want).expect("write the venv stamp");
@@ -64,24 +57,33 @@ fn python() -> &'static Path {
         let copy = root.join("target/python-venv-src");
         let _ = std::fs::remove_dir_all(&copy);
         copy_tree(&root.join("clients/python"), &copy);
-        sh(
-            Command::new(&py)
-                .args([
-                    "-m",
-                    "pip",
-                    "install",
-                    "--quiet",
-                    "--disable-pip-version-check",
-                    "--no-deps",
-                    "--no-build-isolation",
-                    "--force-reinstall",
-                ])
-                .arg(&copy),
+        pip_install(
+            &py,
+            &["--no-deps", "--no-build-isolation", "--force-reinstall"],
+            &copy,
             "pip install ./clients/python",
         );
         drop(lock);
         py
     })
+}
+
+/// `py -m pip install` (quiet) with `args` and then `target`; `what` names
+/// it in a failure.
+fn pip_install(py: &Path, args: &[&str], target: &Path, what: &str) {
+    sh(
+        Command::new(py)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+            ])
+            .args(args)
+            .arg(target),
+        what,
+    );
 }
 
 /// Whether `python3 -m venv DIR` works; a failed attempt's folder removed.
