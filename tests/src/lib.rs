@@ -1,7 +1,31 @@
 //! Helpers for the system tests: run the real `roadvib` binary on real files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+
+/// Starts `bin run SCN --out OUT` in the background from the repository
+/// root, its output piped when `capture`, else discarded.
+pub fn spawn_run(bin: &str, scn: &Path, out: &Path, capture: bool) -> Child {
+    let io = || {
+        if capture {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        }
+    };
+    Command::new(bin)
+        .args([
+            "run",
+            &scn.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+        ])
+        .current_dir(repo_root())
+        .stdout(io())
+        .stderr(io())
+        .spawn()
+        .expect("spawn roadvib run")
+}
 
 /// The repository root (parent of this package).
 pub fn repo_root() -> PathBuf {

@@ -3,7 +3,7 @@
 
 use roadvib_tests::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
@@ -245,22 +245,6 @@ fn cosimulation_on_grid_blocks_equals_the_in_process_run() {
     );
 }
 
-/// Starts `roadvib run` in the background.
-fn spawn_run(scn: &Path, out: &Path) -> std::process::Child {
-    Command::new(BIN)
-        .args([
-            "run",
-            &scn.to_string_lossy(),
-            "--out",
-            &out.to_string_lossy(),
-        ])
-        .current_dir(repo_root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn roadvib run")
-}
-
 fn kill(pid: u32, signal: &str) {
     let _ = Command::new("kill")
         .args([signal, &pid.to_string()])
@@ -291,7 +275,7 @@ fn a_killed_vehicle_fails_its_pass_and_the_next_pass_is_right() {
         .unwrap()
         .replace("name = \"long\"\n", "name = \"long\"\nduration_s = 30.0\n");
     std::fs::write(&scn, text).unwrap();
-    let child = spawn_run(&scn, &out);
+    let child = spawn_run(BIN, &scn, &out, true);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let vehicle = wait_child(orch, "--pass 0");
@@ -328,7 +312,7 @@ fn a_killed_soil_stops_everything_within_five_seconds() {
         &[("volvo-fl6", 30.0, 0.0, -2.0)],
     );
     let (scn, out) = setup("cosim-kill-soil", &tiny_scenario(&long, 0.5, "half"));
-    let child = spawn_run(&scn, &out);
+    let child = spawn_run(BIN, &scn, &out, true);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let vehicle = wait_child(orch, "vehicle run");
@@ -362,7 +346,7 @@ fn a_killed_orchestrator_leaves_no_process_behind() {
         "cosim-kill-orchestrator",
         &tiny_scenario(&long, 0.5, "half"),
     );
-    let mut child = spawn_run(&scn, &out);
+    let mut child = spawn_run(BIN, &scn, &out, true);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let token = cmdline(soil)
@@ -408,7 +392,7 @@ fn ctrl_c_stops_the_run_cleanly() {
         &[("volvo-fl6", 30.0, 0.0, -2.0)],
     );
     let (scn, out) = setup("cosim-sigint", &tiny_scenario(&long, 0.5, "half"));
-    let child = spawn_run(&scn, &out);
+    let child = spawn_run(BIN, &scn, &out, true);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let token = cmdline(soil)
@@ -450,8 +434,8 @@ fn two_runs_at_once_do_not_meet() {
     let (scn_a, out_a) = setup("cosim-parallel-a", &tiny_scenario(&p, 0.5, "half"));
     let q = pass_table("p", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
     let (scn_b, out_b) = setup("cosim-parallel-b", &tiny_scenario(&q, 0.5, "half"));
-    let a = spawn_run(&scn_a, &out_a);
-    let b = spawn_run(&scn_b, &out_b);
+    let a = spawn_run(BIN, &scn_a, &out_a, true);
+    let b = spawn_run(BIN, &scn_b, &out_b, true);
     let oa = a.wait_with_output().unwrap();
     let ob = b.wait_with_output().unwrap();
     assert!(
@@ -623,7 +607,7 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
     );
     let text = tiny_scenario(&format!("{first}\n{second}"), 0.5, "half");
     let (scn, out) = setup("cosim-resume", &text);
-    let child = spawn_run(&scn, &out);
+    let child = spawn_run(BIN, &scn, &out, true);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let partial = out.parent().unwrap().join(format!(".out.partial-{orch}"));

@@ -355,18 +355,7 @@ fn long_python_run(name: &str) -> (std::process::Child, u32, u32, PathBuf) {
         command_line(&["-m", "roadvib_vehicle.examples.half_car"])
     );
     let (scn, out) = write_scenario(name, &tiny_scenario(&long, 0.5, "half"));
-    let child = Command::new(BIN)
-        .args([
-            "run",
-            &scn.to_string_lossy(),
-            "--out",
-            &out.to_string_lossy(),
-        ])
-        .current_dir(repo_root())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("spawn roadvib run");
+    let child = spawn_run(BIN, &scn, &out, false);
     let orch = child.id();
     let soil = wait_child(orch, "soil serve");
     let vehicle = wait_child(orch, "roadvib_vehicle.examples.half_car");
