@@ -337,8 +337,6 @@ fn transpose<const N: usize>(vs: [Vec<&mut [f32]>; N]) -> Vec<[&mut [f32]; N]> {
 
 /// The settings shared by every CPML region.
 struct CpmlParams {
-    /// Layer thickness in cells.
-    cells: usize,
     /// Grid spacing (m).
     h: f64,
     /// Largest P speed (m/s).
@@ -353,8 +351,8 @@ struct CpmlParams {
     dt: f64,
 }
 
-/// One CPML region along `axis` from node `start`, `count` nodes:
-/// the memory-variable coefficients (a, b) at integer and half positions
+/// One CPML region along `axis` from node `start`: a layer `cells` thick
+/// and its inner edge, `cells + 1` nodes. The memory-variable coefficients (a, b) at integer and half positions
 /// (Komatitsch and Martin 2007, with d = d0 rho^2 and the CFS alpha = pi f0)
 /// and the multiaxial damping factors (empty when the ratio is 0). `pos`
 /// maps a node position relative to `start` (node units) to the distance
@@ -363,10 +361,13 @@ fn cpml_region(
     p: &CpmlParams,
     axis: Axis,
     start: usize,
-    count: usize,
+    cells: usize,
     pos: impl Fn(f64) -> f64,
 ) -> PmlInfo {
-    let npml = p.cells as f64;
+    // The profile follows this block's own layer: a coarse block's layer
+    // has fewer cells of a larger spacing over the same metres, so d(x) is
+    // the same function of position in every block.
+    let (npml, count) = (cells as f64, cells + 1);
     let d0 = -3.0 * p.vp * p.r.ln() / (2.0 * npml * p.h);
     let coef = |dist_cells: f64| {
         let rho = (dist_cells / npml).max(0.0);
@@ -482,10 +483,14 @@ impl Simulation {
             .windows(2)
             .map(|w| Interface::new(&w[0], &w[1]))
             .collect();
+        // every block's CPML is scaled by the whole model's fastest P wave,
+        // as on the uniform grid: a block-local speed would change d(x)
+        // from one block to the next inside the absorbing layers
+        let pml_vp = whole.vp_max_m_s;
         let mut blocks: Vec<Simulation> = geos
             .into_iter()
             .zip(plans)
-            .map(|(g, p)| Self::block(spec, g, p, ground, exec.clone(), chunks))
+            .map(|(g, p)| Self::block(spec, g, p, pml_vp, ground, exec.clone(), chunks))
             .collect();
         let mut top = blocks.remove(0);
         top.plan = whole;
@@ -520,11 +525,13 @@ impl Simulation {
         Ok(top)
     }
 
-    /// One grid block with its own plan, no receivers.
+    /// One grid block with its own plan, no receivers; `pml_vp_m_s` (m/s)
+    /// scales its CPML damping.
     fn block(
         spec: &SoilSpec,
         geo: Geometry,
         plan: Plan,
+        pml_vp_m_s: f64,
         ground: &Ground,
         exec: Exec,
         chunks: usize,
@@ -602,9 +609,8 @@ impl Simulation {
         };
         // CPML regions
         let cp = CpmlParams {
-            cells: spec.pml_cells,
             h,
-            vp: plan.vp_max_m_s,
+            vp: pml_vp_m_s,
             f0: spec.pml_f0_hz.unwrap_or(0.5 * spec.f_max_hz),
             r: spec.pml_reflection,
             multiaxial: spec.pml_multiaxial_ratio,
@@ -614,23 +620,23 @@ impl Simulation {
         let (ny, nzz) = (geo.ny, geo.nz);
         if geo.pml_xlo > 0 {
             let b = geo.pml_xlo as f64;
-            pml_info.push(cpml_region(&cp, Axis::X, 0, geo.pml_xlo + 1, |p| b - p));
+            pml_info.push(cpml_region(&cp, Axis::X, 0, geo.pml_xlo, |p| b - p));
         }
         if geo.pml_xhi > 0 {
             let start = nx - 1 - geo.pml_xhi;
-            pml_info.push(cpml_region(&cp, Axis::X, start, geo.pml_xhi + 1, |p| p));
+            pml_info.push(cpml_region(&cp, Axis::X, start, geo.pml_xhi, |p| p));
         }
         if geo.pml_ylo > 0 {
             let b = geo.pml_ylo as f64;
-            pml_info.push(cpml_region(&cp, Axis::Y, 0, geo.pml_ylo + 1, |p| b - p));
+            pml_info.push(cpml_region(&cp, Axis::Y, 0, geo.pml_ylo, |p| b - p));
         }
         if geo.pml_yhi > 0 {
             let start = ny - 1 - geo.pml_yhi;
-            pml_info.push(cpml_region(&cp, Axis::Y, start, geo.pml_yhi + 1, |p| p));
+            pml_info.push(cpml_region(&cp, Axis::Y, start, geo.pml_yhi, |p| p));
         }
         if geo.pml_z > 0 {
             let start = nzz - 1 - geo.pml_z;
-            pml_info.push(cpml_region(&cp, Axis::Z, start, geo.pml_z + 1, |p| p));
+            pml_info.push(cpml_region(&cp, Axis::Z, start, geo.pml_z, |p| p));
         }
         let pml_psi = pml_info
             .iter()
@@ -1488,6 +1494,42 @@ impl Simulation {
                 f.stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par);
             });
         }
+    }
+
+    /// Block `b`'s (0 = top) geometry and field `c` (0-2 velocities, 3-8
+    /// stresses, as [`Self::set_state`]).
+    #[cfg(test)]
+    pub(crate) fn block_field(&self, b: usize, c: usize) -> (&Geometry, &[f32]) {
+        let blk = if b == 0 { self } else { &self.lower[b - 1] };
+        let f = if c < 3 {
+            &blk.st.v[c]
+        } else {
+            &blk.st.s[c - 3]
+        };
+        (&blk.geo, f)
+    }
+
+    /// The CPML damping of block `b` (0 = top), node by node: the axis, the
+    /// node's position along it (m; depth for z) and its memory-variable
+    /// coefficients (a, b), integer and half positions alike.
+    #[cfg(test)]
+    pub(crate) fn pml_profile(&self, b: usize) -> Vec<(Axis, f64, f32, f32)> {
+        let blk = if b == 0 { self } else { &self.lower[b - 1] };
+        let g = &blk.geo;
+        let mut out = vec![];
+        for p in &blk.pml_info {
+            let pos = |n: f64| match p.axis {
+                Axis::X => g.x_of(n),
+                Axis::Y => g.y_of(n),
+                Axis::Z => g.z0 + n * g.h,
+            };
+            for ii in 0..p.count {
+                let n = (p.start + ii) as f64;
+                out.push((p.axis, pos(n), p.a_int[ii], p.b_int[ii]));
+                out.push((p.axis, pos(n + 0.5), p.a_half[ii], p.b_half[ii]));
+            }
+        }
+        out
     }
 
     /// The discrete energy of every block (J), as [`Self::step_energy`]

@@ -35,8 +35,15 @@
 //! stops. Reflection and transmission are measured against a uniform fine
 //! grid on the same ground (plane waves at normal and oblique incidence, a
 //! point source). Measured at 10 coarse points per wavelength: normal
-//! incidence and oblique P below 0.3 % echo; oblique SV (40-60 degrees) is
-//! the weak case, 1.4-1.6 % echo and up to 3.6 % on the transmitted peak.
+//! incidence and oblique P (30-60 degrees) below 0.3 % echo, oblique SV
+//! (40-60 degrees) below 0.13 %; the transmitted peaks within 0.5 % of the
+//! uniform grid's.
+//!
+//! The absorbing layers run through the interface as one medium: every
+//! block's CPML has the damping profile d(x) of the uniform fine grid at
+//! the same positions (its own layer's cell count over the same metres,
+//! the whole model's fastest P wave; `tests::blocks` checks it node by
+//! node).
 
 use rayon::prelude::*;
 

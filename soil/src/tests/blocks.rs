@@ -296,12 +296,16 @@ fn oblique_p_waves_cross_the_interface() {
 }
 
 /// SV packets at 40, 50 and 60 degrees (at 30 degrees, asin(vs / vp), the
-/// P wave of the same horizontal slowness grazes). This does not meet the
-/// bounds yet: the echo is 1.4-1.6 % and the transmitted peaks differ from
-/// the uniform grid's by up to 3.6 % (vz at 40 degrees), where P packets of
-/// the same wavelength stay at 0.1-0.25 % and 0.5 %.
+/// P wave of the same horizontal slowness grazes). The interface meets the
+/// bounds (echo 0.06-0.13 %, transmitted peaks within 0.2 % of the uniform
+/// grid's), but the set-up check does not: at 50 and 60 degrees the
+/// uniform grid's vx peak is 12 and 16 % above the one-way estimate (vz
+/// within 0.3 %). The packet's initial state is a one-way SV wave only at
+/// its central wavenumber; the rest of its spectrum starts P waves, which
+/// move mostly horizontally at these angles and so show in vx. A closed
+/// form of that initial-value problem would replace the estimate.
 #[test]
-#[ignore = "open: SV echo 1.4-1.6 %, transmission up to 3.6 % (P meets 1 %)"]
+#[ignore = "open: the set-up check (vx of the uniform grid against the one-way estimate) fails at 50-60 degrees"]
 fn oblique_sv_waves_cross_the_interface() {
     let failed = oblique_failures(true, &[40.0, 50.0, 60.0]);
     assert!(failed.is_empty(), "{failed:#?}");
@@ -379,15 +383,74 @@ fn point_source_through_the_interface() {
             "{}: peak vz, vx blocks / uniform - 1: {rz:+.4}, {rx:+.4}; relative rms difference {rel:.4}",
             a.name
         );
+        // measured: peak vz within 0.5 %, vx within 1.9 %, RMS at most
+        // 1.2 % (4-7 % RMS while the coarse block's CPML was weaker than
+        // the fine block's)
         assert!(
-            rz.abs() < 0.03 && rel < 0.08,
+            rz.abs() < 0.01 && rel < 0.02,
             "{}: vz {rz}, rms {rel}",
             a.name
         );
         if a.x_m > 0.0 {
-            assert!(rx.abs() < 0.05, "{}: vx {rx}", a.name);
+            assert!(rx.abs() < 0.03, "{}: vx {rx}", a.name);
         }
     }
+}
+
+/// The absorbing layers are one medium across the blocks: every CPML node
+/// of every block (integer and half positions, lateral layers and the
+/// base) has the memory-variable coefficients of the uniform fine grid's
+/// node at the same position. A coarse block's layer has fewer, larger
+/// cells over the same metres, and its own ground is slower than the
+/// pavement that sets the uniform grid's damping; scaling its profile by
+/// either would make the layers differ from block to block, and the
+/// waves running along them would reflect at every interface (measured
+/// before this held: up to 21 % RMS difference from the uniform grid at
+/// the surface 16 m from a point source, and the symmetry y -> -y broken by
+/// 8 %).
+#[test]
+fn absorbing_layers_match_across_blocks() {
+    // no rounding of the lateral extents: 14 / 0.25 and 16 / 0.25 cells
+    // are multiples of the total factor, 12 / 0.25 + 12 is one of 4
+    let spec = validation_ground(14.0, 8.0, 12.0);
+    let blk = Simulation::build(&spec, &[], 1e-3, PAR).unwrap();
+    let nb = blk.plan().blocks.len();
+    assert!(nb >= 2, "the validation ground gets blocks");
+    let mut us = spec.clone();
+    us.grid = Default::default();
+    let uni = Simulation::build(&us, &[], 1e-3, PAR).unwrap();
+    assert_eq!(blk.dt_s(), uni.dt_s());
+    let reference = uni.pml_profile(0);
+    let mut checked = 0;
+    for b in 0..nb {
+        for &(axis, pos, a, bb) in &blk.pml_profile(b) {
+            // the half position past a block's last node lies outside the
+            // domain
+            let outer = reference
+                .iter()
+                .filter(|r| r.0 == axis)
+                .fold(f64::NEG_INFINITY, |m, r| m.max(r.1));
+            if pos > outer + 1e-9 {
+                continue;
+            }
+            let found = reference
+                .iter()
+                .find(|r| r.0 == axis && (r.1 - pos).abs() < 1e-6);
+            match found {
+                Some(r) => assert!(
+                    (r.2 - a).abs() < 1e-6 && (r.3 - bb).abs() < 1e-6,
+                    "block {b}, {axis:?} {pos} m: (a, b) = ({a}, {bb}), uniform ({}, {})",
+                    r.2,
+                    r.3
+                ),
+                // a coarse half position between the uniform layer's inner
+                // edge and its own: undamped, as on the uniform grid
+                None => assert_eq!(a, 0.0, "block {b}, {axis:?} {pos} m is damped"),
+            }
+            checked += 1;
+        }
+    }
+    println!("{checked} CPML nodes in {nb} blocks match the uniform grid's");
 }
 
 /// The validation ground (physics.md section 5) under the automatic
