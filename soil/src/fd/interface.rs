@@ -83,10 +83,13 @@ fn lagrange4(x: f64) -> [f64; 4] {
 
 /// The four source nodes and their weights at the continuous source index
 /// `f` of `n` nodes: centred on the bracketing pair, shifted inward at the
-/// ends of a non-periodic axis (a one-sided stencil of the same order).
+/// ends of a non-periodic axis (a one-sided stencil of the same order, which
+/// also extrapolates to a position past the last node).
 fn stencil(f: f64, n: usize, periodic: bool) -> ([usize; 4], [f32; 4]) {
     let r = f.round();
-    if (f - r).abs() < 1e-9 {
+    // a node of the source takes that node alone; past the last node (the
+    // outermost half position of a coarser block) it is extrapolated
+    if (f - r).abs() < 1e-9 && (periodic || (0.0..=(n - 1) as f64).contains(&r)) {
         let m = if periodic {
             (r as i64).rem_euclid(n as i64) as usize
         } else {

@@ -397,6 +397,76 @@ fn point_source_through_the_interface() {
     }
 }
 
+/// The ghost rows are fourth-order interpolation: a state cubic along each
+/// axis (every field at its own staggered nodes) set in both blocks comes
+/// out of the interface fills unchanged in the fine block's two rows below
+/// the interface and the coarse block's two above it, near the lateral
+/// ends too (one-sided stencils there), for factors 2 and 3.
+#[test]
+fn ghost_rows_hold_a_cubic_field() {
+    use crate::fd::interface::{S_OFFSETS, V_OFFSETS};
+    let f = |c: usize, x: f64, y: f64, d: f64| {
+        let c = c as f64;
+        1.0 + 0.1 * c + 0.05 * x - 0.03 * y + 0.07 * d + 0.002 * x * y * d * (1.0 + c)
+            - 0.001 * d * d * y
+            + 2e-4 * x * x * x
+            - 3e-4 * y * y * d
+            + 1e-4 * d * d * d
+    };
+    for factor in [2, 3] {
+        let mut spec = base(0.5, 400.0, 200.0, 2000.0, 10.0);
+        spec.domain = Domain::Full;
+        spec.x_extent_m = 6.0;
+        spec.y_min_m = -6.0;
+        spec.y_max_m = 6.0;
+        spec.depth_m = 12.0;
+        spec.grid = blocks(&[(4.5, factor)]);
+        let mut sim = Simulation::build(&spec, &[], 1e-3, PAR).unwrap();
+        sim.set_state(f);
+        for b in 0..2 {
+            for c in 0..9 {
+                let (g, a) = sim.block_field(b, c);
+                let off = if c < 3 {
+                    V_OFFSETS[c]
+                } else {
+                    S_OFFSETS[c - 3]
+                };
+                let n = g.nz as isize;
+                let rows = if b == 0 { [n, n + 1] } else { [-1, -2] };
+                let (mut inner, mut edge) = (0.0f64, 0.0f64);
+                for k in rows {
+                    for j in 0..g.ny as isize {
+                        for i in 0..g.nx as isize {
+                            let want = f(
+                                c,
+                                g.x_of(i as f64 + off[0]),
+                                g.y_of(j as f64 + off[1]),
+                                g.z0 + (k as f64 + off[2]) * g.h,
+                            );
+                            let e = (a[g.idx(i, j, k)] as f64 - want).abs();
+                            if i + 1 == g.nx as isize || j + 1 == g.ny as isize {
+                                edge = edge.max(e);
+                            } else {
+                                inner = inner.max(e);
+                            }
+                        }
+                    }
+                }
+                // f32 rounding of values up to about 3 (6e-8 relative);
+                // the last node's half position of a coarse block lies past
+                // the fine block's nodes and is extrapolated by one-sided
+                // cubics, whose weights sum to about 30 in magnitude per
+                // axis: 3 * 6e-8 * 30^2 = 1.6e-4 at a corner
+                assert!(
+                    inner < 1e-5 && edge < 2e-4,
+                    "factor {factor}, block {b}, field {c}: ghost rows off by {inner:.3e} \
+                     ({edge:.3e} at the outer edges)"
+                );
+            }
+        }
+    }
+}
+
 /// The absorbing layers are one medium across the blocks: every CPML node
 /// of every block (integer and half positions, lateral layers and the
 /// base) has the memory-variable coefficients of the uniform fine grid's
