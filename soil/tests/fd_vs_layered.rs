@@ -147,6 +147,8 @@ struct Case {
     damping: f64,
     /// Static part of the axle load (N).
     static_n: f64,
+    /// The `[grid]` table of the FD engine ("" for the uniform grid).
+    grid: &'static str,
 }
 
 /// The horizontal layers of a case.
@@ -200,6 +202,7 @@ absorbing = "{a}"
 pml_cells = 12
 output_interval_s = 1e-9
 
+{grid}
 {damping}
 
 {layers}"#,
@@ -210,6 +213,7 @@ output_interval_s = 1e-9
         ymax = c.y_half_m,
         d = c.depth_m,
         a = c.absorbing,
+        grid = c.grid,
         layers = match c.ground {
             Ground::Validation => format!("{PAVEMENT}{SUBGRADE}"),
             Ground::Subgrade => SUBGRADE.to_string(),
@@ -592,18 +596,28 @@ const COARSE: Case = Case {
     ground: Ground::Validation,
     damping: DAMPING,
     static_n: 30.0e3,
+    grid: "",
 };
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
-/// coarse grid (measured 2026-12-16 on the CI domain: vx FD/layered 1.014
-/// at 8 m, 0.995 at 16 m; vz 1.017 and 1.009, relative RMS 8.1% and
-/// 13.7%).
+/// coarse grid with one block twice as coarse from 4 m, so that the grid
+/// blocks meet the layered engine in CI too (the uniform grid does on the
+/// layered ground above). Measured 2026-12-20 on the CI domain: vx
+/// FD/layered 1.014 at 8 m, 0.994 at 16 m; vz 1.016 and 1.008, relative RMS
+/// 8.1% and 13.7%; the uniform grid gives the same to 0.1% (vz 1.017 and
+/// 1.009). The automatic blocks of the layered ground agree as closely
+/// with its uniform grid: vz 1.036 and 1.055, vx 0.875 and 0.949, against
+/// 1.033 and 1.051, 0.883 and 0.942 (soil/PERFORMANCE.md).
 #[test]
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     let report = compare(&Case {
         name: "coarse grid, homogeneous half-space",
         ground: Ground::Homogeneous,
+        // explicit: "auto" keeps every layer's 21 points per wavelength of
+        // the uniform grid and so lays out no block here; the factor-2
+        // block's 10.5 are above the scheme's 8
+        grid: "[grid]\nkind = \"blocks\"\n[[grid.block]]\ntop_m = 4.0\nfactor = 2\n",
         ..COARSE
     });
     check(&report);
@@ -633,6 +647,7 @@ fn fd_matches_layered_on_the_validation_grid() {
         ground: Ground::Validation,
         damping: DAMPING,
         static_n: 30.0e3,
+        grid: "",
     });
     check(&report);
 }
@@ -661,6 +676,7 @@ fn coarse_grid_diagnostics() {
         ground: Ground::Validation,
         damping: DAMPING,
         static_n: 30.0e3,
+        grid: "",
     };
     let which = std::env::var("FDCMP_DIAG").unwrap_or_default();
     if which.is_empty() || which.split(',').any(|w| w == "subgrade") {

@@ -203,15 +203,6 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             estimate =
                 json!({"calibration_mcells_per_s": b.mcells_per_s, "estimated_soil_wall_s": wall});
         }
-        if !s.grid.is_uniform() {
-            r.warnings.push(
-                "[soil.grid]: grid blocks are not yet validated against the uniform grid: on the \
-                 validation pass they differ from it by up to 17% in PPV vz at 20 m and 8% in vx \
-                 at 24 m (soil/PERFORMANCE.md); compare a result with kind = \"uniform\" before \
-                 relying on it"
-                    .into(),
-            );
-        }
         // the same scenario on the uniform grid, for the saving
         let mut su = s.clone();
         su.grid = Default::default();

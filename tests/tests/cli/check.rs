@@ -216,11 +216,12 @@ fn run_dry_run_prints_the_plan_and_writes_nothing() {
     assert!(!std::path::PathBuf::from(format!("{}.incomplete", out.display())).exists());
 }
 
-/// A grid of blocks gets the warning that blocks are not yet validated
-/// against the uniform grid, naming the table and where the evidence is; the
-/// uniform grid (quick.toml as shipped) does not.
+/// A grid of blocks is laid out and printed block by block, without the
+/// warning it carried while the blocks differed from the uniform grid on
+/// the validation pass (they now agree within 0.5 % in PPV vz and 2.1 % in
+/// vx, soil/PERFORMANCE.md).
 #[test]
-fn grid_blocks_are_flagged_as_not_yet_validated() {
+fn grid_blocks_are_laid_out_without_a_warning() {
     let path = quick_variant(
         "check-blocks",
         &[(
@@ -236,12 +237,7 @@ fn grid_blocks_are_flagged_as_not_yet_validated() {
         .filter_map(|x| x.as_str())
         .filter(|x| x.starts_with("[soil.grid]"))
         .collect();
-    assert_eq!(w.len(), 1, "{}", d["warnings"]);
-    assert!(
-        w[0].contains("not yet validated") && w[0].contains("soil/PERFORMANCE.md"),
-        "{}",
-        w[0]
-    );
+    assert!(w.is_empty(), "{}", d["warnings"]);
     assert!(
         d["soil"]["blocks"].as_array().unwrap().len() == 2,
         "{}",
