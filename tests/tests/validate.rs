@@ -6,6 +6,10 @@
 use roadvib_tests::*;
 use std::path::{Path, PathBuf};
 
+// The coarse validation case has its own file but runs in this binary: its
+// FD run and the coarse study's then run side by side, one per test thread.
+mod validation_coarse;
+
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 

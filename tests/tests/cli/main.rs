@@ -2,9 +2,9 @@
 //! own binary until 2026-12-16, and each binary links the whole `roadvib`
 //! library (soil, faer, iceoryx2, plotters), so one binary instead of eight
 //! saves seven links in CI. The co-simulation, `quick.toml` and the
-//! validation tests keep their own binaries (`cosim`, `quick`, `validate`,
-//! `validation_coarse`): they run real processes and long FD runs, and are
-//! named on their own in the README.
+//! validation tests keep their own binaries (`cosim`, `quick`, `validate`;
+//! `validation_coarse.rs` is a module of `validate`): they run real
+//! processes and long FD runs, and are named on their own in the README.
 
 mod bad_inputs;
 mod check;
@@ -12,6 +12,7 @@ mod dispersion;
 mod fuzz_inputs;
 mod fuzz_scenarios;
 mod layered_engine;
+mod layout;
 mod memory;
 mod report;
 mod snapshots;
