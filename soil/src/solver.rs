@@ -352,9 +352,10 @@ struct CpmlParams {
 }
 
 /// One CPML region along `axis` from node `start`: a layer `cells` thick
-/// and its inner edge, `cells + 1` nodes. The memory-variable coefficients (a, b) at integer and half positions
-/// (Komatitsch and Martin 2007, with d = d0 rho^2 and the CFS alpha = pi f0)
-/// and the multiaxial damping factors (empty when the ratio is 0). `pos`
+/// and its inner edge, `cells + 1` nodes. The memory-variable coefficients
+/// (a, b) at integer and half positions (Komatitsch and Martin 2007, with
+/// d = d0 rho^2 and the CFS alpha = pi f0) and the multiaxial damping
+/// factors (empty when the ratio is 0). `pos`
 /// maps a node position relative to `start` (node units) to the distance
 /// into the layer in cells.
 fn cpml_region(
@@ -1496,11 +1497,17 @@ impl Simulation {
         }
     }
 
+    /// Grid block `b`, 0 the top one (this).
+    #[cfg(test)]
+    fn nth_block(&self, b: usize) -> &Simulation {
+        if b == 0 { self } else { &self.lower[b - 1] }
+    }
+
     /// Block `b`'s (0 = top) geometry and field `c` (0-2 velocities, 3-8
     /// stresses, as [`Self::set_state`]).
     #[cfg(test)]
     pub(crate) fn block_field(&self, b: usize, c: usize) -> (&Geometry, &[f32]) {
-        let blk = if b == 0 { self } else { &self.lower[b - 1] };
+        let blk = self.nth_block(b);
         let f = if c < 3 {
             &blk.st.v[c]
         } else {
@@ -1514,7 +1521,7 @@ impl Simulation {
     /// coefficients (a, b), integer and half positions alike.
     #[cfg(test)]
     pub(crate) fn pml_profile(&self, b: usize) -> Vec<(Axis, f64, f32, f32)> {
-        let blk = if b == 0 { self } else { &self.lower[b - 1] };
+        let blk = self.nth_block(b);
         let g = &blk.geo;
         let mut out = vec![];
         for p in &blk.pml_info {
