@@ -355,9 +355,8 @@ struct CpmlParams {
 /// and its inner edge, `cells + 1` nodes. The memory-variable coefficients
 /// (a, b) at integer and half positions (Komatitsch and Martin 2007, with
 /// d = d0 rho^2 and the CFS alpha = pi f0) and the multiaxial damping
-/// factors (empty when the ratio is 0). `pos`
-/// maps a node position relative to `start` (node units) to the distance
-/// into the layer in cells.
+/// factors (empty when the ratio is 0). `pos` maps a node position relative
+/// to `start` (node units) to the distance into the layer in cells.
 fn cpml_region(
     p: &CpmlParams,
     axis: Axis,
@@ -1503,17 +1502,18 @@ impl Simulation {
         if b == 0 { self } else { &self.lower[b - 1] }
     }
 
-    /// Block `b`'s (0 = top) geometry and field `c` (0-2 velocities, 3-8
-    /// stresses, as [`Self::set_state`]).
+    /// Block `b`'s (0 = top) geometry, and field `c` (0-2 velocities, 3-8
+    /// stresses, as [`Self::set_state`]) with its staggered offset (cells).
     #[cfg(test)]
-    pub(crate) fn block_field(&self, b: usize, c: usize) -> (&Geometry, &[f32]) {
+    pub(crate) fn block_field(&self, b: usize, c: usize) -> (&Geometry, [f64; 3], &[f32]) {
+        use crate::fd::interface::{S_OFFSETS, V_OFFSETS};
         let blk = self.nth_block(b);
-        let f = if c < 3 {
-            &blk.st.v[c]
+        let (off, f) = if c < 3 {
+            (V_OFFSETS[c], &blk.st.v[c])
         } else {
-            &blk.st.s[c - 3]
+            (S_OFFSETS[c - 3], &blk.st.s[c - 3])
         };
-        (&blk.geo, f)
+        (&blk.geo, off, f)
     }
 
     /// The CPML damping of block `b` (0 = top), node by node: the axis, the

@@ -93,7 +93,7 @@ fn stencil(f: f64, n: usize, periodic: bool) -> ([usize; 4], [f32; 4]) {
         let m = if periodic {
             (r as i64).rem_euclid(n as i64) as usize
         } else {
-            (r as i64).clamp(0, n as i64 - 1) as usize
+            r as usize
         };
         return ([m; 4], [1.0, 0.0, 0.0, 0.0]);
     }

@@ -404,7 +404,6 @@ fn point_source_through_the_interface() {
 /// ends too (one-sided stencils there), for factors 2 and 3.
 #[test]
 fn ghost_rows_hold_a_cubic_field() {
-    use crate::fd::interface::{S_OFFSETS, V_OFFSETS};
     let f = |c: usize, x: f64, y: f64, d: f64| {
         let c = c as f64;
         1.0 + 0.1 * c + 0.05 * x - 0.03 * y + 0.07 * d + 0.002 * x * y * d * (1.0 + c)
@@ -425,12 +424,7 @@ fn ghost_rows_hold_a_cubic_field() {
         sim.set_state(f);
         for b in 0..2 {
             for c in 0..9 {
-                let (g, a) = sim.block_field(b, c);
-                let off = if c < 3 {
-                    V_OFFSETS[c]
-                } else {
-                    S_OFFSETS[c - 3]
-                };
+                let (g, off, a) = sim.block_field(b, c);
                 let n = g.nz as isize;
                 let rows = if b == 0 { [n, n + 1] } else { [-1, -2] };
                 let (mut inner, mut edge) = (0.0f64, 0.0f64);
