@@ -297,7 +297,9 @@ fn dispatch(command: Command) -> Result<(), CliError> {
             if let Some(p) = parent {
                 crate::cosim::set_parent(p);
             }
-            crate::cosim::soil_server::serve(&scenario, &run, &out, threads)
+            Ok(crate::cosim::soil_server::serve(
+                &scenario, &run, &out, threads,
+            )?)
         }
         Command::Vehicle {
             what:
@@ -318,7 +320,9 @@ fn dispatch(command: Command) -> Result<(), CliError> {
             if let Some(p) = parent.or(env_parent) {
                 crate::cosim::set_parent(p);
             }
-            crate::cosim::vehicle_proc::run(&scenario, &run, pass, vehicle, id, &out)
+            Ok(crate::cosim::vehicle_proc::run(
+                &scenario, &run, pass, vehicle, id, &out,
+            )?)
         }
         Command::Bench {
             what: BenchCommand::Soil(args),

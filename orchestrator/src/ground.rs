@@ -6,7 +6,8 @@
 //! from the FD engine only (the layered engine computes the receivers
 //! alone).
 
-use crate::cli::CliError;
+use crate::cosim::WriteCsvError;
+use crate::memory::MemoryError;
 use serde_json::{Value, json};
 use soil::layered::LayeredEngine;
 use soil::{
@@ -14,6 +15,27 @@ use soil::{
     WheelLoad,
 };
 use std::path::Path;
+
+/// Why the ground model could not be built or its pass files written.
+#[derive(Debug, thiserror::Error)]
+pub enum GroundError {
+    /// The FD grid could not be planned or built from the `[soil]` table.
+    #[error("soil: {0}")]
+    Fd(#[source] soil::BuildError),
+    /// The FD grid needs more memory than the machine has.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
+    /// The layered engine could not be built from the `[soil]` table.
+    #[error("soil (layered engine): {0}")]
+    Layered(#[source] soil::SpecError),
+    /// The receiver traces could not be finished (the layered engine
+    /// computes them at the end of the pass).
+    #[error("soil: {0}")]
+    Traces(#[source] EngineError),
+    /// `receivers.csv` or `surface_peaks.csv` could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteCsvError),
+}
 
 /// The ground model of a run: one of the soil engines, driven through
 /// [`SoilEngine`].
@@ -26,14 +48,13 @@ impl Ground {
         receivers: &[ReceiverSpec],
         window_s: f64,
         threads: usize,
-    ) -> Result<Self, CliError> {
+    ) -> Result<Self, GroundError> {
         match spec.engine {
             Engine::Fd => {
                 // The plan is cheap and allocates nothing: its memory
                 // estimate is checked against the machine before the grid
                 // exists.
-                let plan = soil::plan(spec, receivers, window_s)
-                    .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+                let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
                 crate::memory::ensure_fits(
                     &format!(
                         "the soil grid ({} x {} x {} nodes at soil.h_m = {} m)",
@@ -44,11 +65,11 @@ impl Ground {
                 )?;
                 Simulation::build(spec, receivers, window_s, soil::Parallelism::Rayon(threads))
                     .map(|s| Ground(Box::new(s)))
-                    .map_err(|e| CliError::Failed(format!("soil: {e}")))
+                    .map_err(GroundError::Fd)
             }
             Engine::Layered => LayeredEngine::build(spec, receivers, window_s, threads)
                 .map(|e| Ground(Box::new(e)))
-                .map_err(|e| CliError::Failed(format!("soil (layered engine): {e}"))),
+                .map_err(GroundError::Layered),
         }
     }
 
@@ -102,16 +123,13 @@ impl Ground {
 
     /// Writes `dir/receivers.csv` (and `dir/surface_peaks.csv` from the FD
     /// engine); the layered engine computes its traces here.
-    pub fn write_pass_outputs(&mut self, dir: &Path) -> Result<(), CliError> {
-        let traces = self
-            .0
-            .finish_traces()
-            .map_err(|e| CliError::Failed(format!("soil: {e}")))?;
+    pub fn write_pass_outputs(&mut self, dir: &Path) -> Result<(), GroundError> {
+        let traces = self.0.finish_traces().map_err(GroundError::Traces)?;
         crate::cosim::write_receivers_csv(&dir.join("receivers.csv"), traces)?;
-        match self.0.surface_peaks() {
-            Some(p) => crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p),
-            None => Ok(()),
+        if let Some(p) = self.0.surface_peaks() {
+            crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p)?;
         }
+        Ok(())
     }
 }
 

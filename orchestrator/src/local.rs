@@ -3,11 +3,22 @@
 //!
 //! This is the reference the co-simulation over shared memory must equal.
 
-use crate::cli::CliError;
 use crate::ground::Ground;
 use crate::passes::PassLoads;
-use soil::WheelLoad;
+use crate::snapshots::SnapshotError;
+use soil::{EngineError, WheelLoad};
 use vehicle::SoilLoad;
+
+/// Why a pass on the ground model stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum LocalError {
+    /// The ground model failed to advance a window.
+    #[error("the ground model failed: {0}")]
+    Ground(#[source] EngineError),
+    /// What was done after a window (a snapshot) failed.
+    #[error(transparent)]
+    AfterWindow(#[from] SnapshotError),
+}
 
 /// How the tyre forces become ground loads: which part, the static ramp (s)
 /// and the footprint (m across, m along the road).
@@ -52,13 +63,13 @@ pub fn run_pass(
     sim: &mut Ground,
     loads: &PassLoads,
     rule: &LoadRule,
-    after_window: &mut dyn FnMut(&Ground) -> Result<(), CliError>,
-) -> Result<(), CliError> {
+    after_window: &mut dyn FnMut(&Ground) -> Result<(), SnapshotError>,
+) -> Result<(), LocalError> {
     let mut start = wheel_loads_at(loads, 0, rule);
     for i in 1..loads.time_s.len() {
         let end = wheel_loads_at(loads, i, rule);
         sim.advance_window(&start, &end)
-            .map_err(|e| CliError::Failed(format!("the ground model failed: {e}")))?;
+            .map_err(LocalError::Ground)?;
         after_window(sim)?;
         start = end;
     }

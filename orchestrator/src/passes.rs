@@ -1,7 +1,6 @@
 //! The vehicle side of a pass: every vehicle of the pass over the shared
 //! road, on one common time base, and the wheel loads the ground receives.
 
-use crate::cli::CliError;
 use crate::io::axle_loads::{AxleColumn, AxleLoads};
 use crate::scenario::{DEFAULT_APPROACH_M, PassSpec, PassVehicleSpec, Scenario, VehicleModel};
 use vehicle::ContactLaw;
@@ -133,24 +132,49 @@ pub fn pass_input(scn: &Scenario, pass: &PassSpec, pv: &PassVehicleSpec) -> Pass
     }
 }
 
+/// Why a vehicle of a pass could not be simulated over the road.
+#[derive(Debug, thiserror::Error)]
+#[error("pass {pass:?}, vehicle {vehicle:?}: {source}")]
+pub struct SimulatePassError {
+    /// The pass.
+    pub pass: String,
+    /// The vehicle.
+    pub vehicle: String,
+    /// What failed (boxed: the error stays small on the happy path).
+    pub source: Box<VehicleSimError>,
+}
+
+/// The simulation of one vehicle that failed: a built-in model or an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum VehicleSimError {
+    /// A built-in ride model.
+    #[error(transparent)]
+    Builtin(#[from] vehicle::sim::SimError),
+    /// An FMU.
+    #[error(transparent)]
+    Fmu(#[from] crate::fmu_vehicle::simulate::SimulateError),
+}
+
 /// Simulates every vehicle of `pass` over the road.
-pub fn simulate_pass(scn: &Scenario, pass: &PassSpec) -> Result<PassLoads, CliError> {
+pub fn simulate_pass(scn: &Scenario, pass: &PassSpec) -> Result<PassLoads, SimulatePassError> {
     let mut vehicles = Vec::new();
     for pv in &pass.vehicles {
         let input = pass_input(scn, pass, pv);
         let name = scn.vehicle_name(pv);
-        let fail = |e: &dyn std::fmt::Display| {
-            CliError::Failed(format!("pass {:?}, vehicle {name:?}: {e}", pass.name))
+        let fail = |e: VehicleSimError| SimulatePassError {
+            pass: pass.name.clone(),
+            vehicle: name.clone(),
+            source: Box::new(e),
         };
         let (model, result) = match scn.model(pv) {
             VehicleModel::Builtin(veh) => (
                 veh.model_kind().as_str().to_string(),
-                simulate(veh, scn.road_of(pass), &input).map_err(|e| fail(&e))?,
+                simulate(veh, scn.road_of(pass), &input).map_err(|e| fail(e.into()))?,
             ),
             VehicleModel::Fmu(fv) => (
                 "fmu".to_string(),
                 crate::fmu_vehicle::simulate::simulate(&fv, &name, scn.road_of(pass), &input)
-                    .map_err(|e| fail(&e))?,
+                    .map_err(|e| fail(e.into()))?,
             ),
         };
         vehicles.push(VehicleRun {

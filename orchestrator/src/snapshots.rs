@@ -12,11 +12,38 @@
 //! and `vtk/volume_v.vtk.series` of the legacy files; see
 //! `crate::vtk_series`).
 
-use crate::cli::CliError;
 use crate::scenario::{PassSpec, Scenario};
 use crate::vtk_series::{Member, write_pvd, write_series};
 use soil::{Simulation, SurfaceField};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// A snapshot file that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum SnapshotError {
+    /// `surface_snapshots.csv`: the file system or the CSV writer failed.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: csv::Error,
+    },
+    /// A VTK file, its folder or `vtk/times.csv`.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+}
+
+fn io_fail(path: &Path, source: std::io::Error) -> SnapshotError {
+    SnapshotError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// Time after the waves of the last rear axle leaving the last obstacle
 /// have reached the farthest receiver that default snapshots still cover,
@@ -165,7 +192,7 @@ impl Recorder {
     /// has been reached (at the first window end at or after it, so at most
     /// one window late). Volume files are written at once into `pdir/vtk`
     /// (a volume is too large to keep).
-    pub fn after_window(&mut self, sim: &Simulation, pdir: &Path) -> Result<(), CliError> {
+    pub fn after_window(&mut self, sim: &Simulation, pdir: &Path) -> Result<(), SnapshotError> {
         let t = sim.time_s() - self.start_s;
         while let Some(&due) = self.plan.times_s.get(self.surface.len()) {
             // Half a substep of slack: the window ends land on multiples of
@@ -188,7 +215,7 @@ impl Recorder {
                             &sim.volume_velocity(),
                         )
                     })
-                    .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
+                    .map_err(|e| io_fail(&path, e))?;
                 self.volume_files += 1;
             }
         }
@@ -207,14 +234,14 @@ impl Recorder {
 
     /// Writes `surface_snapshots.csv` and, if asked, the surface VTK files
     /// (the snapshots, `peaks` and `vtk/times.csv`) into `pdir`.
-    pub fn write(&self, pdir: &Path, peaks: &soil::SurfacePeaks) -> Result<(), CliError> {
+    pub fn write(&self, pdir: &Path, peaks: &soil::SurfacePeaks) -> Result<(), SnapshotError> {
         let path = pdir.join("surface_snapshots.csv");
         write_snapshots_csv(&path, &self.surface)?;
         if !self.plan.vtk {
             return Ok(());
         }
         let dir = pdir.join("vtk");
-        let fail = |p: &Path, e: std::io::Error| CliError::Failed(format!("{}: {e}", p.display()));
+        let fail = io_fail;
         std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e))?;
         let mut times = String::from("snapshot,time_s,surface_file,volume_file\n");
         let (mut legacy, mut xml, mut volumes) = (Vec::new(), Vec::new(), Vec::new());
@@ -285,8 +312,11 @@ impl Recorder {
 
 /// Writes `surface_snapshots.csv` (see the module documentation); a file
 /// with the header only when no snapshot was taken.
-pub fn write_snapshots_csv(path: &Path, snaps: &[SurfaceField]) -> Result<(), CliError> {
-    let fail = |e: csv::Error| CliError::Failed(format!("{}: {e}", path.display()));
+pub fn write_snapshots_csv(path: &Path, snaps: &[SurfaceField]) -> Result<(), SnapshotError> {
+    let fail = |source: csv::Error| SnapshotError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut w = csv::Writer::from_path(path).map_err(fail)?;
     w.write_record(["snapshot", "time_s", "x_m", "y_m", "vz_mm_s"])
         .map_err(fail)?;
@@ -305,6 +335,5 @@ pub fn write_snapshots_csv(path: &Path, snaps: &[SurfaceField]) -> Result<(), Cl
             }
         }
     }
-    w.flush()
-        .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))
+    w.flush().map_err(|e| fail(e.into()))
 }

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod check;
 pub mod compare;
 pub mod dispersion;
+mod exit;
 pub mod modes;
 pub mod report;
 pub mod run;

@@ -5,7 +5,6 @@
 //! (`vehicle::sim::WheelPaths`) so that an outside model sees exactly the
 //! same road.
 
-use crate::cli::CliError;
 use crate::passes::{duration_of, pass_input};
 use crate::scenario::{PassSpec, PassVehicleSpec, Scenario};
 use std::path::{Path, PathBuf};
@@ -37,6 +36,53 @@ pub struct ExternalVehicle {
     pub road_file: PathBuf,
 }
 
+/// Why an external vehicle could not be prepared.
+#[derive(Debug, thiserror::Error)]
+pub enum ExternalError {
+    /// The vehicle has a `command` but no vehicle `file` to play.
+    #[error("vehicle {vehicle} (pass {pass}): `command` needs a vehicle `file`")]
+    NoFile {
+        /// The vehicle.
+        vehicle: String,
+        /// The pass.
+        pass: String,
+    },
+    /// The vehicle's model does not fit the pass.
+    #[error("vehicle {vehicle} (pass {pass}): model: {source}")]
+    Model {
+        /// The vehicle.
+        vehicle: String,
+        /// The pass.
+        pass: String,
+        /// The model's reason.
+        source: vehicle::sim::SimError,
+    },
+    /// The pass folder could not be created.
+    #[error("vehicle {vehicle} (pass {pass}): {}: {source}", path.display())]
+    Dir {
+        /// The vehicle.
+        vehicle: String,
+        /// The pass.
+        pass: String,
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The road file could not be written.
+    #[error("vehicle {vehicle} (pass {pass}): {}: {source}", path.display())]
+    RoadFile {
+        /// The vehicle.
+        vehicle: String,
+        /// The pass.
+        pass: String,
+        /// The road file.
+        path: PathBuf,
+        /// The CSV writer's reason.
+        source: csv::Error,
+    },
+}
+
 /// Number of windows of `pass`: its duration over the window length,
 /// rounded, as the built-in vehicle steps.
 pub fn windows_of(scn: &Scenario, pass: &PassSpec) -> usize {
@@ -52,29 +98,35 @@ pub fn prepare(
     v: usize,
     id: u32,
     facts: &RunFacts<'_>,
-) -> Result<ExternalVehicle, CliError> {
+) -> Result<ExternalVehicle, ExternalError> {
     let pass = &scn.file.passes[p];
     let pv = &pass.vehicles[v];
     let name = scn.vehicle_name(pv);
     // An external program plays a vehicle file's vehicle: the scenario
     // refuses `command` beside `fmu`, and one of `file` and `fmu` is given.
     let (Some(model), Some(file)) = (scn.builtin(pv), pv.file.as_ref()) else {
-        return Err(CliError::Usage(format!(
-            "vehicle {name} (pass {}): `command` needs a vehicle `file`",
-            pass.name
-        )));
+        return Err(ExternalError::NoFile {
+            vehicle: name,
+            pass: pass.name.clone(),
+        });
     };
     let input = pass_input(scn, pass, pv);
     let road = scn.road_of(pass);
-    let fail = |what: &str, e: &dyn std::fmt::Display| {
-        CliError::Failed(format!("vehicle {name} (pass {}): {what}: {e}", pass.name))
-    };
     // The built-in vehicle's driver: the same checks of the model and the
     // pass, and the same wheel paths.
-    let driver = PassDriver::new(model, road, &input).map_err(|e| fail("model", &e))?;
+    let driver = PassDriver::new(model, road, &input).map_err(|source| ExternalError::Model {
+        vehicle: name.clone(),
+        pass: pass.name.clone(),
+        source,
+    })?;
     let windows = windows_of(scn, pass);
     let dir = facts.out.join(&pass.name);
-    std::fs::create_dir_all(&dir).map_err(|e| fail(&dir.display().to_string(), &e))?;
+    std::fs::create_dir_all(&dir).map_err(|source| ExternalError::Dir {
+        vehicle: name.clone(),
+        pass: pass.name.clone(),
+        path: dir.clone(),
+        source,
+    })?;
     let road_file = dir.join(format!("road.{name}.csv"));
     write_road_file(
         &road_file,
@@ -83,7 +135,12 @@ pub fn prepare(
         windows,
         scn.file.simulation.window_s,
     )
-    .map_err(|e| fail(&road_file.display().to_string(), &e))?;
+    .map_err(|source| ExternalError::RoadFile {
+        vehicle: name.clone(),
+        pass: pass.name.clone(),
+        path: road_file.clone(),
+        source,
+    })?;
 
     let sim = &scn.file.simulation;
     let axles: Vec<String> = model

@@ -13,9 +13,27 @@ pub mod orchestrate;
 pub mod soil_server;
 pub mod vehicle_proc;
 
-use crate::cli::CliError;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+/// A table of a pass (`receivers.csv`, `surface_peaks.csv`) that could not
+/// be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct WriteCsvError {
+    /// The file.
+    pub path: PathBuf,
+    /// The file system's or the CSV writer's reason.
+    pub source: csv::Error,
+}
+
+/// The error of writing `path` from a CSV writer's error.
+fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> WriteCsvError + Copy + '_ {
+    move |source| WriteCsvError {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 static PARENT: OnceLock<u32> = OnceLock::new();
 
@@ -35,8 +53,8 @@ pub fn parent_alive() -> bool {
 
 /// Writes `receivers.csv`: `time_s`, then `<receiver>_v<x|y|z>_mm_s`
 /// (velocities in mm/s, z up).
-pub fn write_receivers_csv(path: &Path, traces: &[soil::Trace]) -> Result<(), CliError> {
-    let fail = |e: csv::Error| CliError::Failed(format!("{}: {e}", path.display()));
+pub fn write_receivers_csv(path: &Path, traces: &[soil::Trace]) -> Result<(), WriteCsvError> {
+    let fail = csv_fail(path);
     let mut w = csv::Writer::from_path(path).map_err(fail)?;
     let mut header = vec!["time_s".to_string()];
     for t in traces {
@@ -55,16 +73,18 @@ pub fn write_receivers_csv(path: &Path, traces: &[soil::Trace]) -> Result<(), Cl
         }
         w.write_record(&row).map_err(fail)?;
     }
-    w.flush()
-        .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
+    w.flush().map_err(|e| fail(e.into()))?;
     Ok(())
 }
 
 /// Writes `surface_peaks.csv`: one row per surface grid point of the
 /// physical model, `x_m,y_m,peak_speed_mm_s,peak_vz_mm_s` (peaks since the
 /// last reset).
-pub fn write_surface_peaks_csv(path: &Path, peaks: &soil::SurfacePeaks) -> Result<(), CliError> {
-    let fail = |e: csv::Error| CliError::Failed(format!("{}: {e}", path.display()));
+pub fn write_surface_peaks_csv(
+    path: &Path,
+    peaks: &soil::SurfacePeaks,
+) -> Result<(), WriteCsvError> {
+    let fail = csv_fail(path);
     let mut w = csv::Writer::from_path(path).map_err(fail)?;
     w.write_record(["x_m", "y_m", "peak_speed_mm_s", "peak_vz_mm_s"])
         .map_err(fail)?;
@@ -81,7 +101,6 @@ pub fn write_surface_peaks_csv(path: &Path, peaks: &soil::SurfacePeaks) -> Resul
             .map_err(fail)?;
         }
     }
-    w.flush()
-        .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
+    w.flush().map_err(|e| fail(e.into()))?;
     Ok(())
 }

@@ -2,9 +2,10 @@
 //! run the passes (their vehicles as processes, at the same time), collect
 //! the files, stop everything and release the shared memory.
 
-use crate::cli::CliError;
 use crate::cosim::children::{ChildGuard, describe, log_tail};
-use crate::cosim::external;
+use crate::cosim::external::{self, ExternalError};
+use crate::io::axle_loads::JoinAxleLoadsError;
+use crate::resume::ResumeError;
 use crate::scenario::Scenario;
 use protocol::transport::{
     ControllerEndpoint, ExchangeError, RunConfig, VehicleOptions, cleanup_run,
@@ -14,6 +15,58 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+/// Why a co-simulated run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    /// Stopped by Ctrl-C or SIGTERM.
+    #[error("interrupted")]
+    Interrupted,
+    /// The soil server process exited during the run.
+    #[error("the soil server stopped ({status}):\n{log_tail}")]
+    SoilStopped {
+        /// How it exited.
+        status: String,
+        /// The end of its log.
+        log_tail: String,
+    },
+    /// The soil server process could not be started.
+    #[error("cannot start the soil server: {0}")]
+    SpawnSoil(#[source] std::io::Error),
+    /// A vehicle process could not be started.
+    #[error("cannot start vehicle {vehicle}: {source}")]
+    SpawnVehicle {
+        /// The vehicle.
+        vehicle: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// An external vehicle could not be prepared.
+    #[error(transparent)]
+    External(#[from] ExternalError),
+    /// A command to the soil server failed or was refused.
+    #[error("soil server, command {command}: {source}")]
+    Command {
+        /// The command.
+        command: &'static str,
+        /// The exchange's reason.
+        source: ExchangeError,
+    },
+    /// A pass folder could not be created.
+    #[error("{}: {source}", path.display())]
+    PassDir {
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The vehicles' axle loads could not be joined.
+    #[error(transparent)]
+    AxleLoads(#[from] JoinAxleLoadsError),
+    /// The completion marker of a pass could not be written.
+    #[error(transparent)]
+    Marker(#[from] ResumeError),
+}
 
 /// What became of one pass.
 #[derive(Debug, Clone)]
@@ -51,9 +104,9 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-fn interrupted() -> Result<(), CliError> {
+fn interrupted() -> Result<(), CosimError> {
     if interrupt_flag().load(Ordering::SeqCst) {
-        Err(CliError::Interrupted)
+        Err(CosimError::Interrupted)
     } else {
         Ok(())
     }
@@ -70,7 +123,7 @@ pub fn run(
     threads: usize,
     kept: &[f64],
     inputs: &str,
-) -> Result<RunOutcome, CliError> {
+) -> Result<RunOutcome, CosimError> {
     interrupt_flag();
     clean_stale_runs();
     let run = RunConfig::unique();
@@ -88,18 +141,15 @@ fn run_inner(
     threads: usize,
     run: &RunConfig,
     (kept, inputs): (&[f64], &str),
-) -> Result<RunOutcome, CliError> {
+) -> Result<RunOutcome, CosimError> {
     let token = run.token().to_string();
     let soil_log = out.join("soil.log");
     let mut soil = spawn_soil(scenario_path, &token, out, threads, &soil_log)?;
     let soil_pid = soil.pid().unwrap_or(0);
-    let soil_died = |soil: &mut ChildGuard| -> Option<CliError> {
-        soil.try_wait().map(|s| {
-            CliError::Failed(format!(
-                "the soil server stopped ({}):\n{}",
-                describe(&s),
-                log_tail(&soil_log, 12)
-            ))
+    let soil_died = |soil: &mut ChildGuard| -> Option<CosimError> {
+        soil.try_wait().map(|s| CosimError::SoilStopped {
+            status: describe(&s),
+            log_tail: log_tail(&soil_log, 12),
         })
     };
 
@@ -143,8 +193,10 @@ fn run_inner(
             command("reset-to-rest", ctl.reset_to_rest(p as u32, n))?;
         }
         let pdir = out.join(&pass.name);
-        std::fs::create_dir_all(&pdir)
-            .map_err(|e| CliError::Failed(format!("{}: {e}", pdir.display())))?;
+        std::fs::create_dir_all(&pdir).map_err(|source| CosimError::PassDir {
+            path: pdir.clone(),
+            source,
+        })?;
         let facts = external::RunFacts {
             token: &token,
             out,
@@ -204,7 +256,7 @@ fn spawn_soil(
     out: &Path,
     threads: usize,
     soil_log: &Path,
-) -> Result<ChildGuard, CliError> {
+) -> Result<ChildGuard, CosimError> {
     ChildGuard::spawn(
         "soil server",
         &[
@@ -221,7 +273,7 @@ fn spawn_soil(
         ],
         soil_log,
     )
-    .map_err(|e| CliError::Failed(format!("cannot start the soil server: {e}")))
+    .map_err(CosimError::SpawnSoil)
 }
 
 /// Starts vehicle `v` of pass `p` (the built-in `roadvib vehicle run`, or
@@ -232,7 +284,7 @@ fn spawn_vehicle(
     p: usize,
     v: usize,
     pdir: &Path,
-) -> Result<(ChildGuard, PathBuf), CliError> {
+) -> Result<(ChildGuard, PathBuf), CosimError> {
     let pass = &scn.file.passes[p];
     let pv = &pass.vehicles[v];
     let name = scn.vehicle_name(pv);
@@ -274,7 +326,10 @@ fn spawn_vehicle(
             ChildGuard::spawn_external(&what, &argv, &ext.env, &log)
         }
     }
-    .map_err(|e| CliError::Failed(format!("cannot start vehicle {name}: {e}")))?;
+    .map_err(|source| CosimError::SpawnVehicle {
+        vehicle: name,
+        source,
+    })?;
     Ok((child, log))
 }
 
@@ -285,8 +340,8 @@ fn wait_vehicles(
     vehicles: &mut [(ChildGuard, PathBuf)],
     ctl: &mut ControllerEndpoint,
     mut progress: Option<&mut crate::progress::Progress>,
-    soil_died: &mut dyn FnMut() -> Option<CliError>,
-) -> Result<Option<String>, CliError> {
+    soil_died: &mut dyn FnMut() -> Option<CosimError>,
+) -> Result<Option<String>, CosimError> {
     let mut error = None;
     let mut running = vehicles.len();
     let pass_start_s = ctl_time(ctl)?;
@@ -333,14 +388,17 @@ const PROGRESS_PING: Duration = Duration::from_millis(500);
 /// The reply to the controller's command `what`; a failed exchange or a
 /// refusal is an error.
 fn command(
-    what: &str,
+    what: &'static str,
     reply: Result<ControlReply, ExchangeError>,
-) -> Result<ControlReply, CliError> {
-    reply.map_err(|e| CliError::Failed(format!("soil server, command {what}: {e}")))
+) -> Result<ControlReply, CosimError> {
+    reply.map_err(|source| CosimError::Command {
+        command: what,
+        source,
+    })
 }
 
 /// The soil's simulated time since its last reset (s), from a ping.
-fn ctl_time(ctl: &mut ControllerEndpoint) -> Result<f64, CliError> {
+fn ctl_time(ctl: &mut ControllerEndpoint) -> Result<f64, CosimError> {
     Ok(command("ping", ctl.ping())?.soil_time_s)
 }
 
@@ -380,13 +438,11 @@ fn merge_axle_loads(
     scn: &Scenario,
     pass: &crate::scenario::PassSpec,
     pdir: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), JoinAxleLoadsError> {
     let vehicles: Vec<(String, bool)> = pass
         .vehicles
         .iter()
         .map(|pv| (scn.vehicle_name(pv), pv.command.is_some()))
         .collect();
-    crate::io::axle_loads::join_vehicle_parts(pdir, &vehicles)
-        .map(|_| ())
-        .map_err(|e| CliError::Failed(e.to_string()))
+    crate::io::axle_loads::join_vehicle_parts(pdir, &vehicles).map(|_| ())
 }

@@ -8,16 +8,91 @@
 //! attached); the server advances the ground by it and every vehicle gets
 //! the surface motion under its wheels in its own reply.
 
-use crate::cli::CliError;
 use crate::cosim::parent_alive;
-use crate::ground::Ground;
+use crate::ground::{Ground, GroundError};
+use crate::input::InputError;
+use crate::memory::MemoryError;
 use crate::scenario::Scenario;
-use crate::snapshots::{Recorder, SnapshotPlan};
-use protocol::transport::{RunConfig, SoilEndpoint, SoilEvent, SoilOptions, WindowRound};
+use crate::snapshots::{Recorder, SnapshotError, SnapshotPlan};
+use protocol::transport::{
+    ReplyError, RunConfig, RunConfigError, ServeError, SoilCreateError, SoilEndpoint, SoilEvent,
+    SoilOptions, WindowRound,
+};
 use protocol::wire::{ControlReply, MAX_WHEELS, WindowReply, control_kind, run_on_mode, status};
 use soil::WheelLoad;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// Why the soil server stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SoilServeError {
+    /// The scenario could not be read.
+    #[error(transparent)]
+    Scenario(#[from] InputError),
+    /// The scenario has no `[soil]` table.
+    #[error("{}: no [soil] table to serve", file.display())]
+    NoSoil {
+        /// The scenario file.
+        file: PathBuf,
+    },
+    /// The scenario's grid is larger than the machine's memory.
+    #[error("{}: {source}", file.display())]
+    TooLarge {
+        /// The scenario file.
+        file: PathBuf,
+        /// The sizes.
+        source: MemoryError,
+    },
+    /// The ground model could not be built.
+    #[error(transparent)]
+    Ground(GroundError),
+    /// `--run` is not a run token.
+    #[error("soil serve: --run {token}: {source}")]
+    Token {
+        /// The token given.
+        token: String,
+        /// Why it is refused.
+        source: RunConfigError,
+    },
+    /// The run's services could not be created.
+    #[error("soil serve: {0}")]
+    Endpoint(#[source] SoilCreateError),
+    /// The orchestrator that started this process is gone.
+    #[error("soil serve: the orchestrator died; stopping")]
+    OrchestratorDied,
+    /// Waiting for or receiving requests failed.
+    #[error("soil serve: {0}")]
+    Wait(#[source] ServeError),
+    /// A reply could not be sent.
+    #[error("soil serve: reply: {0}")]
+    Reply(#[source] ReplyError),
+}
+
+/// Why a command or a window of the pass being served failed (the
+/// vehicle or the controller is told; the server goes on).
+#[derive(Debug, thiserror::Error)]
+enum PassError {
+    /// The ground model failed to advance.
+    #[error(transparent)]
+    Engine(#[from] soil::EngineError),
+    /// A snapshot could not be written.
+    #[error(transparent)]
+    Snapshot(#[from] SnapshotError),
+    /// The pass index is not one of the scenario's passes.
+    #[error("no pass {0}")]
+    NoPass(usize),
+    /// A file or folder of the pass could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The pass's receivers or surface peaks could not be written.
+    #[error(transparent)]
+    Outputs(#[from] GroundError),
+}
 
 /// The soil server's state.
 struct Server {
@@ -56,11 +131,15 @@ pub fn serve(
     token: &str,
     out: &Path,
     threads: Option<usize>,
-) -> Result<(), CliError> {
+) -> Result<(), SoilServeError> {
     let scn = Scenario::load(scenario)?;
-    let spec = scn.file.soil.as_ref().ok_or_else(|| {
-        CliError::Usage(format!("{}: no [soil] table to serve", scenario.display()))
-    })?;
+    let spec = scn
+        .file
+        .soil
+        .as_ref()
+        .ok_or_else(|| SoilServeError::NoSoil {
+            file: scenario.to_path_buf(),
+        })?;
     let window_s = scn.file.simulation.window_s;
     let threads = threads.or(scn.file.simulation.threads).unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -69,19 +148,23 @@ pub fn serve(
     });
     let sim = Ground::build(spec, &scn.file.receivers, window_s, threads).map_err(|e| match e {
         // A grid beyond the machine is the scenario's fault: name its file.
-        CliError::Memory(m) => crate::input::InputError::invalid(scenario, m).into(),
-        e => e,
+        GroundError::Memory(source) => SoilServeError::TooLarge {
+            file: scenario.to_path_buf(),
+            source,
+        },
+        e => SoilServeError::Ground(e),
     })?;
-    let run = RunConfig::new(token)
-        .map_err(|e| CliError::Usage(format!("soil serve: --run {token}: {e}")))?;
+    let run = RunConfig::new(token).map_err(|source| SoilServeError::Token {
+        token: token.to_string(),
+        source,
+    })?;
     // The endpoint refuses windows of another length than the scenario's
     // (each would advance the ground by window_s whatever it says).
     let options = SoilOptions {
         window_length_s: Some(window_s),
         ..SoilOptions::default()
     };
-    let mut endpoint = SoilEndpoint::new(&run, options)
-        .map_err(|e| CliError::Failed(format!("soil serve: {e}")))?;
+    let mut endpoint = SoilEndpoint::new(&run, options).map_err(SoilServeError::Endpoint)?;
     let footprint = (spec.footprint_x_m, spec.footprint_y_m);
     let mut server = Server {
         sim,
@@ -97,14 +180,12 @@ pub fn serve(
     let mut events = Vec::new();
     while !endpoint.shutdown_requested() {
         if !parent_alive() {
-            return Err(CliError::Failed(
-                "soil serve: the orchestrator died; stopping".into(),
-            ));
+            return Err(SoilServeError::OrchestratorDied);
         }
         events.clear();
         endpoint
             .wait_events(Duration::from_millis(200), &mut events)
-            .map_err(|e| CliError::Failed(format!("soil serve: {e}")))?;
+            .map_err(SoilServeError::Wait)?;
         for ev in events.drain(..) {
             match ev {
                 SoilEvent::Window(round) => server.advance(&mut endpoint, round)?,
@@ -128,7 +209,7 @@ impl Server {
         &mut self,
         endpoint: &mut SoilEndpoint,
         call: protocol::transport::ControlCall,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), SoilServeError> {
         let req = *call.request();
         let mut reply_status = status::OK;
         let mut message = String::new();
@@ -148,14 +229,14 @@ impl Server {
                     Ok(v) => reply.max_surface_speed_m_s = v,
                     Err(e) => {
                         reply_status = status::SOLVER_ERROR;
-                        message = e;
+                        message = e.to_string();
                     }
                 }
             }
             control_kind::FLUSH_RECEIVERS => {
                 if let Err(e) = self.flush(req.pass_index as usize) {
                     reply_status = status::SOLVER_ERROR;
-                    message = e;
+                    message = e.to_string();
                 }
             }
             _ => {}
@@ -165,7 +246,7 @@ impl Server {
         reply.soil_time_s = self.sim.time_s();
         endpoint
             .reply_control(call, &reply)
-            .map_err(|e| CliError::Failed(format!("soil serve: reply: {e}")))
+            .map_err(SoilServeError::Reply)
     }
 
     /// Starts serving pass `p`: its snapshot plan and fresh timing.
@@ -181,7 +262,7 @@ impl Server {
     }
 
     /// Takes the snapshots due after a window.
-    fn after_window(&mut self) -> Result<(), String> {
+    fn after_window(&mut self) -> Result<(), SnapshotError> {
         let (Some(rec), Some(p)) = (self.recorder.as_mut(), self.pass) else {
             return Ok(());
         };
@@ -192,18 +273,15 @@ impl Server {
             return Ok(());
         };
         rec.after_window(fd, &self.out.join(name))
-            .map_err(|e| e.to_string())
     }
 
     /// Advances without loads; returns the largest receiver speed (m/s) of
     /// the last window.
-    fn run_on(&mut self, mode: u32, until_s: f64, threshold: f64) -> Result<f64, String> {
+    fn run_on(&mut self, mode: u32, until_s: f64, threshold: f64) -> Result<f64, PassError> {
         let mut last = f64::INFINITY;
         while self.sim.time_s() + 0.5 * self.window_s < until_s {
             let before: Vec<usize> = self.sim.traces().iter().map(|t| t.time_s.len()).collect();
-            self.sim
-                .advance_window(&[], &[])
-                .map_err(|e| e.to_string())?;
+            self.sim.advance_window(&[], &[])?;
             self.after_window()?;
             last = self
                 .sim
@@ -222,23 +300,17 @@ impl Server {
         Ok(if last.is_finite() { last } else { 0.0 })
     }
 
-    fn flush(&mut self, pass: usize) -> Result<(), String> {
-        let name = self
-            .pass_names
-            .get(pass)
-            .ok_or_else(|| format!("no pass {pass}"))?;
+    fn flush(&mut self, pass: usize) -> Result<(), PassError> {
+        let name = self.pass_names.get(pass).ok_or(PassError::NoPass(pass))?;
         let dir = self.out.join(name);
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        self.sim
-            .write_pass_outputs(&dir)
-            .map_err(|e| e.to_string())?;
+        std::fs::create_dir_all(&dir).map_err(io_fail(&dir))?;
+        self.sim.write_pass_outputs(&dir)?;
         // Snapshots are of the FD grid's surface (the layered engine has
         // no field).
         if let (Some(rec), Some(fd)) = (&self.recorder, self.sim.fd())
             && self.pass == Some(pass)
         {
-            rec.write(&dir, &fd.surface_peak_velocity())
-                .map_err(|e| e.to_string())?;
+            rec.write(&dir, &fd.surface_peak_velocity())?;
         }
         let t = self.timing;
         let (substeps, cells) = self.sim.fd().map_or((1, 0), |fd| {
@@ -273,14 +345,17 @@ impl Server {
             },
         });
         let path = dir.join("soil_timing.json");
-        std::fs::write(&path, format!("{timing:#}\n"))
-            .map_err(|e| format!("{}: {e}", path.display()))
+        std::fs::write(&path, format!("{timing:#}\n")).map_err(io_fail(&path))
     }
 
     /// Advances the ground by the window of `round` (the loads of every
     /// attached vehicle) and answers each vehicle with the surface motion
     /// under its wheels, or with a solver error.
-    fn advance(&mut self, endpoint: &mut SoilEndpoint, round: WindowRound) -> Result<(), CliError> {
+    fn advance(
+        &mut self,
+        endpoint: &mut SoilEndpoint,
+        round: WindowRound,
+    ) -> Result<(), SoilServeError> {
         let mut start = Vec::new();
         let mut end = Vec::new();
         let mut points = Vec::new();
@@ -304,8 +379,8 @@ impl Server {
         let result = self
             .sim
             .advance_window(&start, &end)
-            .map_err(|e| e.to_string())
-            .and_then(|()| self.after_window());
+            .map_err(PassError::from)
+            .and_then(|()| self.after_window().map_err(PassError::from));
         let motion = match &result {
             Ok(()) => {
                 self.timing.windows += 1;
@@ -339,7 +414,7 @@ impl Server {
             .collect();
         endpoint
             .reply_round(round, &replies)
-            .map_err(|e| CliError::Failed(format!("soil serve: reply: {e}")))?;
+            .map_err(SoilServeError::Reply)?;
         let end = Instant::now();
         self.timing.compute_s += end.duration_since(began).as_secs_f64();
         self.timing.last_end = Some(end);
@@ -355,5 +430,13 @@ impl Server {
             footprint_x_m: self.footprint.0,
             footprint_y_m: self.footprint.1,
         }
+    }
+}
+
+/// The error of writing `path` from the operating system's.
+fn io_fail(path: &Path) -> impl FnOnce(std::io::Error) -> PassError + '_ {
+    move |source| PassError::Io {
+        path: path.to_path_buf(),
+        source,
     }
 }

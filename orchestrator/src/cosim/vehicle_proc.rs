@@ -5,23 +5,132 @@
 //! surface displacement the soil returns under each wheel to the road height
 //! in the next window. At the end it writes its axle loads.
 
-use crate::cli::CliError;
 use crate::cosim::parent_alive;
 use crate::fmu_vehicle::FmuDriver;
-use crate::fmu_vehicle::driver::StepError;
-use crate::io::axle_loads::{self, AxleColumn, AxleLoads};
+use crate::fmu_vehicle::driver::{SettleError, StepError};
+use crate::input::InputError;
+use crate::io::axle_loads::{self, AxleColumn, AxleLoads, WriteAxleLoadsError};
 use crate::passes::{duration_of, pass_input};
 use crate::scenario::{
     Coupling, PassSpec, PassVehicleSpec, Scenario, SimulationSpec, VehicleModel,
 };
-use protocol::transport::{RunConfig, VehicleEndpoint, VehicleOptions};
+use protocol::transport::{
+    AttachError, ConnectError, ExchangeError, RunConfig, RunConfigError, VehicleEndpoint,
+    VehicleOptions,
+};
 use protocol::wire::{MAX_WHEELS, WheelForce};
 use serde_json::json;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 use thiserror::Error;
 use vehicle::road::Road;
-use vehicle::sim::{GroundLoad, PassDriver, PassInput, SoilDisplacementError};
+use vehicle::sim::{GroundLoad, PassDriver, PassInput, SimError, SoilDisplacementError};
+
+/// Why a vehicle process stopped.
+#[derive(Debug, Error)]
+pub enum VehicleRunError {
+    /// The scenario could not be read.
+    #[error(transparent)]
+    Scenario(#[from] InputError),
+    /// `--pass` is not a pass of the scenario.
+    #[error("vehicle run: --pass {pass}: the scenario has {passes} passes")]
+    NoPass {
+        /// The index given.
+        pass: usize,
+        /// The scenario's passes.
+        passes: usize,
+    },
+    /// `--vehicle` is not a vehicle of the pass.
+    #[error("vehicle run: --vehicle {vehicle}: pass {pass:?} has {vehicles} vehicles")]
+    NoVehicle {
+        /// The index given.
+        vehicle: usize,
+        /// The pass.
+        pass: String,
+        /// The pass's vehicles.
+        vehicles: usize,
+    },
+    /// More wheels than a window request holds.
+    #[error("vehicle {vehicle}: {wheels} wheels, at most {MAX_WHEELS}")]
+    TooManyWheels {
+        /// The vehicle.
+        vehicle: String,
+        /// Its wheels.
+        wheels: usize,
+    },
+    /// `--run` is not a run token.
+    #[error("vehicle run: --run {token}: {source}")]
+    Token {
+        /// The token given.
+        token: String,
+        /// Why it is refused.
+        source: RunConfigError,
+    },
+    /// The vehicle failed while driving its pass.
+    #[error("vehicle {vehicle} (pass {pass}): {failure}")]
+    Vehicle {
+        /// The vehicle.
+        vehicle: String,
+        /// The pass.
+        pass: String,
+        /// What failed (boxed: the error stays small on the happy path).
+        #[source]
+        failure: Box<VehicleFailure>,
+    },
+}
+
+/// What failed in a vehicle process driving its pass.
+#[derive(Debug, Error)]
+pub enum VehicleFailure {
+    /// The built-in model does not fit the pass.
+    #[error("model: {0}")]
+    Model(#[source] SimError),
+    /// The FMU could not be loaded or settled.
+    #[error("FMU: {0}")]
+    Fmu(#[source] SettleError),
+    /// The soil server could not be reached.
+    #[error("connect: {0}")]
+    Connect(#[source] ConnectError),
+    /// The soil refused or did not answer the attach.
+    #[error("attach: {0}")]
+    Attach(#[source] AttachError),
+    /// The orchestrator that started this process is gone.
+    #[error("orchestrator: died; stopping")]
+    OrchestratorDied,
+    /// The vehicle's step of a window failed.
+    #[error("window {window}: {source}")]
+    Step {
+        /// The window.
+        window: usize,
+        /// Why.
+        source: WindowError,
+    },
+    /// The exchange of a window with the soil failed.
+    #[error("window {window}: {source}")]
+    Exchange {
+        /// The window.
+        window: usize,
+        /// Why (an interrupt is [`ExchangeError::Interrupted`]).
+        source: ExchangeError,
+    },
+    /// The detach at the end of the pass failed.
+    #[error("detach: {0}")]
+    Detach(#[source] ExchangeError),
+    /// The pass folder or `vehicle.<name>.json` could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// `axle_loads.<name>.csv` could not be written.
+    #[error("axle loads: {0}")]
+    AxleLoads(#[source] WriteAxleLoadsError),
+}
+
+/// How a failure of the vehicle becomes the process's error.
+type Fail<'a> = &'a dyn Fn(VehicleFailure) -> VehicleRunError;
 
 /// Runs vehicle `vehicle` (index in the pass) of pass `pass` (index) of
 /// `scenario` against the soil of run `token` as vehicle id `id`; writes
@@ -33,24 +142,29 @@ pub fn run(
     vehicle: usize,
     id: u32,
     out: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), VehicleRunError> {
     let scn = Scenario::load(scenario)?;
     let (p, pv) = pass_vehicle(&scn, pass, vehicle)?;
     let model = scn.model(pv);
     let name = scn.vehicle_name(pv);
     let input = pass_input(&scn, p, pv);
-    let fail = |what: &str, e: &dyn std::fmt::Display| {
-        CliError::Failed(format!("vehicle {name} (pass {}): {what}: {e}", p.name))
+    let fail = |failure: VehicleFailure| VehicleRunError::Vehicle {
+        vehicle: name.clone(),
+        pass: p.name.clone(),
+        failure: Box::new(failure),
     };
     let mut driver = Driver::new(&model, &name, scn.road_of(p), &input, &fail)?;
     let n_wheels = driver.wheel_count();
     if n_wheels > MAX_WHEELS {
-        return Err(CliError::Usage(format!(
-            "vehicle {name}: {n_wheels} wheels, at most {MAX_WHEELS}"
-        )));
+        return Err(VehicleRunError::TooManyWheels {
+            vehicle: name.clone(),
+            wheels: n_wheels,
+        });
     }
-    let run = RunConfig::new(token)
-        .map_err(|e| CliError::Usage(format!("vehicle run: --run {token}: {e}")))?;
+    let run = RunConfig::new(token).map_err(|source| VehicleRunError::Token {
+        token: token.to_string(),
+        source,
+    })?;
     let options = VehicleOptions {
         connect_timeout: Duration::from_secs(10),
         // A window of a large model takes long; a dead soil is still seen
@@ -58,9 +172,10 @@ pub fn run(
         reply_timeout: Duration::from_secs(600),
         ..VehicleOptions::default()
     };
-    let mut ep = VehicleEndpoint::connect(&run, id, options).map_err(|e| fail("connect", &e))?;
+    let mut ep = VehicleEndpoint::connect(&run, id, options)
+        .map_err(|e| fail(VehicleFailure::Connect(e)))?;
     ep.attach(pass as u32, n_wheels as u32)
-        .map_err(|e| fail("attach", &e))?;
+        .map_err(|e| fail(VehicleFailure::Attach(e)))?;
     let windows = (duration_of(&scn, p) / scn.file.simulation.window_s).round() as usize;
     let two_way = p.coupling == Coupling::TwoWay;
     let history = drive(
@@ -71,16 +186,20 @@ pub fn run(
         two_way,
         &fail,
     )?;
-    ep.detach().map_err(|e| fail("detach", &e))?;
+    ep.detach().map_err(|e| fail(VehicleFailure::Detach(e)))?;
 
+    let io_fail = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| fail(VehicleFailure::Io { path, source })
+    };
     let dir = out.join(&p.name);
-    std::fs::create_dir_all(&dir).map_err(|e| fail(&dir.display().to_string(), &e))?;
+    std::fs::create_dir_all(&dir).map_err(io_fail(&dir))?;
     let axle_of: Vec<usize> = scn.wheels(pv).iter().map(|w| w.axle).collect();
     let path = dir.join(axle_loads::part_file(&name));
     history
         .axle_loads(&name, &axle_of)
         .write(&path)
-        .map_err(|e| fail("axle loads", &e))?;
+        .map_err(|e| fail(VehicleFailure::AxleLoads(e)))?;
     let mut static_axle_loads_n = vec![0.0; history.axle_count(&axle_of)];
     for (w, s) in driver.static_loads_n().iter().enumerate() {
         static_axle_loads_n[axle_of[w]] += s;
@@ -95,7 +214,7 @@ pub fn run(
         "static_axle_loads_n": static_axle_loads_n,
     });
     let mpath = dir.join(format!("vehicle.{name}.json"));
-    std::fs::write(&mpath, meta.to_string()).map_err(|e| fail(&mpath.display().to_string(), &e))?;
+    std::fs::write(&mpath, meta.to_string()).map_err(io_fail(&mpath))?;
     Ok(())
 }
 
@@ -104,20 +223,19 @@ fn pass_vehicle(
     scn: &Scenario,
     pass: usize,
     vehicle: usize,
-) -> Result<(&PassSpec, &PassVehicleSpec), CliError> {
-    let p = scn.file.passes.get(pass).ok_or_else(|| {
-        CliError::Usage(format!(
-            "vehicle run: --pass {pass}: the scenario has {} passes",
-            scn.file.passes.len()
-        ))
+) -> Result<(&PassSpec, &PassVehicleSpec), VehicleRunError> {
+    let p = scn.file.passes.get(pass).ok_or(VehicleRunError::NoPass {
+        pass,
+        passes: scn.file.passes.len(),
     })?;
-    let pv = p.vehicles.get(vehicle).ok_or_else(|| {
-        CliError::Usage(format!(
-            "vehicle run: --vehicle {vehicle}: pass {:?} has {} vehicles",
-            p.name,
-            p.vehicles.len()
-        ))
-    })?;
+    let pv = p
+        .vehicles
+        .get(vehicle)
+        .ok_or_else(|| VehicleRunError::NoVehicle {
+            vehicle,
+            pass: p.name.clone(),
+            vehicles: p.vehicles.len(),
+        })?;
     Ok((p, pv))
 }
 
@@ -170,8 +288,8 @@ fn drive(
     windows: usize,
     sim: &SimulationSpec,
     two_way: bool,
-    fail: &dyn Fn(&str, &dyn std::fmt::Display) -> CliError,
-) -> Result<History, CliError> {
+    fail: Fail<'_>,
+) -> Result<History, VehicleRunError> {
     let n_wheels = driver.wheel_count();
     let dt = sim.window_s;
     let mut uz = vec![0.0; n_wheels];
@@ -182,7 +300,7 @@ fn drive(
     history.record(driver);
     for k in 0..windows {
         if k % 200 == 0 && !parent_alive() {
-            return Err(fail("orchestrator", &"died; stopping"));
+            return Err(fail(VehicleFailure::OrchestratorDied));
         }
         let mut req = ep.window_request(k as u64, driver.time_s(), dt);
         for w in 0..n_wheels {
@@ -190,13 +308,13 @@ fn drive(
         }
         driver
             .step(two_way.then_some(uz.as_slice()))
-            .map_err(|e| fail(&format!("window {k}"), &e))?;
+            .map_err(|source| fail(VehicleFailure::Step { window: k, source }))?;
         for w in 0..n_wheels {
             req.wheels_end[w] = driver.wheel_force(w, sim);
         }
         let reply = ep
             .exchange(&req)
-            .map_err(|e| fail(&format!("window {k}"), &e))?;
+            .map_err(|source| fail(VehicleFailure::Exchange { window: k, source }))?;
         for (w, m) in reply.motions().iter().enumerate().take(n_wheels) {
             uz[w] = m.uz_m;
         }
@@ -207,7 +325,7 @@ fn drive(
 
 /// Why a window of a vehicle process's vehicle failed.
 #[derive(Debug, Error)]
-enum WindowError {
+pub enum WindowError {
     /// The FMU failed.
     #[error(transparent)]
     Fmu(#[from] StepError),
@@ -232,14 +350,15 @@ impl<'r> Driver<'r> {
         name: &str,
         road: &'r Road,
         input: &PassInput,
-        fail: &dyn Fn(&str, &dyn std::fmt::Display) -> CliError,
-    ) -> Result<Driver<'r>, CliError> {
+        fail: Fail<'_>,
+    ) -> Result<Driver<'r>, VehicleRunError> {
         Ok(match model {
-            VehicleModel::Builtin(v) => {
-                Driver::Builtin(PassDriver::new(v, road, input).map_err(|e| fail("model", &e))?)
-            }
+            VehicleModel::Builtin(v) => Driver::Builtin(
+                PassDriver::new(v, road, input).map_err(|e| fail(VehicleFailure::Model(e)))?,
+            ),
             VehicleModel::Fmu(fv) => {
-                let d = FmuDriver::new(fv, name, road, input).map_err(|e| fail("FMU", &e))?;
+                let d = FmuDriver::new(fv, name, road, input)
+                    .map_err(|e| fail(VehicleFailure::Fmu(e)))?;
                 eprintln!(
                     "FMU {} settled in {:.2} s (FMU time); static wheel loads {:?} N",
                     fv.path.display(),
