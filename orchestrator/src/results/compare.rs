@@ -92,7 +92,7 @@ pub struct Comparison {
 /// if needed); without, nothing.
 pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, ResultsError> {
     if dirs.len() < 2 {
-        return Err(ResultsError("compare needs at least 2 run folders".into()));
+        return Err(ResultsError::TooFewRuns);
     }
     let runs: Vec<Vec<Pass>> = dirs
         .iter()
@@ -254,7 +254,10 @@ pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, Resul
     let Some(out) = out else {
         return Ok(Comparison { table, written });
     };
-    std::fs::create_dir_all(out).map_err(|e| ResultsError::at(out, e))?;
+    std::fs::create_dir_all(out).map_err(|source| ResultsError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
     let png = out.join("compare_ppv.png");
     match plot::ppv_vs_distance(&png, "PPV vz against distance", &series) {
         Ok(()) => written.push(png),

@@ -20,24 +20,120 @@ pub use compare::{Comparison, compare};
 pub use summary::{RunSummary, Summary, SummaryError};
 
 use serde_json::Value;
-use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
 /// Why the results of a run could not be built (a missing or malformed input
 /// file, an unwritable output file).
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct ResultsError(pub String);
+pub enum ResultsError {
+    /// `summary.json` could not be read or is malformed.
+    #[error(transparent)]
+    Summary(#[from] SummaryError),
+    /// A CSV file could not be read.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The file system's or the CSV reader's reason.
+        source: csv::Error,
+    },
+    /// A cell of a numeric table is not a number.
+    #[error("{}: row {row}, column {column}: {source}", path.display())]
+    Number {
+        /// The file.
+        path: PathBuf,
+        /// Row of the file (1 = the header).
+        row: usize,
+        /// Column, 1-based.
+        column: usize,
+        /// The parser's reason.
+        source: std::num::ParseFloatError,
+    },
+    /// A table lacks what the results need.
+    #[error("{}: {problem}", path.display())]
+    Table {
+        /// The file.
+        path: PathBuf,
+        /// What is missing or wrong.
+        problem: TableProblem,
+    },
+    /// A column's peak or spectrum could not be computed.
+    #[error("{}: {what}: {source}", path.display())]
+    Analysis {
+        /// The file.
+        path: PathBuf,
+        /// The receiver, component or column.
+        what: String,
+        /// Why.
+        source: AnalysisError,
+    },
+    /// A result file or folder could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A JSON result could not be serialised.
+    #[error("{0}")]
+    Json(#[from] serde_json::Error),
+    /// `compare` was given fewer than two runs.
+    #[error("compare needs at least 2 run folders")]
+    TooFewRuns,
+}
 
-impl From<SummaryError> for ResultsError {
-    fn from(e: SummaryError) -> Self {
-        Self(e.to_string())
-    }
+/// What a numeric table lacks.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableProblem {
+    /// A column the results need.
+    #[error("no column {0}")]
+    NoColumn(String),
+    /// No columns at all.
+    #[error("no columns")]
+    NoColumns,
+    /// Fewer than two rows: no time step.
+    #[error("fewer than 2 rows")]
+    TooFewRows,
+    /// The time column does not increase evenly.
+    #[error("bad time step {0}")]
+    BadTimeStep(f64),
+}
+
+/// Why a column's peak or spectrum could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// The peak.
+    #[error(transparent)]
+    Peak(#[from] crate::analysis::peak::PeakError),
+    /// The third-octave levels.
+    #[error(transparent)]
+    Octave(#[from] crate::analysis::octave::OctaveError),
 }
 
 impl ResultsError {
-    pub(crate) fn at(path: &Path, e: impl Display) -> Self {
-        Self(format!("{}: {e}", path.display()))
+    /// `path` lacks what the results need.
+    pub(crate) fn table(path: &Path, problem: TableProblem) -> Self {
+        Self::Table {
+            path: path.to_path_buf(),
+            problem,
+        }
+    }
+
+    /// The analysis `what` of a column of `path` failed.
+    pub(crate) fn analysis(path: &Path, what: String, source: impl Into<AnalysisError>) -> Self {
+        Self::Analysis {
+            path: path.to_path_buf(),
+            what,
+            source: source.into(),
+        }
+    }
+}
+
+fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> ResultsError + Copy + '_ {
+    move |source| ResultsError::Csv {
+        path: path.to_path_buf(),
+        source,
     }
 }
 
@@ -53,20 +149,26 @@ impl Table {
         let mut r = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .from_path(path)
-            .map_err(|e| ResultsError::at(path, e))?;
+            .map_err(csv_fail(path))?;
         let header: Vec<String> = r
             .headers()
-            .map_err(|e| ResultsError::at(path, e))?
+            .map_err(csv_fail(path))?
             .iter()
             .map(|s| s.trim().to_string())
             .collect();
         let mut cols = vec![Vec::new(); header.len()];
         for (line, rec) in r.records().enumerate() {
-            let rec = rec.map_err(|e| ResultsError::at(path, e))?;
+            let rec = rec.map_err(csv_fail(path))?;
             for (c, field) in rec.iter().enumerate().take(header.len()) {
-                let v = field.trim().parse::<f64>().map_err(|e| {
-                    ResultsError::at(path, format!("row {}, column {}: {e}", line + 2, c + 1))
-                })?;
+                let v = field
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|source| ResultsError::Number {
+                        path: path.to_path_buf(),
+                        row: line + 2,
+                        column: c + 1,
+                        source,
+                    })?;
                 cols[c].push(v);
             }
         }
@@ -89,13 +191,13 @@ impl Table {
         let t = self
             .cols
             .first()
-            .ok_or_else(|| ResultsError::at(path, "no columns"))?;
+            .ok_or_else(|| ResultsError::table(path, TableProblem::NoColumns))?;
         if t.len() < 2 {
-            return Err(ResultsError::at(path, "fewer than 2 rows"));
+            return Err(ResultsError::table(path, TableProblem::TooFewRows));
         }
         let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(ResultsError::at(path, format!("bad time step {dt}")));
+            return Err(ResultsError::table(path, TableProblem::BadTimeStep(dt)));
         }
         Ok(dt)
     }
@@ -107,7 +209,10 @@ pub(crate) fn write_text(
     text: &str,
     written: &mut Vec<PathBuf>,
 ) -> Result<(), ResultsError> {
-    std::fs::write(&path, text).map_err(|e| ResultsError::at(&path, e))?;
+    std::fs::write(&path, text).map_err(|source| ResultsError::Write {
+        path: path.clone(),
+        source,
+    })?;
     written.push(path);
     Ok(())
 }
@@ -140,4 +245,58 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>, ResultsError> {
     let plot_note = pass::ppv_vs_distance_plot(dir, summary.scenario(), &passes, &mut written);
     markdown::write(dir, &summary, &passes, plot_note.as_deref(), &mut written)?;
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table_file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("roadvib-results-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_cell_that_is_no_number_names_the_file_the_row_and_the_column() {
+        let path = table_file("bad_cell.csv", "time_s,a\n0,1\n0.1,x\n");
+        let e = Table::read(&path).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                ResultsError::Number {
+                    row: 3,
+                    column: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!("{}: row 3, column 2: invalid float literal", path.display())
+        );
+    }
+
+    #[test]
+    fn a_table_without_a_time_step_says_so() {
+        let path = table_file("one_row.csv", "time_s,a\n0,1\n");
+        let e = Table::read(&path).unwrap().dt(&path).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                ResultsError::Table {
+                    problem: TableProblem::TooFewRows,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!("{}: fewer than 2 rows", path.display())
+        );
+    }
 }

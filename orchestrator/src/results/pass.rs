@@ -1,9 +1,11 @@
 //! The result files of one pass.
 
 use super::summary::{PassSummary, RunSummary};
-use super::{ResultsError, Table, text, write_text};
+use super::{ResultsError, Table, TableProblem, text, write_text};
 use crate::analysis::octave::{BAND_DESCRIPTION, V_REF_M_S};
-use crate::analysis::{self, Assessment, BuildingClass, ExpFit, MM_PER_M, PowerFit, Window};
+use crate::analysis::{
+    self, AssessError, Assessment, BuildingClass, ExpFit, FitError, MM_PER_M, PowerFit, Window,
+};
 use crate::plot;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -38,8 +40,8 @@ pub(crate) enum CompFit {
     Skipped(String),
     /// The two fits (or why each failed).
     Fitted {
-        exp: Result<ExpFit, String>,
-        pow: Result<PowerFit, String>,
+        exp: Result<ExpFit, FitError>,
+        pow: Result<PowerFit, FitError>,
     },
 }
 
@@ -48,7 +50,7 @@ pub(crate) enum CompFit {
 pub(crate) struct ReceiverAssessment {
     pub receiver: String,
     pub component: &'static str,
-    pub result: Result<Assessment, String>,
+    pub result: Result<Assessment, AssessError>,
 }
 
 /// Everything the report needs of one pass.
@@ -64,7 +66,7 @@ pub(crate) struct PassResult {
     pub assessment_note: Option<String>,
     pub assessments: Vec<ReceiverAssessment>,
     /// (file name, Ok or why it was not drawn).
-    pub plots: Vec<(String, Result<(), String>)>,
+    pub plots: Vec<(String, Result<(), plot::PlotError>)>,
 }
 
 /// Shortest round-trip text of `v` (negative zero written as 0).
@@ -96,7 +98,7 @@ pub(crate) fn process(
             let key = format!("{rname}_v{c}_mm_s");
             cols.push(
                 rec.col(&key)
-                    .ok_or_else(|| ResultsError::at(&rpath, format!("no column {key}")))?,
+                    .ok_or_else(|| ResultsError::table(&rpath, TableProblem::NoColumn(key)))?,
             );
         }
         let ms: Vec<Vec<f64>> = cols
@@ -108,14 +110,14 @@ pub(crate) fn process(
         let mut fd = [f64::NAN; 3];
         for k in 0..3 {
             let pk = analysis::peak(&ms[k], dt_r).map_err(|e| {
-                ResultsError::at(&rpath, format!("{rname} v{}: {e}", COMPONENTS[k]))
+                ResultsError::analysis(&rpath, format!("{rname} v{}", COMPONENTS[k]), e)
             })?;
             ppv[k] = cols[k][pk.index].abs();
             tp[k] = time_r[pk.index];
             fd[k] = analysis::dominant_frequency_hz(cols[k], dt_r).unwrap_or(f64::NAN);
         }
         let pv = analysis::peak_vector_sum(&ms[0], &ms[1], &ms[2], dt_r)
-            .map_err(|e| ResultsError::at(&rpath, format!("{rname}: {e}")))?;
+            .map_err(|e| ResultsError::analysis(&rpath, rname.clone(), e))?;
         receivers.push(ReceiverPpv {
             name: rname,
             x_m: r.x_m,
@@ -173,9 +175,8 @@ pub(crate) fn process(
             ))
         } else {
             CompFit::Fitted {
-                exp: analysis::fit_exponential(&surface_x_m, &surface_ppv[k])
-                    .map_err(|e| e.to_string()),
-                pow: analysis::fit_power(&surface_x_m, &surface_ppv[k]).map_err(|e| e.to_string()),
+                exp: analysis::fit_exponential(&surface_x_m, &surface_ppv[k]),
+                pow: analysis::fit_power(&surface_x_m, &surface_ppv[k]),
             }
         }
     });
@@ -201,18 +202,17 @@ pub(crate) fn process(
                 "ppv_mm_s": surface_ppv[k],
                 "exponential": match exp {
                     Ok(e) => json!({"a": e.a, "b": e.b, "r2": e.r2}),
-                    Err(why) => json!({"skipped": why}),
+                    Err(why) => json!({"skipped": why.to_string()}),
                 },
                 "power": match pow {
                     Ok(p) => json!({"a_coef": p.a_coef, "n": p.n, "r2": p.r2}),
-                    Err(why) => json!({"skipped": why}),
+                    Err(why) => json!({"skipped": why.to_string()}),
                 },
             }),
         };
         att.insert((*c).into(), v);
     }
-    let att_text = serde_json::to_string_pretty(&Value::Object(att))
-        .map_err(|e| ResultsError(e.to_string()))?;
+    let att_text = serde_json::to_string_pretty(&Value::Object(att))?;
     write_text(pdir.join("attenuation.json"), &(att_text + "\n"), written)?;
 
     // Spectra of the dynamic axle loads and the receiver components.
@@ -304,7 +304,7 @@ pub(crate) fn process(
             let Some(col) = rec.col(&key) else { continue };
             let ms: Vec<f64> = col.iter().map(|v| v / MM_PER_M).collect();
             let levels = analysis::third_octave_levels(&ms, dt_r)
-                .map_err(|e| ResultsError::at(&rpath, format!("{key}: {e}")))?;
+                .map_err(|e| ResultsError::analysis(&rpath, key.clone(), e))?;
             for l in &levels {
                 let _ = writeln!(
                     oct,
@@ -355,8 +355,7 @@ pub(crate) fn process(
                 r.f_dom_hz[k],
                 class.unwrap_or(BuildingClass::Dwelling),
                 user_limit_mm_s,
-            )
-            .map_err(|e| e.to_string());
+            );
             assessments.push(ReceiverAssessment {
                 receiver: r.name.clone(),
                 component: COMPONENTS[k],
@@ -376,14 +375,14 @@ pub(crate) fn process(
                 "f_hz": s.f_hz, "limit_mm_s": s.limit_mm_s, "user_limit": s.user_limit,
                 "margin_mm_s": s.margin_mm_s, "ratio": s.ratio, "pass": s.pass,
             }),
-            Err(why) => json!({"name": a.receiver, "component": a.component, "error": why}),
+            Err(why) => json!({"name": a.receiver, "component": a.component, "error": why.to_string()}),
         }).collect::<Vec<_>>(),
     });
-    let aj = serde_json::to_string_pretty(&aj).map_err(|e| ResultsError(e.to_string()))?;
+    let aj = serde_json::to_string_pretty(&aj)?;
     write_text(pdir.join("assessment.json"), &(aj + "\n"), written)?;
 
     // Plots.
-    let mut plots: Vec<(String, Result<(), String>)> = Vec::new();
+    let mut plots: Vec<(String, Result<(), plot::PlotError>)> = Vec::new();
     let mut draw = |file: &str, r: Result<(), plot::PlotError>, written: &mut Vec<PathBuf>| match r
     {
         Ok(()) => {
@@ -392,7 +391,7 @@ pub(crate) fn process(
         }
         Err(e) => {
             eprintln!("warning: {}: {e}", pdir.join(file).display());
-            plots.push((file.to_string(), Err(e.to_string())));
+            plots.push((file.to_string(), Err(e)));
         }
     };
     let time_a = axles_t.cols.first().cloned().unwrap_or_default();
