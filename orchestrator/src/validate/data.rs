@@ -4,16 +4,69 @@
 
 use super::plan::Study;
 use super::runner::{Source, Stamp, StudyFiles};
-use crate::passes::{PassLoads, simulate_pass};
-use crate::results::RunSummary;
+use crate::input::InputError;
+use crate::passes::{PassLoads, SimulatePassError, simulate_pass};
 use crate::results::summary::PassStatus;
+use crate::results::{ResultsError, RunSummary, SummaryError};
 use crate::scenario::Scenario;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Why the report's input could not be read.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct DataError(pub String);
+pub enum DataError {
+    /// A study's `summary.json`.
+    #[error(transparent)]
+    Summary(#[from] SummaryError),
+    /// A study's derived scenario.
+    #[error(transparent)]
+    Scenario(#[from] InputError),
+    /// A pass of a study's run did not finish.
+    #[error("{}: pass {pass} did not finish ({status})", run_dir.display())]
+    PassNotFinished {
+        /// The run folder.
+        run_dir: PathBuf,
+        /// The pass.
+        pass: String,
+        /// Its status in `summary.json`.
+        status: &'static str,
+    },
+    /// A pass of the run is not in the study's scenario.
+    #[error("{}: no pass {pass}", scenario.display())]
+    NoPass {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The pass.
+        pass: String,
+    },
+    /// The vehicles of a pass could not be simulated.
+    #[error(transparent)]
+    Simulate(#[from] SimulatePassError),
+    /// A CSV table (`axle_loads.csv`, Table 4) could not be read.
+    #[error(transparent)]
+    Table(#[from] ResultsError),
+    /// `axle_loads.csv` lacks an axle's column.
+    #[error("{}: no column {column}", path.display())]
+    NoColumn {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: String,
+    },
+    /// Table 4's first column is not `distance_m`.
+    #[error("{}: the first column must be distance_m", path.display())]
+    NoDistance {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A Table 4 column is not `ppv_z_mm_s_<speed>kmh`.
+    #[error("{}: column {column}: expected ppv_z_mm_s_<speed>kmh", path.display())]
+    NotASpeed {
+        /// The file.
+        path: PathBuf,
+        /// The column's header.
+        column: String,
+    },
+}
 
 /// PPV of one receiver, mm/s.
 #[derive(Debug, Clone)]
@@ -103,17 +156,17 @@ pub fn load(
     source: Source,
 ) -> Result<StudyResult, DataError> {
     let files = StudyFiles::of(dir, &study.id);
-    let summary = RunSummary::read(&files.run_dir).map_err(|e| DataError(e.to_string()))?;
-    let scn = Scenario::load(&files.scenario).map_err(|e| DataError(e.to_string()))?;
+    let summary = RunSummary::read(&files.run_dir)?;
+    let scn = Scenario::load(&files.scenario)?;
     let mut passes = Vec::new();
     for p in &summary.passes {
         let name = p.name.clone();
         if p.status != PassStatus::Ok {
-            return Err(DataError(format!(
-                "{}: pass {name} did not finish ({})",
-                files.run_dir.display(),
-                p.status.as_str()
-            )));
+            return Err(DataError::PassNotFinished {
+                run_dir: files.run_dir.clone(),
+                pass: name,
+                status: p.status.as_str(),
+            });
         }
         let receivers = p
             .receivers
@@ -130,8 +183,11 @@ pub fn load(
             .passes
             .iter()
             .find(|s| s.name == name)
-            .ok_or_else(|| DataError(format!("{}: no pass {name}", files.scenario.display())))?;
-        let loads = simulate_pass(&scn, spec).map_err(|e| DataError(e.to_string()))?;
+            .ok_or_else(|| DataError::NoPass {
+                scenario: files.scenario.clone(),
+                pass: name.clone(),
+            })?;
+        let loads = simulate_pass(&scn, spec)?;
         let csv_vs_model =
             csv_difference(&files.run_dir.join(&name).join("axle_loads.csv"), &loads)?;
         passes.push(Pass {
@@ -155,15 +211,16 @@ pub fn load(
 /// Largest |csv - model| over all axles and samples the two share, relative
 /// to the largest |model| load.
 fn csv_difference(path: &Path, loads: &PassLoads) -> Result<f64, DataError> {
-    let table = crate::results::Table::read(path).map_err(|e| DataError(e.to_string()))?;
+    let table = crate::results::Table::read(path)?;
     let mut worst = 0.0f64;
     let mut scale = 0.0f64;
     for v in &loads.vehicles {
         for (k, a) in v.result.axles.iter().enumerate() {
             let key = format!("{}_axle{}_n", v.name, k + 1);
-            let col = table
-                .col(&key)
-                .ok_or_else(|| DataError(format!("{}: no column {key}", path.display())))?;
+            let col = table.col(&key).ok_or_else(|| DataError::NoColumn {
+                path: path.to_path_buf(),
+                column: key.clone(),
+            })?;
             for (c, m) in col.iter().zip(&a.load_n) {
                 worst = worst.max((c - m).abs());
                 scale = scale.max(m.abs());
@@ -187,10 +244,11 @@ pub struct PaperTable {
 
 /// Reads a Table 4 CSV: `distance_m,ppv_z_mm_s_<v>kmh,...`.
 pub fn paper_table(path: &Path) -> Result<PaperTable, DataError> {
-    let t = crate::results::Table::read(path).map_err(|e| DataError(e.to_string()))?;
-    let bad = |m: &str| DataError(format!("{}: {m}", path.display()));
+    let t = crate::results::Table::read(path)?;
     if t.header.first().map(String::as_str) != Some("distance_m") {
-        return Err(bad("the first column must be distance_m"));
+        return Err(DataError::NoDistance {
+            path: path.to_path_buf(),
+        });
     }
     let speed_kmh = t.header[1..]
         .iter()
@@ -198,7 +256,10 @@ pub fn paper_table(path: &Path) -> Result<PaperTable, DataError> {
             h.strip_prefix("ppv_z_mm_s_")
                 .and_then(|s| s.strip_suffix("kmh"))
                 .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| bad(&format!("column {h}: expected ppv_z_mm_s_<speed>kmh")))
+                .ok_or_else(|| DataError::NotASpeed {
+                    path: path.to_path_buf(),
+                    column: h.clone(),
+                })
         })
         .collect::<Result<Vec<_>, _>>()?;
     let ppv = (0..t.rows())
@@ -239,5 +300,26 @@ mod tests {
         let a = paper_table(&shared).unwrap();
         let b = paper_table(&root.join("scenarios/reference/table4_ppv_vz.csv")).unwrap();
         assert_eq!((a.x_m, a.speed_kmh, a.ppv), (b.x_m, b.speed_kmh, b.ppv));
+    }
+
+    #[test]
+    fn a_table_4_column_that_is_not_a_speed_is_named_with_its_file() {
+        let dir = std::env::temp_dir().join(format!("roadvib-data-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("table4.csv");
+        std::fs::write(&path, "distance_m,ppv_z_mm_s_30kmh,ppv_x\n4,1.0,2.0\n").unwrap();
+        let e = paper_table(&path).unwrap_err();
+        assert!(
+            matches!(&e, DataError::NotASpeed { column, .. } if column == "ppv_x"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: column ppv_x: expected ppv_z_mm_s_<speed>kmh",
+                path.display()
+            )
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

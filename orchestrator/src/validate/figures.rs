@@ -11,7 +11,7 @@ pub fn axle_histories(
     title: &str,
     t: &[f64],
     series: &[(String, Vec<f64>, f64)],
-) -> Result<(), String> {
+) -> Result<(), plot::PlotError> {
     let axles: Vec<AxleLoad<'_>> = series
         .iter()
         .map(|(label, load_kn, static_kn)| AxleLoad {
@@ -20,7 +20,7 @@ pub fn axle_histories(
             static_kn: *static_kn,
         })
         .collect();
-    plot::axle_load_history(path, title, t, &axles).map_err(|e| e.to_string())
+    plot::axle_load_history(path, title, t, &axles)
 }
 
 /// Amplitude spectra (label, Hz, kN) with labelled markers (label, Hz).
@@ -29,7 +29,7 @@ pub fn spectra(
     title: &str,
     series: &[(String, Vec<f64>, Vec<f64>)],
     markers: &[(String, f64)],
-) -> Result<(), String> {
+) -> Result<(), plot::PlotError> {
     let axles: Vec<AxleSpectrum<'_>> = series
         .iter()
         .map(|(label, freq_hz, amplitude_kn)| AxleSpectrum {
@@ -42,7 +42,7 @@ pub fn spectra(
         .iter()
         .map(|(label, f_hz)| Marker { label, f_hz: *f_hz })
         .collect();
-    plot::axle_load_spectrum(path, title, &axles, &marks).map_err(|e| e.to_string())
+    plot::axle_load_spectrum(path, title, &axles, &marks)
 }
 
 /// PPV (mm/s) against the distances `x_m` per series (label, PPV, fit).
@@ -51,7 +51,7 @@ pub fn ppv_distance(
     title: &str,
     x_m: &[f64],
     series: &[(String, Vec<f64>, Option<ExpFit>)],
-) -> Result<(), String> {
+) -> Result<(), plot::PlotError> {
     let passes: Vec<PpvSeries<'_>> = series
         .iter()
         .map(|(label, ppv_mm_s, fit)| PpvSeries {
@@ -64,5 +64,5 @@ pub fn ppv_distance(
             }),
         })
         .collect();
-    plot::ppv_vs_distance(path, title, &passes).map_err(|e| e.to_string())
+    plot::ppv_vs_distance(path, title, &passes)
 }

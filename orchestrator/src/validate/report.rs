@@ -49,8 +49,70 @@ pub const R2_LIMIT: f64 = 0.9;
 
 /// Why the report could not be written.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct ReportError(pub String);
+pub enum ReportError {
+    /// No finished study plays a role the report needs.
+    #[error("no study with role {0:?}")]
+    NoStudy(Role),
+    /// A study has no pass.
+    #[error("study {0} has no pass")]
+    NoPassIn(String),
+    /// The validation scenario lacks a vehicle or a pass.
+    #[error("the validation scenario has no {0}")]
+    ValidationScenarioHasNo(&'static str),
+    /// A named pass is not in its study.
+    #[error("no pass {0}")]
+    NoPass(&'static str),
+    /// A study has not the passes its section needs.
+    #[error("{study}: {found} passes, expected {expected}")]
+    PassCount {
+        /// The study's section.
+        study: &'static str,
+        /// Its passes.
+        found: usize,
+        /// What the section needs.
+        expected: usize,
+    },
+    /// The speed sweep has no pass at a speed of the paper's Table 4.
+    #[error("the speed sweep ({sweep}) has no pass at {speed_kmh} km/h")]
+    NoSpeed {
+        /// The sweep's study ids.
+        sweep: String,
+        /// The speed, km/h.
+        speed_kmh: f64,
+    },
+    /// A pass has no receiver at a distance of the paper's Table 4.
+    #[error("pass {pass} has no receiver at {x_m} m")]
+    NoReceiver {
+        /// The pass.
+        pass: String,
+        /// The distance, m.
+        x_m: f64,
+    },
+    /// The contact variants have no base pass to compare against.
+    #[error("no linear point-contact validation pass on the variants' engine")]
+    NoContactBase,
+    /// The vehicles of a pass could not be simulated.
+    #[error(transparent)]
+    Simulate(#[from] crate::passes::SimulatePassError),
+    /// The figures' folder or the document could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The finished document could not be renamed into place.
+    #[error("{} -> {}: {source}", from.display(), to.display())]
+    Rename {
+        /// The temporary file.
+        from: PathBuf,
+        /// The document.
+        to: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+}
 
 /// One verdict of the summary table.
 struct Check {
@@ -82,7 +144,7 @@ impl Doc {
         &mut self,
         file: &str,
         caption: &str,
-        draw: impl FnOnce(&Path) -> Result<(), String>,
+        draw: impl FnOnce(&Path) -> Result<(), crate::plot::PlotError>,
     ) {
         let path = self.fig_dir.join(file);
         match draw(&path) {
@@ -123,13 +185,13 @@ fn one(studies: &[StudyResult], role: Role) -> Result<&StudyResult, ReportError>
     find(studies, role)
         .into_iter()
         .next()
-        .ok_or_else(|| ReportError(format!("no study with role {role:?}")))
+        .ok_or(ReportError::NoStudy(role))
 }
 
 fn first_pass(s: &StudyResult) -> Result<&Pass, ReportError> {
     s.passes
         .first()
-        .ok_or_else(|| ReportError(format!("study {} has no pass", s.study.id)))
+        .ok_or_else(|| ReportError::NoPassIn(s.study.id.clone()))
 }
 
 /// `100 (a / b - 1)` formatted with a sign.
@@ -169,8 +231,10 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         .file_stem()
         .map_or("validation".into(), |s| s.to_string_lossy().into_owned());
     let fig_dir = docs_dir.join(&stem);
-    std::fs::create_dir_all(&fig_dir)
-        .map_err(|e| ReportError(format!("{}: {e}", fig_dir.display())))?;
+    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
+        path: fig_dir.clone(),
+        source,
+    })?;
     let mut doc = Doc {
         body: String::new(),
         checks: Vec::new(),
@@ -217,9 +281,15 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
     // written under a temporary name first: a report that fails half-way
     // must not leave a document that looks complete
     let tmp = docs.with_extension("md.partial");
-    std::fs::write(&tmp, &out).map_err(|e| ReportError(format!("{}: {e}", tmp.display())))?;
-    std::fs::rename(&tmp, docs)
-        .map_err(|e| ReportError(format!("{} -> {}: {e}", tmp.display(), docs.display())))?;
+    std::fs::write(&tmp, &out).map_err(|source| ReportError::Write {
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, docs).map_err(|source| ReportError::Rename {
+        from: tmp.clone(),
+        to: docs.to_path_buf(),
+        source,
+    })?;
     let mut written = doc.figures;
     written.push(docs.to_path_buf());
     Ok(written)
@@ -314,7 +384,7 @@ fn eigenfrequencies(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
         .vehicles
         .values()
         .next()
-        .ok_or_else(|| ReportError("the validation scenario has no vehicle".into()))?;
+        .ok_or(ReportError::ValidationScenarioHasNo("vehicle"))?;
     let modes = truck.modes();
     doc.body.push_str(
         "Undamped modes of the half-car model of the Volvo FL6 (`roadvib modes`), against the \
@@ -366,7 +436,7 @@ fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
         .file
         .passes
         .first()
-        .ok_or_else(|| ReportError("the validation scenario has no pass".into()))?;
+        .ok_or(ReportError::ValidationScenarioHasNo("pass"))?;
     let mut at30 = None;
     let mut figs = Vec::new();
     for speed in [30.0, 58.0] {
@@ -374,7 +444,7 @@ fn axle_loads_30_58(doc: &mut Doc, inp: &Inputs<'_>) -> Result<(), ReportError> 
         for pv in &mut pass.vehicles {
             pv.speed_kmh = speed;
         }
-        let loads = simulate_pass(scn, &pass).map_err(|e| ReportError(e.to_string()))?;
+        let loads = simulate_pass(scn, &pass)?;
         let veh = &loads.vehicles[0];
         for a in &veh.result.axles {
             let _ = writeln!(
@@ -458,11 +528,7 @@ impl<'a> Sweep<'a> {
     /// pass when it ran on the same engine.
     fn of(studies: &'a [StudyResult], role: Role) -> Result<Self, ReportError> {
         let mut from = find(studies, role);
-        let engine = from
-            .first()
-            .ok_or_else(|| ReportError(format!("no study of role {role:?}")))?
-            .study
-            .engine;
+        let engine = from.first().ok_or(ReportError::NoStudy(role))?.study.engine;
         if let Ok(v) = one(studies, Role::Validation)
             && v.study.engine == engine
             && from.len() > 1
@@ -492,18 +558,19 @@ fn our_table(paper: &PaperTable, sweep: &Sweep<'_>) -> Result<Vec<Vec<f64>>, Rep
             .passes
             .iter()
             .find(|p| (p.speed_kmh - v).abs() < 1e-6)
-            .ok_or_else(|| {
-                ReportError(format!(
-                    "the speed sweep ({}) has no pass at {v} km/h",
-                    sweep.ids
-                ))
+            .ok_or_else(|| ReportError::NoSpeed {
+                sweep: sweep.ids.clone(),
+                speed_kmh: v,
             })?;
         for (i, &x) in paper.x_m.iter().enumerate() {
             let r = p
                 .receivers
                 .iter()
                 .find(|r| (r.x_m - x).abs() < 1e-6)
-                .ok_or_else(|| ReportError(format!("pass {} has no receiver at {x} m", p.name)))?;
+                .ok_or_else(|| ReportError::NoReceiver {
+                    pass: p.name.clone(),
+                    x_m: x,
+                })?;
             t[i][j] = r.ppv_mm_s[2];
         }
     }
@@ -1006,10 +1073,11 @@ fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
     );
     let passes: Vec<&Pass> = s.passes.iter().collect();
     if passes.len() != 3 {
-        return Err(ReportError(format!(
-            "speed reducers: {} passes, expected 3",
-            passes.len()
-        )));
+        return Err(ReportError::PassCount {
+            study: "speed reducers",
+            found: passes.len(),
+            expected: 3,
+        });
     }
     axle_rows(doc, &passes);
     ppv_rows(doc, &passes, None);
@@ -1029,9 +1097,7 @@ fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
     );
 
     // the paper's findings (physics.md section 6)
-    let hump = s
-        .pass(HUMP_PASS)
-        .ok_or_else(|| ReportError(format!("no pass {HUMP_PASS}")))?;
+    let hump = s.pass(HUMP_PASS).ok_or(ReportError::NoPass(HUMP_PASS))?;
     let others: Vec<&Pass> = passes
         .iter()
         .copied()
@@ -1130,10 +1196,11 @@ fn suspensions(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
     );
     let passes: Vec<&Pass> = s.passes.iter().collect();
     if passes.len() != 2 {
-        return Err(ReportError(format!(
-            "suspensions: {} passes, expected 2",
-            passes.len()
-        )));
+        return Err(ReportError::PassCount {
+            study: "suspensions",
+            found: passes.len(),
+            expected: 2,
+        });
     }
     axle_rows(doc, &passes);
     ppv_rows(doc, &passes, Some(passes[0]));
@@ -1201,9 +1268,7 @@ fn contact_variants(doc: &mut Doc, st: &[StudyResult]) -> Result<(), ReportError
             matches!(s.study.role, Role::Validation | Role::OtherEngine)
                 && Some(s.study.engine) == engine
         })
-        .ok_or_else(|| {
-            ReportError("no linear point-contact validation pass on the variants' engine".into())
-        })?;
+        .ok_or(ReportError::NoContactBase)?;
     let hump_base = one(st, Role::Reducers)?;
     for (label, base, variants) in [
         (
@@ -1215,7 +1280,7 @@ fn contact_variants(doc: &mut Doc, st: &[StudyResult]) -> Result<(), ReportError
             "short hump (case 2, 36 km/h)",
             hump_base
                 .pass(HUMP_PASS)
-                .ok_or_else(|| ReportError(format!("no pass {HUMP_PASS}")))?,
+                .ok_or(ReportError::NoPass(HUMP_PASS))?,
             hump_contact,
         ),
     ] {
