@@ -165,6 +165,15 @@ pub fn write_marker(
     std::fs::rename(&tmp, &dest).map_err(io(&dest))
 }
 
+/// A pass folder whose marker says it was finished from other inputs than
+/// the run's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the pass was computed from inputs with SHA-256 {was}")]
+pub struct OtherInputs {
+    /// The inputs hash its marker records.
+    pub was: String,
+}
+
 /// What a pass folder's marker says: `Ok(Some(wall_s))` when the pass
 /// `index` (`name`) is finished with the inputs `inputs`, `Ok(None)` when it
 /// is not (no marker, another pass's, or a file missing or changed), an
@@ -174,7 +183,7 @@ pub fn finished_pass(
     index: usize,
     name: &str,
     inputs: &str,
-) -> Result<Option<(f64, String)>, String> {
+) -> Result<Option<(f64, String)>, OtherInputs> {
     let Some(m) = std::fs::read_to_string(pdir.join(MARKER))
         .ok()
         .and_then(|t| serde_json::from_str::<Value>(&t).ok())
@@ -186,7 +195,7 @@ pub fn finished_pass(
     }
     let was = m["inputs_sha256"].as_str().unwrap_or("").to_string();
     if was != inputs {
-        return Err(was);
+        return Err(OtherInputs { was });
     }
     let Some(files) = m["files"].as_array() else {
         return Ok(None);
@@ -236,7 +245,7 @@ pub fn kept_passes(scn: &Scenario, attempt: &Path, inputs: &str) -> Result<Kept,
         match finished_pass(&attempt.join(&pass.name), p, &pass.name, inputs) {
             Ok(Some((w, _))) => wall_s.push(w),
             Ok(None) => break,
-            Err(was) => {
+            Err(OtherInputs { was }) => {
                 return Err(ResumeError::Changed {
                     scenario: scn.path.clone(),
                     attempt: attempt.to_path_buf(),

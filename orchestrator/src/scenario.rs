@@ -350,6 +350,7 @@ impl Scenario {
         let file: ScenarioFile = input::parse_toml(path, &text)?;
         let base = path.parent().unwrap_or(Path::new("."));
         let bad = |m: String| InputError::invalid(path, input::with_location(&text, &m));
+        let bad_value = |e: ValueError| bad(e.to_string());
 
         file.road.validate().map_err(|e| bad(format!("{e}")))?;
         let road = Road::build(&file.road, base).map_err(|e| bad(format!("{e}")))?;
@@ -364,7 +365,7 @@ impl Scenario {
                 pass_roads.insert(pass.name.clone(), built);
             }
         }
-        validate_simulation(&file.simulation).map_err(bad)?;
+        validate_simulation(&file.simulation).map_err(bad_value)?;
         if !(1..=3).contains(&file.assessment.din4150_class) {
             return Err(bad(format!(
                 "key `assessment.din4150_class` = {}: must be 1 (commercial), 2 (dwellings) or 3 (sensitive)",
@@ -372,9 +373,9 @@ impl Scenario {
             )));
         }
         if let Some(l) = file.assessment.user_limit_mm_s {
-            check_range("assessment.user_limit_mm_s", l, 0.0, 1000.0, "mm/s").map_err(bad)?;
+            check_range("assessment.user_limit_mm_s", l, 0.0, 1000.0, "mm/s").map_err(bad_value)?;
         }
-        validate_output(&file.output).map_err(bad)?;
+        validate_output(&file.output).map_err(bad_value)?;
 
         if file.passes.is_empty() {
             return Err(bad(
@@ -401,7 +402,7 @@ impl Scenario {
                 )));
             }
             if let Some(d) = pass.duration_s {
-                check_range(&format!("{key}.duration_s"), d, 0.0, 600.0, "s").map_err(bad)?;
+                check_range(&format!("{key}.duration_s"), d, 0.0, 600.0, "s").map_err(bad_value)?;
             }
             let mut names = HashSet::new();
             for (v, pv) in pass.vehicles.iter().enumerate() {
@@ -413,9 +414,11 @@ impl Scenario {
                     MAX_SPEED_KMH,
                     "km/h",
                 )
-                .map_err(bad)?;
-                check_finite(&format!("{vkey}.lane_offset_m"), pv.lane_offset_m).map_err(bad)?;
-                check_finite(&format!("{vkey}.entry_time_s"), pv.entry_time_s).map_err(bad)?;
+                .map_err(bad_value)?;
+                check_finite(&format!("{vkey}.lane_offset_m"), pv.lane_offset_m)
+                    .map_err(bad_value)?;
+                check_finite(&format!("{vkey}.entry_time_s"), pv.entry_time_s)
+                    .map_err(bad_value)?;
                 if pv
                     .command
                     .as_ref()
@@ -426,7 +429,7 @@ impl Scenario {
                     )));
                 }
                 if let Some(y) = pv.start_y_m {
-                    check_finite(&format!("{vkey}.start_y_m"), y).map_err(bad)?;
+                    check_finite(&format!("{vkey}.start_y_m"), y).map_err(bad_value)?;
                 }
                 match (&pv.file, &pv.fmu) {
                     (Some(file), None) => {
@@ -638,7 +641,54 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle, InputError> {
     })
 }
 
-fn validate_simulation(s: &SimulationSpec) -> Result<(), String> {
+/// A scenario value outside what its key allows.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum ValueError {
+    /// A number outside the open-closed range (lo, hi].
+    #[error("key `{key}` = {value}: must be greater than {lo} and at most {hi} {unit}")]
+    OutOfRange {
+        /// The key's path.
+        key: String,
+        /// The value.
+        value: f64,
+        /// The range's open end.
+        lo: f64,
+        /// The range's closed end.
+        hi: f64,
+        /// The unit.
+        unit: &'static str,
+    },
+    /// A number that must be finite is not.
+    #[error("key `{key}` = {value}: must be a finite number")]
+    NotFinite {
+        /// The key's path.
+        key: String,
+        /// The value.
+        value: f64,
+    },
+    /// `simulation.threads` outside 1..=1024.
+    #[error("key `simulation.threads` = {0}: must be between 1 and 1024")]
+    Threads(usize),
+    /// `output.snapshots` beyond the limit.
+    #[error("key `output.snapshots` = {0}: must be from 0 to {MAX_SNAPSHOTS}")]
+    Snapshots(usize),
+    /// More `output.snapshot_times_s` than the limit.
+    #[error("key `output.snapshot_times_s`: {0} times; at most {MAX_SNAPSHOTS}")]
+    SnapshotCount(usize),
+    /// A snapshot time outside 0..=3600 s.
+    #[error("key `output.snapshot_times_s[{index}]` = {time_s}: must be from 0 to 3600 s")]
+    SnapshotTime {
+        /// Its index.
+        index: usize,
+        /// The time, s.
+        time_s: f64,
+    },
+    /// Snapshot times that do not increase.
+    #[error("key `output.snapshot_times_s`: the times must increase strictly")]
+    SnapshotOrder,
+}
+
+fn validate_simulation(s: &SimulationSpec) -> Result<(), ValueError> {
     check_range("simulation.window_s", s.window_s, 1e-5, 0.01, "s")?;
     if let Some(d) = s.duration_s {
         check_range("simulation.duration_s", d, 0.0, 600.0, "s")?;
@@ -654,57 +704,57 @@ fn validate_simulation(s: &SimulationSpec) -> Result<(), String> {
     if let Some(t) = s.threads
         && (t == 0 || t > 1024)
     {
-        return Err(format!(
-            "key `simulation.threads` = {t}: must be between 1 and 1024"
-        ));
+        return Err(ValueError::Threads(t));
     }
     Ok(())
 }
 
 /// A value in the open-closed range (lo, hi].
-fn validate_output(o: &OutputSpec) -> Result<(), String> {
+fn validate_output(o: &OutputSpec) -> Result<(), ValueError> {
     if o.snapshots > MAX_SNAPSHOTS {
-        return Err(format!(
-            "key `output.snapshots` = {}: must be from 0 to {MAX_SNAPSHOTS}",
-            o.snapshots
-        ));
+        return Err(ValueError::Snapshots(o.snapshots));
     }
     if let Some(times) = &o.snapshot_times_s {
         if times.len() > MAX_SNAPSHOTS {
-            return Err(format!(
-                "key `output.snapshot_times_s`: {} times; at most {MAX_SNAPSHOTS}",
-                times.len()
-            ));
+            return Err(ValueError::SnapshotCount(times.len()));
         }
         for (k, &t) in times.iter().enumerate() {
             if !(t.is_finite() && (0.0..=3600.0).contains(&t)) {
-                return Err(format!(
-                    "key `output.snapshot_times_s[{k}]` = {t}: must be from 0 to 3600 s"
-                ));
+                return Err(ValueError::SnapshotTime {
+                    index: k,
+                    time_s: t,
+                });
             }
         }
         if times.windows(2).any(|w| w[1] <= w[0]) {
-            return Err("key `output.snapshot_times_s`: the times must increase strictly".into());
+            return Err(ValueError::SnapshotOrder);
         }
     }
     Ok(())
 }
 
-fn check_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+fn check_range(key: &str, v: f64, lo: f64, hi: f64, unit: &'static str) -> Result<(), ValueError> {
     if v.is_finite() && v > lo && v <= hi {
         Ok(())
     } else {
-        Err(format!(
-            "key `{key}` = {v}: must be greater than {lo} and at most {hi} {unit}"
-        ))
+        Err(ValueError::OutOfRange {
+            key: key.to_string(),
+            value: v,
+            lo,
+            hi,
+            unit,
+        })
     }
 }
 
-fn check_finite(key: &str, v: f64) -> Result<(), String> {
+fn check_finite(key: &str, v: f64) -> Result<(), ValueError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(format!("key `{key}` = {v}: must be a finite number"))
+        Err(ValueError::NotFinite {
+            key: key.to_string(),
+            value: v,
+        })
     }
 }
 

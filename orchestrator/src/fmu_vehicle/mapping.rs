@@ -8,6 +8,173 @@ use fmu::{Causality, ModelDescription};
 use std::collections::BTreeMap;
 use vehicle::{Side, WheelGeometry};
 
+/// Why the mapping of an FMU vehicle does not fit its FMU; every message
+/// names the key (its path in the scenario), the value and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MappingError {
+    /// No `[[pass.vehicle.axle]]`.
+    #[error(
+        "key `{key}.axle`: an FMU vehicle needs at least one `[[pass.vehicle.axle]]` (its wheels' places and FMU variables)"
+    )]
+    NoAxle {
+        /// The vehicle's key.
+        key: String,
+    },
+    /// More than eight axles.
+    #[error("key `{key}.axle`: {axles} axles; at most 8")]
+    TooManyAxles {
+        /// The vehicle's key.
+        key: String,
+        /// Its axles.
+        axles: usize,
+    },
+    /// More wheels than a window request holds.
+    #[error(
+        "key `{key}.axle`: {wheels} wheels; at most {}",
+        protocol::wire::MAX_WHEELS
+    )]
+    TooManyWheels {
+        /// The vehicle's key.
+        key: String,
+        /// Its wheels.
+        wheels: usize,
+    },
+    /// A name the FMU has no variable of.
+    #[error(
+        "key `{key}` = {name:?}: the FMU has no variable of that name (its {float} {want}s: {names})"
+    )]
+    NoVariable {
+        /// The key.
+        key: String,
+        /// The name given.
+        name: String,
+        /// The FMU's word for a 64-bit float (`Real`, `Float64`).
+        float: &'static str,
+        /// The causality needed.
+        want: &'static str,
+        /// The FMU's variables of that causality.
+        names: String,
+    },
+    /// A variable of another type, shape or causality than needed.
+    #[error(transparent)]
+    WrongVariable(Box<WrongVariable>),
+    /// An axle's `cg_offset_m` beyond 30 m.
+    #[error("key `{key}.cg_offset_m` = {value}: must be from -30 to 30 m")]
+    CgOffset {
+        /// The axle's key.
+        key: String,
+        /// The value.
+        value: f64,
+    },
+    /// Axles not listed front first.
+    #[error(
+        "key `{key}.cg_offset_m` = {value}: axles are listed front first, so it must be at most the previous axle's {previous}"
+    )]
+    AxleOrder {
+        /// The axle's key.
+        key: String,
+        /// The value.
+        value: f64,
+        /// The previous axle's.
+        previous: f64,
+    },
+    /// An axle's `track_m` outside 0..=5 m.
+    #[error(
+        "key `{key}.track_m` = {value}: must be from 0 to 5 m (0: one wheel on the centre line)"
+    )]
+    Track {
+        /// The axle's key.
+        key: String,
+        /// The value.
+        value: f64,
+    },
+    /// Both kinds of wheel inputs.
+    #[error(
+        "key `{key}`: give either `road_inputs` (the FMU takes the road height under each wheel) or `tyre_deflection_inputs` (it takes each tyre's deflection), not both"
+    )]
+    BothInputs {
+        /// The axle's key.
+        key: String,
+    },
+    /// Neither kind of wheel inputs.
+    #[error(
+        "key `{key}`: missing `road_inputs` (the FMU inputs that take the road height under each wheel) or `tyre_deflection_inputs` (the FMU inputs that take each tyre's deflection, with `wheel_z_outputs`)"
+    )]
+    NoInputs {
+        /// The axle's key.
+        key: String,
+    },
+    /// `wheel_z_outputs` beside `road_inputs`.
+    #[error(
+        "key `{key}.wheel_z_outputs`: only used with `tyre_deflection_inputs` (roadvib computes the deflection from the wheel heights); with `road_inputs` leave it out"
+    )]
+    UnusedWheelZ {
+        /// The axle's key.
+        key: String,
+    },
+    /// Not one name per wheel of the axle.
+    #[error(
+        "key `{key}.{field}` has {got} name(s): an axle with track_m = {track_m} has {wheels} wheel(s), so {wheels} name(s) ({})",
+        if *wheels == 2 { "left, right" } else { "the centre wheel" }
+    )]
+    NameCount {
+        /// The axle's key.
+        key: String,
+        /// The list.
+        field: &'static str,
+        /// Its names.
+        got: usize,
+        /// The axle's track, m.
+        track_m: f64,
+        /// Its wheels.
+        wheels: usize,
+    },
+    /// One FMU input for two wheels.
+    #[error(
+        "key `{key}` = {input:?}: already the input of `{first}` (each wheel needs its own input)"
+    )]
+    SharedInput {
+        /// The key.
+        key: String,
+        /// The input.
+        input: String,
+        /// The key that has it first.
+        first: String,
+    },
+    /// A parameter value that is not a finite number.
+    #[error("key `{key}` = {value}: must be a finite number")]
+    NotFinite {
+        /// The parameter's key.
+        key: String,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// A variable of another type, shape or causality than its key needs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "key `{key}` = {name:?}: the FMU's variable is {article}{type_name} with causality {found:?}; a scalar {float} with causality {want:?} is needed (its {float} {want}s: {names})"
+)]
+pub struct WrongVariable {
+    /// The key.
+    pub key: String,
+    /// The name given.
+    pub name: String,
+    /// `a ` or `an array of `.
+    pub article: &'static str,
+    /// The variable's type.
+    pub type_name: String,
+    /// Its causality.
+    pub found: &'static str,
+    /// The FMU's word for a 64-bit float.
+    pub float: &'static str,
+    /// The causality needed.
+    pub want: &'static str,
+    /// The FMU's variables of that causality.
+    pub names: String,
+}
+
 fn list(vars: Vec<&str>) -> String {
     if vars.is_empty() {
         "none".into()
@@ -30,17 +197,15 @@ pub fn build(
     axles: &[FmuAxleSpec],
     parameters: &BTreeMap<String, f64>,
     force_sign: ForceSign,
-) -> Result<FmuVehicle, String> {
+) -> Result<FmuVehicle, MappingError> {
     if axles.is_empty() {
-        return Err(format!(
-            "key `{key}.axle`: an FMU vehicle needs at least one `[[pass.vehicle.axle]]` (its wheels' places and FMU variables)"
-        ));
+        return Err(MappingError::NoAxle { key: key.into() });
     }
     if axles.len() > 8 {
-        return Err(format!(
-            "key `{key}.axle`: {} axles; at most 8",
-            axles.len()
-        ));
+        return Err(MappingError::TooManyAxles {
+            key: key.into(),
+            axles: axles.len(),
+        });
     }
     // `Real` in FMI 2.0, `Float64` in FMI 3.0: the messages use the FMU's word.
     let float = description.version.float64_name();
@@ -51,22 +216,27 @@ pub fn build(
             .map(|v| v.name.as_str())
             .collect()
     };
-    let find = |k: String, name: &str, want: Causality| -> Result<u32, String> {
+    let find = |k: String, name: &str, want: Causality| -> Result<u32, MappingError> {
         match description.variable(name) {
-            None => Err(format!(
-                "key `{k}` = {name:?}: the FMU has no variable of that name (its {float} {}s: {})",
-                want.as_str(),
-                list(names_of(want))
-            )),
-            Some(v) if v.causality != want || !v.is_scalar_float64() => Err(format!(
-                "key `{k}` = {name:?}: the FMU's variable is {}{} with causality {:?}; a scalar {float} with causality {:?} is needed (its {float} {}s: {})",
-                if v.array { "an array of " } else { "a " },
-                v.type_name,
-                v.causality.as_str(),
-                want.as_str(),
-                want.as_str(),
-                list(names_of(want))
-            )),
+            None => Err(MappingError::NoVariable {
+                key: k,
+                name: name.into(),
+                float,
+                want: want.as_str(),
+                names: list(names_of(want)),
+            }),
+            Some(v) if v.causality != want || !v.is_scalar_float64() => {
+                Err(MappingError::WrongVariable(Box::new(WrongVariable {
+                    key: k,
+                    name: name.into(),
+                    article: if v.array { "an array of " } else { "a " },
+                    type_name: v.type_name.clone(),
+                    found: v.causality.as_str(),
+                    float,
+                    want: want.as_str(),
+                    names: list(names_of(want)),
+                })))
+            }
             Some(v) => Ok(v.value_reference),
         }
     };
@@ -76,16 +246,16 @@ pub fn build(
     for (a, ax) in axles.iter().enumerate() {
         let ak = format!("{key}.axle[{a}]");
         if !(ax.cg_offset_m.is_finite() && ax.cg_offset_m.abs() <= 30.0) {
-            return Err(format!(
-                "key `{ak}.cg_offset_m` = {}: must be from -30 to 30 m",
-                ax.cg_offset_m
-            ));
+            return Err(MappingError::CgOffset {
+                key: ak,
+                value: ax.cg_offset_m,
+            });
         }
         if !(ax.track_m.is_finite() && (0.0..=5.0).contains(&ax.track_m)) {
-            return Err(format!(
-                "key `{ak}.track_m` = {}: must be from 0 to 5 m (0: one wheel on the centre line)",
-                ax.track_m
-            ));
+            return Err(MappingError::Track {
+                key: ak,
+                value: ax.track_m,
+            });
         }
         let n = if ax.track_m > 0.0 { 2 } else { 1 };
         let deflection = match (
@@ -95,20 +265,14 @@ pub fn build(
             (false, true) => false,
             (true, false) => true,
             (false, false) => {
-                return Err(format!(
-                    "key `{ak}`: give either `road_inputs` (the FMU takes the road height under each wheel) or `tyre_deflection_inputs` (it takes each tyre's deflection), not both"
-                ));
+                return Err(MappingError::BothInputs { key: ak });
             }
             (true, true) => {
-                return Err(format!(
-                    "key `{ak}`: missing `road_inputs` (the FMU inputs that take the road height under each wheel) or `tyre_deflection_inputs` (the FMU inputs that take each tyre's deflection, with `wheel_z_outputs`)"
-                ));
+                return Err(MappingError::NoInputs { key: ak });
             }
         };
         if !deflection && !ax.wheel_z_outputs.is_empty() {
-            return Err(format!(
-                "key `{ak}.wheel_z_outputs`: only used with `tyre_deflection_inputs` (roadvib computes the deflection from the wheel heights); with `road_inputs` leave it out"
-            ));
+            return Err(MappingError::UnusedWheelZ { key: ak });
         }
         let (input_field, inputs) = if deflection {
             ("tyre_deflection_inputs", &ax.tyre_deflection_inputs)
@@ -124,23 +288,21 @@ pub fn build(
         }
         for (field, got) in counts {
             if got != n {
-                return Err(format!(
-                    "key `{ak}.{field}` has {got} name(s): an axle with track_m = {} has {n} wheel(s), so {n} name(s) ({})",
-                    ax.track_m,
-                    if n == 2 {
-                        "left, right"
-                    } else {
-                        "the centre wheel"
-                    }
-                ));
+                return Err(MappingError::NameCount {
+                    key: ak,
+                    field,
+                    got,
+                    track_m: ax.track_m,
+                    wheels: n,
+                });
             }
         }
         if a > 0 && ax.cg_offset_m > axles[a - 1].cg_offset_m {
-            return Err(format!(
-                "key `{ak}.cg_offset_m` = {}: axles are listed front first, so it must be at most the previous axle's {}",
-                ax.cg_offset_m,
-                axles[a - 1].cg_offset_m
-            ));
+            return Err(MappingError::AxleOrder {
+                key: ak,
+                value: ax.cg_offset_m,
+                previous: axles[a - 1].cg_offset_m,
+            });
         }
         let name = ax.name.clone().unwrap_or_else(|| format!("axle{}", a + 1));
         axle_names.push(name);
@@ -152,9 +314,11 @@ pub fn build(
             let ivr = find(ik.clone(), input, Causality::Input)?;
             let ovr = find(ok.clone(), output, Causality::Output)?;
             if let Some(first) = used.insert(input.clone(), ik.clone()) {
-                return Err(format!(
-                    "key `{ik}` = {input:?}: already the input of `{first}` (each wheel needs its own input)"
-                ));
+                return Err(MappingError::SharedInput {
+                    key: ik,
+                    input: input.clone(),
+                    first,
+                });
             }
             let input_kind = if deflection {
                 let zk = format!("{ak}.wheel_z_outputs[{w}]");
@@ -185,17 +349,16 @@ pub fn build(
         }
     }
     if wheels.len() > protocol::wire::MAX_WHEELS {
-        return Err(format!(
-            "key `{key}.axle`: {} wheels; at most {}",
-            wheels.len(),
-            protocol::wire::MAX_WHEELS
-        ));
+        return Err(MappingError::TooManyWheels {
+            key: key.into(),
+            wheels: wheels.len(),
+        });
     }
     let mut params = Vec::new();
     for (name, &value) in parameters {
         let pk = format!("{key}.parameters.{name}");
         if !value.is_finite() {
-            return Err(format!("key `{pk}` = {value}: must be a finite number"));
+            return Err(MappingError::NotFinite { key: pk, value });
         }
         find(pk, name, Causality::Parameter)?;
         params.push((name.clone(), value));
@@ -208,4 +371,24 @@ pub fn build(
         parameters: params,
         force_sign,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wrong_name_count_names_the_key_the_count_and_the_wheels() {
+        let e = MappingError::NameCount {
+            key: "pass[0].vehicle[0].axle[1]".into(),
+            field: "force_outputs",
+            got: 1,
+            track_m: 1.8,
+            wheels: 2,
+        };
+        assert_eq!(
+            e.to_string(),
+            "key `pass[0].vehicle[0].axle[1].force_outputs` has 1 name(s): an axle with track_m = 1.8 has 2 wheel(s), so 2 name(s) (left, right)"
+        );
+    }
 }

@@ -17,7 +17,7 @@ pub mod simulate;
 mod unit;
 
 pub use driver::{FmuDriver, SettleError, settle_static_loads};
-pub use mapping::build;
+pub use mapping::{MappingError, build};
 
 use fmu::ModelDescription;
 use serde::{Deserialize, Serialize};

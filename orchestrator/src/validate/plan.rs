@@ -354,7 +354,7 @@ pub fn scenario_text(study: &Study, scenarios_dir: &Path, grid: Grid) -> Result<
     let base = scenarios_base(scenarios_dir)
         .map_err(|e| shape(format!("cannot resolve the scenario folder: {e}")))?;
     absolutize_files(&mut doc, Path::new(&base));
-    apply(&mut doc, study, grid).map_err(shape)?;
+    apply(&mut doc, study, grid).map_err(|e| shape(e.to_string()))?;
     toml::to_string(&doc).map_err(|e| shape(format!("cannot write the derived scenario: {e}")))
 }
 
@@ -367,8 +367,23 @@ pub fn scenarios_base(scenarios_dir: &Path) -> std::io::Result<String> {
     Ok(if trimmed.is_empty() { "/" } else { trimmed }.to_string())
 }
 
+/// What a shipped scenario lacks that a study's edit changes.
+#[derive(Debug, thiserror::Error)]
+enum Missing {
+    #[error("no [[pass]]")]
+    Passes,
+    #[error("no pass named {0:?}")]
+    PassNamed(&'static str),
+    #[error("a [[pass]] is not a table")]
+    PassTable,
+    #[error("no [soil]")]
+    Soil,
+    #[error("no soil.h_m")]
+    SoilH,
+}
+
 /// Applies the study's engine and edit, and the coarse grid, to `doc`.
-fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String> {
+fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), Missing> {
     let edit = &study.edit;
     if let Some(Value::String(name)) = doc.get("name").cloned() {
         doc.insert("name".into(), Value::String(format!("{name}.{}", study.id)));
@@ -376,15 +391,15 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String>
     let passes = doc
         .get_mut("pass")
         .and_then(Value::as_array_mut)
-        .ok_or("no [[pass]]")?;
+        .ok_or(Missing::Passes)?;
     if let Some(keep) = edit.only_pass {
         passes.retain(|p| p.get("name").and_then(Value::as_str) == Some(keep));
         if passes.is_empty() {
-            return Err(format!("no pass named {keep:?}"));
+            return Err(Missing::PassNamed(keep));
         }
     }
     for p in passes.iter_mut() {
-        let p = p.as_table_mut().ok_or("a [[pass]] is not a table")?;
+        let p = p.as_table_mut().ok_or(Missing::PassTable)?;
         if let Some(c) = edit.contact {
             p.insert("contact".into(), Value::String(c.into()));
             // a vehicle's own contact law would override the pass's
@@ -412,7 +427,7 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String>
     let soil = doc
         .get_mut("soil")
         .and_then(Value::as_table_mut)
-        .ok_or("no [soil]")?;
+        .ok_or(Missing::Soil)?;
     soil.insert("engine".into(), Value::String(study.engine.as_str().into()));
     // the layered engine has no grid: it keeps the shipped settings
     if grid == Grid::Coarse && study.engine == Engine::Fd {
@@ -422,7 +437,7 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), String>
         let h = soil
             .get("h_m")
             .and_then(Value::as_float)
-            .ok_or("no soil.h_m")?;
+            .ok_or(Missing::SoilH)?;
         soil.insert("h_m".into(), Value::Float(round6(h * f)));
     }
     Ok(())
