@@ -19,7 +19,7 @@ use thiserror::Error;
 
 pub use roughness::{N0_CYCLES_M, Track, class_gd_n0_m3, iso_psd_m3};
 pub use shape::Shape;
-pub use spec::{Band, IsoClass, ObstacleSpec, RoadSpec, RoughnessSpec};
+pub use spec::{Band, IsoClass, ObstacleKeyError, ObstacleSpec, RoadSpec, RoughnessSpec};
 pub use tyre::TyreContact;
 
 use crate::error::ValidationError;

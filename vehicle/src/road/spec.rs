@@ -109,17 +109,43 @@ pub struct ObstacleFile {
     pub file: Option<PathBuf>,
 }
 
-impl TryFrom<ObstacleFile> for ObstacleSpec {
-    type Error = String;
+/// An `[[road.obstacle]]` table whose keys do not fit its kind.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ObstacleKeyError {
+    /// A key of another kind.
+    #[error(
+        "key `{key}` does not belong to kind = \"{kind}\" (its keys: start_m, band, {})",
+        keys.join(", ")
+    )]
+    Foreign {
+        /// The key.
+        key: &'static str,
+        /// The obstacle's kind.
+        kind: &'static str,
+        /// The kind's own keys.
+        keys: &'static [&'static str],
+    },
+    /// A key the kind needs is missing.
+    #[error("key `{key}` is required for kind = \"{kind}\"")]
+    Missing {
+        /// The key.
+        key: &'static str,
+        /// The obstacle's kind.
+        kind: &'static str,
+    },
+}
 
-    fn try_from(f: ObstacleFile) -> Result<ObstacleSpec, String> {
+impl TryFrom<ObstacleFile> for ObstacleSpec {
+    type Error = ObstacleKeyError;
+
+    fn try_from(f: ObstacleFile) -> Result<ObstacleSpec, ObstacleKeyError> {
         let kind = match f.kind {
             ObstacleKind::Plateau => "plateau",
             ObstacleKind::SineHump => "sine-hump",
             ObstacleKind::CircularHump => "circular-hump",
             ObstacleKind::Measured => "measured",
         };
-        let keys: &[&str] = match f.kind {
+        let keys: &'static [&'static str] = match f.kind {
             ObstacleKind::Plateau => &["height_m", "up_ramp_m", "top_m", "down_ramp_m"],
             ObstacleKind::SineHump => &["length_m", "height_m"],
             ObstacleKind::CircularHump => &["chord_m", "height_m"],
@@ -136,13 +162,10 @@ impl TryFrom<ObstacleFile> for ObstacleSpec {
         ];
         for (key, is) in present {
             if is && !keys.contains(&key) {
-                return Err(format!(
-                    "key `{key}` does not belong to kind = \"{kind}\" (its keys: start_m, band, {})",
-                    keys.join(", ")
-                ));
+                return Err(ObstacleKeyError::Foreign { key, kind, keys });
             }
             if !is && keys.contains(&key) {
-                return Err(format!("key `{key}` is required for kind = \"{kind}\""));
+                return Err(ObstacleKeyError::Missing { key, kind });
             }
         }
         let (start_m, band) = (f.start_m, f.band);
