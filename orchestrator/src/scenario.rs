@@ -758,19 +758,21 @@ fn check_finite(key: &str, v: f64) -> Result<(), ValueError> {
     }
 }
 
+/// A pass, vehicle or receiver name that cannot be a folder name or a CSV
+/// column prefix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "names must be 1 to 64 characters of letters, digits, `-`, `_` or `.`, not starting with `.`"
+)]
+struct BadName;
+
 /// Names become folder names and CSV column prefixes.
-fn validate_name(name: &str) -> Result<(), &'static str> {
+fn validate_name(name: &str) -> Result<(), BadName> {
     let ok = !name.is_empty()
         && name.len() <= 64
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
         && !name.starts_with('.');
-    if ok {
-        Ok(())
-    } else {
-        Err(
-            "names must be 1 to 64 characters of letters, digits, `-`, `_` or `.`, not starting with `.`",
-        )
-    }
+    if ok { Ok(()) } else { Err(BadName) }
 }
