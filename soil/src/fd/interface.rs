@@ -23,8 +23,20 @@
 //!   the coarse half-cell positions fall midway between two fine ones and
 //!   take the 4-point midpoint weights (-1, 9, 9, -1) / 16, which pass the
 //!   coarse grid's wavelengths to fourth order and null the fine grid's
-//!   Nyquist wave (Kristek et al. filter their injection for the same
-//!   reason: the coarse grid must not see wavelengths it cannot carry).
+//!   Nyquist wave;
+//! * with factor 2, the coarse block's ghost rows at half positions in
+//!   depth (vz, sxz, syz) are then filtered in depth by 8-point low-pass
+//!   weights ([`MID8`]) that also reach the fine block's ghost rows (just
+//!   filled from the coarse block). The 4-point weights pass 88 % of a
+//!   wave at the coarse grid's Nyquist: fine-grid waves the coarse grid
+//!   cannot carry are aliased into it. Kristek, Moczo & Galis (GJI 183,
+//!   2010) name this as the cause of the instability of discontinuous
+//!   grids and filter their restriction for it. Here, without the filter,
+//!   a material contrast in the coarse block's first rows made the energy
+//!   grow again a few thousand steps after the source (the validation
+//!   ground with the interface above layer 4: sevenfold every 500 steps);
+//!   with it the energy decays to its floor. The row next to the interface
+//!   is the one that matters.
 //!
 //! What it guarantees: consistency (a field cubic in space crosses into
 //! the fine block unchanged), the same time step in both blocks, and no
@@ -34,10 +46,11 @@
 //! thousand steps, and checks that the energy never grows after the source
 //! stops. Reflection and transmission are measured against a uniform fine
 //! grid on the same ground (plane waves at normal and oblique incidence, a
-//! point source). Measured at 10 coarse points per wavelength: normal
-//! incidence and oblique P (30-60 degrees) below 0.3 % echo, oblique SV
-//! (40-60 degrees) below 0.13 %; the transmitted peaks within 0.5 % of the
-//! uniform grid's.
+//! point source). Measured at 10 coarse points per wavelength (with the
+//! filter): P and S at normal incidence below 0.7 % echo, oblique P (30-60
+//! degrees) below 0.5 %; the transmitted peaks within 0.25 % of the closed
+//! form; a point source above the interface within 1.3 % RMS at buried
+//! receivers below it.
 //!
 //! The absorbing layers run through the interface as one medium: every
 //! block's CPML has the damping profile d(x) of the uniform fine grid at
@@ -142,7 +155,27 @@ fn cubic(t: f64) -> [f64; 4] {
 
 /// One ghost row of the destination: its row index, four source rows and
 /// their cubic weights in depth.
-type GhostRow = (isize, [isize; 4], [f32; 4]);
+type GhostRow = (isize, [isize; TAPS], [f32; TAPS]);
+
+/// Source rows per ghost row at most.
+const TAPS: usize = 8;
+
+/// The restriction's low-pass midpoint weights for a factor-2 interface
+/// (taps at -3.5 .. 3.5 fine cells from the coarse node): H(0) = 1,
+/// H''(0) = 0 (exact for cubic fields, like the 4-point weights), zeros at
+/// fine kh = 0.6 pi, 0.8 pi and pi. They pass 99.6 % of a wave at 20 fine
+/// points per wavelength and 19 % at the coarse grid's Nyquist, at most
+/// 8 % above 0.55 pi, where the 4-point weights pass 88 % and 45 %.
+const MID8: [f64; 8] = [
+    -0.041_350_72,
+    0.001_674_11,
+    0.180_581_97,
+    0.359_094_63,
+    0.359_094_63,
+    0.180_581_97,
+    0.001_674_11,
+    -0.041_350_72,
+];
 
 /// The ghost rows of one field of the destination block.
 #[derive(Debug, Clone)]
@@ -162,6 +195,7 @@ impl Fill {
         dst: &Geometry,
         src: &Geometry,
         src_rows: (isize, isize),
+        filter: bool,
     ) -> Self {
         let x = Interp::new(
             dst.nx,
@@ -195,8 +229,21 @@ impl Fill {
                 // the four nodes inside the readable rows
                 let lo = (f.floor() as isize).clamp(src_rows.0 + 1, src_rows.1 - 2);
                 let t = f - lo as f64;
-                let w = cubic(t).map(|x| x as f32);
-                (k, [lo - 1, lo, lo + 1, lo + 2], w)
+                let c = cubic(t);
+                let mut ks = [lo - 1, lo, lo + 1, lo + 2, lo + 2, lo + 2, lo + 2, lo + 2];
+                let mut w = [c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0];
+                if filter && dst.h > src.h && (t - 0.5).abs() < 1e-9 {
+                    let lo = f.floor() as isize;
+                    assert!(
+                        lo - 3 >= src_rows.0 && lo + 4 <= src_rows.1,
+                        "the filtered restriction reads rows {} to {}, outside {src_rows:?}",
+                        lo - 3,
+                        lo + 4
+                    );
+                    ks = [lo - 3, lo - 2, lo - 1, lo, lo + 1, lo + 2, lo + 3, lo + 4];
+                    w = MID8;
+                }
+                (k, ks, w.map(|x| x as f32))
             })
             .collect();
         Fill { field, rows, x, y }
@@ -213,7 +260,7 @@ impl Fill {
             let mut tmp = vec![0.0f32; sg.nx];
             for &(k, ks, wz) in &self.rows {
                 tmp.fill(0.0);
-                for q in 0..4 {
+                for q in 0..TAPS {
                     for p in 0..4 {
                         let w = wz[q] * wy[p];
                         if w == 0.0 {
@@ -253,6 +300,12 @@ pub(crate) struct Interface {
     /// The lower block's ghost rows above it, from the upper block.
     v_low: Vec<Fill>,
     s_low: Vec<Fill>,
+    /// Factor 2: the lower block's ghost rows at half positions in depth
+    /// (vz, sxz, syz) again, low-pass filtered in depth ([`MID8`]), from
+    /// the upper block's rows and its ghost rows below (filled from the
+    /// lower block in between).
+    v_low8: Vec<Fill>,
+    s_low8: Vec<Fill>,
 }
 
 impl Interface {
@@ -262,22 +315,39 @@ impl Interface {
         let up_rows = [n, n + 1];
         let low_rows = [-1, -2];
         type Src<'a> = (&'a Geometry, (isize, isize));
-        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src| {
+        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src, filter: bool| {
             offs.iter()
                 .enumerate()
-                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1))
+                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1, filter))
                 .collect()
         };
         // The lower block's ghosts are filled first, from the upper block's
         // own rows; the upper block's ghosts then read the lower block's
-        // rows from -2 (its ghosts) down.
+        // rows from -2 (its ghosts) down; with factor 2 the lower block's
+        // ghosts at half positions in depth are then filtered again.
         let from_upper = (upper, (0, n - 1));
         let from_lower = (lower, (-2, lower.nz as isize - 1));
+        // the filtered rows read two rows further: the upper block's ghost
+        // rows, which hold the lower block's field by then
+        let from_upper8 = (upper, (0, n + 1));
+        let factor2 = (lower.h / upper.h - 2.0).abs() < 1e-9;
+        let filtered = |offs: &[[f64; 3]]| -> Vec<Fill> {
+            if !factor2 {
+                return vec![];
+            }
+            offs.iter()
+                .enumerate()
+                .filter(|(_, o)| o[2] != 0.0)
+                .map(|(c, &o)| Fill::new(c, o, &low_rows, lower, upper, from_upper8.1, true))
+                .collect()
+        };
         Interface {
-            v_up: fills(&V_OFFSETS, &up_rows, upper, from_lower),
-            s_up: fills(&S_OFFSETS, &up_rows, upper, from_lower),
-            v_low: fills(&V_OFFSETS, &low_rows, lower, from_upper),
-            s_low: fills(&S_OFFSETS, &low_rows, lower, from_upper),
+            v_up: fills(&V_OFFSETS, &up_rows, upper, from_lower, false),
+            s_up: fills(&S_OFFSETS, &up_rows, upper, from_lower, false),
+            v_low: fills(&V_OFFSETS, &low_rows, lower, from_upper, false),
+            s_low: fills(&S_OFFSETS, &low_rows, lower, from_upper, false),
+            v_low8: filtered(&V_OFFSETS),
+            s_low8: filtered(&S_OFFSETS),
         }
     }
 
@@ -296,6 +366,9 @@ impl Interface {
         for f in &self.v_up {
             f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
         }
+        for f in &self.v_low8 {
+            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
+        }
     }
 
     /// Fill both blocks' stress ghost rows across the interface.
@@ -312,6 +385,9 @@ impl Interface {
         }
         for f in &self.s_up {
             f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
+        }
+        for f in &self.s_low8 {
+            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
         }
     }
 }

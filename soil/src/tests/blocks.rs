@@ -668,6 +668,26 @@ fn blocks_stable_on_the_validation_ground() {
     assert_never_grows(&stability(20_000, 500, 4.0, 3.0));
 }
 
+/// The interface above a material contrast: the validation ground without
+/// its pavement, the coarse block from 2.0 m, one coarse cell above layer
+/// 4 (vp 983 m/s under loam 3's 417). Without the restriction's filter
+/// ([`crate::fd::interface`]) the energy grew again from 3,000 steps after
+/// the source, sevenfold every 500 steps; with it, 12,000 steps (1.2 s)
+/// decay to 1e-10 of the start.
+#[test]
+fn blocks_stable_with_a_contrast_below_the_interface() {
+    let mut s = validation_ground(4.0, 3.0, 9.0);
+    s.pavement = None;
+    s.grid.kind = GridKind::Blocks;
+    s.grid.blocks = vec![crate::spec::BlockSpec {
+        top_m: 2.0,
+        factor: 2,
+    }];
+    let e = stability_of(&s, 12_000, 500);
+    assert_never_grows(&e);
+    assert!(e[e.len() - 1] < 1e-8 * e[0], "{e:?}");
+}
+
 /// The long run: 200,000 steps (7.7 s of ground motion) in the larger box
 /// (x 6 m, y +-5 m).
 #[test]
