@@ -24,10 +24,10 @@
 //!   take the 4-point midpoint weights (-1, 9, 9, -1) / 16, which pass the
 //!   coarse grid's wavelengths to fourth order and null the fine grid's
 //!   Nyquist wave;
-//! * with factor 2, the coarse block's ghost rows at half positions in
-//!   depth (vz, sxz, syz) are then filtered in depth by 8-point low-pass
-//!   weights ([`MID8`]) that also reach the fine block's ghost rows (just
-//!   filled from the coarse block). The 4-point weights pass 88 % of a
+//! * with factor 2, the coarse block's ghost row next to the interface at
+//!   half positions in depth (vz, sxz, syz) is then filtered in depth by
+//!   8-point low-pass weights ([`MID8`]) that also reach the fine block's
+//!   ghost rows (just filled from the coarse block). The 4-point weights pass 88 % of a
 //!   wave at the coarse grid's Nyquist: fine-grid waves the coarse grid
 //!   cannot carry are aliased into it. Kristek, Moczo & Galis (GJI 183,
 //!   2010) name this as the cause of the instability of discontinuous
@@ -36,7 +36,8 @@
 //!   grow again a few thousand steps after the source (the validation
 //!   ground with the interface above layer 4: sevenfold every 500 steps);
 //!   with it the energy decays to its floor. The row next to the interface
-//!   is the one that matters.
+//!   is the one that matters (filtering the far row alone does not cure
+//!   it, and it is left unfiltered).
 //!
 //! What it guarantees: consistency (a field cubic in space crosses into
 //! the fine block unchanged), the same time step in both blocks, and no
@@ -300,10 +301,10 @@ pub(crate) struct Interface {
     /// The lower block's ghost rows above it, from the upper block.
     v_low: Vec<Fill>,
     s_low: Vec<Fill>,
-    /// Factor 2: the lower block's ghost rows at half positions in depth
-    /// (vz, sxz, syz) again, low-pass filtered in depth ([`MID8`]), from
-    /// the upper block's rows and its ghost rows below (filled from the
-    /// lower block in between).
+    /// Factor 2: the lower block's ghost row next to the interface at half
+    /// positions in depth (vz, sxz, syz) again, low-pass filtered in depth
+    /// ([`MID8`]), from the upper block's rows and its ghost rows below
+    /// (filled from the lower block in between).
     v_low8: Vec<Fill>,
     s_low8: Vec<Fill>,
 }
@@ -338,7 +339,7 @@ impl Interface {
             offs.iter()
                 .enumerate()
                 .filter(|(_, o)| o[2] != 0.0)
-                .map(|(c, &o)| Fill::new(c, o, &low_rows, lower, upper, from_upper8.1, true))
+                .map(|(c, &o)| Fill::new(c, o, &[-1], lower, upper, from_upper8.1, true))
                 .collect()
         };
         Interface {

@@ -51,11 +51,11 @@ pub(crate) fn block_specs(spec: &SoilSpec, ground: &Ground) -> Result<Vec<BlockS
 }
 
 /// Rows of the block above an interface that the restriction to the block
-/// below reads: 2 coarse cells (factor r) plus half a fine cell, and for
-/// factor 2 the filtered rows' 8 points around the far ghost row (3.5 fine
-/// cells beyond it).
+/// below reads: 2 coarse cells (factor r) plus half a fine cell (for
+/// factor 2 also the filtered row's 8 points around the ghost row next to
+/// the interface, 4.5 fine cells above it).
 fn rows_above(factor: usize) -> usize {
-    if factor == 2 { 7 } else { 2 * factor + 1 }
+    2 * factor + 1
 }
 
 /// The shallowest depth (m) at which a block of spacing `hb` may start:
