@@ -166,7 +166,8 @@ const TAPS: usize = 8;
 /// H''(0) = 0 (exact for cubic fields, like the 4-point weights), zeros at
 /// fine kh = 0.6 pi, 0.8 pi and pi. They pass 99.6 % of a wave at 20 fine
 /// points per wavelength and 19 % at the coarse grid's Nyquist, at most
-/// 8 % above 0.55 pi, where the 4-point weights pass 88 % and 45 %.
+/// 8 % above 0.55 pi, where the 4-point weights pass 88 % at the coarse
+/// Nyquist and up to 84 % above 0.55 pi.
 const MID8: [f64; 8] = [
     -0.041_350_72,
     0.001_674_11,

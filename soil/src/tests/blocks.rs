@@ -673,7 +673,7 @@ fn blocks_stable_on_the_validation_ground() {
 /// 4 (vp 983 m/s under loam 3's 417). Without the restriction's filter
 /// ([`crate::fd::interface`]) the energy grew again from 3,000 steps after
 /// the source, sevenfold every 500 steps; with it, 12,000 steps (1.2 s)
-/// decay to 1e-10 of the start.
+/// decay below 1e-10 of the start (measured 9.7e-12; asserted 1e-8).
 #[test]
 fn blocks_stable_with_a_contrast_below_the_interface() {
     let mut s = validation_ground(4.0, 3.0, 9.0);
