@@ -317,10 +317,10 @@ impl Interface {
         let up_rows = [n, n + 1];
         let low_rows = [-1, -2];
         type Src<'a> = (&'a Geometry, (isize, isize));
-        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src, filter: bool| {
+        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src| {
             offs.iter()
                 .enumerate()
-                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1, filter))
+                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1, false))
                 .collect()
         };
         // The lower block's ghosts are filled first, from the upper block's
@@ -331,7 +331,7 @@ impl Interface {
         let from_lower = (lower, (-2, lower.nz as isize - 1));
         // the filtered rows read two rows further: the upper block's ghost
         // rows, which hold the lower block's field by then
-        let from_upper8 = (upper, (0, n + 1));
+        let rows8 = (0, n + 1);
         let factor2 = (lower.h / upper.h - 2.0).abs() < 1e-9;
         let filtered = |offs: &[[f64; 3]]| -> Vec<Fill> {
             if !factor2 {
@@ -340,14 +340,14 @@ impl Interface {
             offs.iter()
                 .enumerate()
                 .filter(|(_, o)| o[2] != 0.0)
-                .map(|(c, &o)| Fill::new(c, o, &[-1], lower, upper, from_upper8.1, true))
+                .map(|(c, &o)| Fill::new(c, o, &[-1], lower, upper, rows8, true))
                 .collect()
         };
         Interface {
-            v_up: fills(&V_OFFSETS, &up_rows, upper, from_lower, false),
-            s_up: fills(&S_OFFSETS, &up_rows, upper, from_lower, false),
-            v_low: fills(&V_OFFSETS, &low_rows, lower, from_upper, false),
-            s_low: fills(&S_OFFSETS, &low_rows, lower, from_upper, false),
+            v_up: fills(&V_OFFSETS, &up_rows, upper, from_lower),
+            s_up: fills(&S_OFFSETS, &up_rows, upper, from_lower),
+            v_low: fills(&V_OFFSETS, &low_rows, lower, from_upper),
+            s_low: fills(&S_OFFSETS, &low_rows, lower, from_upper),
             v_low8: filtered(&V_OFFSETS),
             s_low8: filtered(&S_OFFSETS),
         }
