@@ -404,9 +404,13 @@ pub struct Plan {
     /// Local time stepping: the pavement region and its own step (None with
     /// one step for all cells).
     pub lts: Option<LtsReport>,
-    /// Cell updates per step of `dt_s`: `cells`, plus the pavement region's
+    /// Cell updates per step of `dt_s`: the top block's cells, the deeper
+    /// blocks' cells times `lower_substeps`, and the pavement region's
     /// substeps under local time stepping.
     pub cell_updates_per_step: f64,
+    /// Steps of every block below the top one per step of `dt_s` (odd,
+    /// under local time stepping; 1: all blocks share `dt_s`).
+    pub lower_substeps: usize,
 }
 
 /// The region of the top block that advances with its own, smaller time
@@ -836,14 +840,17 @@ pub(crate) fn make_block_plan(
         }],
         lts: None,
         cell_updates_per_step: geo.cells() as f64,
+        lower_substeps: 1,
     })
 }
 
-/// The plans of grid blocks stacked in depth (top first) sharing one time
-/// step, the shortest of their own stable steps, and the whole model's
-/// plan: the top block's, with the cells and memory of all blocks, the
-/// step and its limiting layer of the limiting block, and every block in
-/// [`Plan::blocks`].
+/// The plans of grid blocks stacked in depth (top first) and the whole
+/// model's plan: the top block's, with the cells and memory of all blocks,
+/// the step and its limiting layer of the limiting block, and every block
+/// in [`Plan::blocks`]. The blocks share one time step, the shortest of
+/// their own stable steps; under local time stepping the deeper blocks may
+/// instead take an odd number of steps per step of the top block
+/// ([`Plan::lower_substeps`]), whichever costs fewer cell updates.
 pub(crate) fn stack_plan(
     spec: &SoilSpec,
     geos: &[Geometry],
@@ -860,18 +867,32 @@ pub(crate) fn stack_plan(
         .enumerate()
         .map(|(b, g)| block_plan(b, g, None))
         .collect::<Result<Vec<_>, _>>()?;
+    // the top block with the pavement: the region's own stable step
+    let fine = if local {
+        Some(make_block_plan(
+            spec, &geos[0], ground, window_s, None, last == 0, false,
+        )?)
+    } else {
+        None
+    };
     let (mut whole, mut plans) = if own.len() == 1 {
         (own[0].clone(), own)
     } else {
-        stack_of(geos, ground, &own, block_plan)?
+        let lock = own
+            .iter()
+            .map(|p| p.dt_max_s)
+            .fold(f64::INFINITY, f64::min);
+        let (n, q) = match &fine {
+            Some(fine) => rates(&geos[0], ground, &own, fine, window_s)?,
+            None => (steps_per_window(window_s, lock), 1),
+        };
+        stack_of(geos, ground, &own, window_s, (n, q), block_plan)?
     };
-    if local {
-        // the top block with the pavement: the region's own stable step
-        let fine = make_block_plan(spec, &geos[0], ground, window_s, None, last == 0, false)?;
-        if let Some(r) = crate::fd::local::plan(&geos[0], ground, &whole, &fine)? {
+    if let Some(fine) = &fine {
+        if let Some(r) = crate::fd::local::plan(&geos[0], ground, &whole, fine)? {
             // the region's cells are stepped p times, and once more as part
             // of the top block (then replaced)
-            whole.cell_updates_per_step = whole.cells as f64 + (r.cells * r.substeps) as f64;
+            whole.cell_updates_per_step += (r.cells * r.substeps) as f64;
             whole.memory_bytes += r.memory_bytes;
             whole.blocks[0].memory_bytes += r.memory_bytes;
             plans[0].lts = Some(r.clone());
@@ -881,31 +902,87 @@ pub(crate) fn stack_plan(
     Ok((whole, plans))
 }
 
-/// The plans of several blocks at the shortest of their own steps, and
-/// the whole model's (see [`stack_plan`]).
+/// Steps per window of length `window_s` at a step of at most `dt_max_s`.
+fn steps_per_window(window_s: f64, dt_max_s: f64) -> usize {
+    (window_s / dt_max_s - 1e-9).ceil().max(1.0) as usize
+}
+
+/// The smallest odd integer at least `x`.
+fn odd_at_least(x: f64) -> usize {
+    ((x - 1e-9).ceil().max(1.0) as usize) | 1
+}
+
+/// Local time stepping of a stack of blocks: the top block's steps per
+/// window n and the deeper blocks' steps per top step q (odd), the
+/// cheapest in cell updates (the pavement region's substeps included)
+/// from the top block's own step (n smallest) to the deeper blocks' (q =
+/// 1, one step for all).
+fn rates(
+    top: &Geometry,
+    ground: &Ground,
+    own: &[Plan],
+    fine: &Plan,
+    window_s: f64,
+) -> Result<(usize, usize), BuildError> {
+    let lower_dt = own[1..]
+        .iter()
+        .map(|p| p.dt_max_s)
+        .fold(f64::INFINITY, f64::min);
+    let lower_cells: usize = own[1..].iter().map(|p| p.cells).sum();
+    let n_top = steps_per_window(window_s, own[0].dt_max_s);
+    let n_lock = steps_per_window(window_s, own[0].dt_max_s.min(lower_dt));
+    let mut best: Option<(f64, usize, usize)> = None;
+    for n in n_top..=n_lock {
+        let dt = window_s / n as f64;
+        let q = if n == n_lock {
+            1
+        } else {
+            odd_at_least(dt / lower_dt)
+        };
+        let mut at = own[0].clone();
+        at.dt_s = dt;
+        let region = crate::fd::local::plan(top, ground, &at, fine)?
+            .map_or(0.0, |r| (r.cells * r.substeps) as f64);
+        let cost = n as f64 * (own[0].cells as f64 + region + (q * lower_cells) as f64);
+        if best.is_none_or(|b| cost < b.0) {
+            best = Some((cost, n, q));
+        }
+    }
+    let (_, n, q) = best.expect("at least one rate");
+    Ok((n, q))
+}
+
+/// The plans of several blocks, the top one at `rates.0` steps per window
+/// and the deeper ones `rates.1` times as many, and the whole model's (see
+/// [`stack_plan`]).
 fn stack_of(
     geos: &[Geometry],
     ground: &Ground,
     own: &[Plan],
+    window_s: f64,
+    rates: (usize, usize),
     block_plan: impl Fn(usize, &Geometry, Option<f64>) -> Result<Plan, BuildError>,
 ) -> Result<(Plan, Vec<Plan>), BuildError> {
     let last = geos.len() - 1;
-    let (lim, cap) = own
-        .iter()
-        .enumerate()
-        .map(|(b, p)| (b, p.dt_max_s))
-        .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    let (n, q) = rates;
+    let cap = |b: usize| window_s / (if b == 0 { n } else { n * q }) as f64;
+    // the block whose own step limits the step it is given
+    let lim = (0..own.len())
+        .filter(|&b| q == 1 || b == 0)
+        .min_by(|&a, &b| own[a].dt_max_s.total_cmp(&own[b].dt_max_s))
+        .expect("at least one block");
     let plans = geos
         .iter()
         .enumerate()
-        .map(|(b, g)| block_plan(b, g, Some(cap)))
+        .map(|(b, g)| block_plan(b, g, Some(cap(b))))
         .collect::<Result<Vec<_>, _>>()?;
     let mut whole = plans[0].clone();
     whole.cells = plans.iter().map(|p| p.cells).sum();
-    whole.cell_updates_per_step = whole.cells as f64;
+    whole.cell_updates_per_step = (plans[0].cells + q * (whole.cells - plans[0].cells)) as f64;
+    whole.lower_substeps = q;
     whole.memory_bytes = plans.iter().map(|p| p.memory_bytes).sum();
     let lp = &plans[lim];
-    whole.dt_max_s = lp.dt_max_s;
+    whole.dt_max_s = own[lim].dt_max_s;
     whole.dt_cfl_s = lp.dt_cfl_s;
     whole.damping_dt_factor = lp.damping_dt_factor;
     whole.vp_max_m_s = plans.iter().map(|p| p.vp_max_m_s).fold(0.0, f64::max);

@@ -193,6 +193,7 @@ impl Simulation {
             lower: vec![],
             ifaces: vec![],
             lts: None,
+            rate: None,
             kg,
             receivers: vec![],
             traces: vec![],

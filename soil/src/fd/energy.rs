@@ -17,7 +17,7 @@ impl Simulation {
             .chain(self.lower.iter())
             .map(|b| (b.st.v.clone(), b.st.s.clone(), b.st.mem.clone()))
             .collect();
-        if self.lts.is_some() {
+        if self.lts.is_some() || self.rate.is_some() {
             // the whole step (the pavement's substeps inside it): then the
             // velocities are at n + 1/2, with the region's values in it
             self.step_between(src, src)?;

@@ -393,3 +393,65 @@ impl Interface {
         }
     }
 }
+
+impl Interface {
+    /// The lower block's velocity ghost rows from the upper block's nodes
+    /// (and, filtered, from its ghost rows as they are).
+    pub(crate) fn velocity_to_lower(
+        &self,
+        upper: &[Vec<f32>; 3],
+        ug: &Geometry,
+        lower: &mut [Vec<f32>; 3],
+        lg: &Geometry,
+        par: bool,
+    ) {
+        for f in self.v_low.iter().chain(&self.v_low8) {
+            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
+        }
+    }
+
+    /// The upper block's velocity ghost rows from the lower block's rows
+    /// (its ghost rows included: fill those first).
+    pub(crate) fn velocity_to_upper(
+        &self,
+        upper: &mut [Vec<f32>; 3],
+        ug: &Geometry,
+        lower: &[Vec<f32>; 3],
+        lg: &Geometry,
+        par: bool,
+    ) {
+        for f in &self.v_up {
+            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
+        }
+    }
+
+    /// The lower block's stress ghost rows from the upper block's nodes
+    /// (and, filtered, from its ghost rows as they are).
+    pub(crate) fn stress_to_lower(
+        &self,
+        upper: &[Vec<f32>; 6],
+        ug: &Geometry,
+        lower: &mut [Vec<f32>; 6],
+        lg: &Geometry,
+        par: bool,
+    ) {
+        for f in self.s_low.iter().chain(&self.s_low8) {
+            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
+        }
+    }
+
+    /// The upper block's stress ghost rows from the lower block's rows (its
+    /// ghost rows included: fill those first).
+    pub(crate) fn stress_to_upper(
+        &self,
+        upper: &mut [Vec<f32>; 6],
+        ug: &Geometry,
+        lower: &[Vec<f32>; 6],
+        lg: &Geometry,
+        par: bool,
+    ) {
+        for f in &self.s_up {
+            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
+        }
+    }
+}

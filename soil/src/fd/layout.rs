@@ -79,17 +79,25 @@ fn coarsest_start(spec: &SoilSpec, ground: &Ground, hb: f64, target: f64) -> Opt
         .reduce(f64::min)
 }
 
+/// Points per shear wavelength that the deeper blocks of `kind = "auto"`
+/// keep at least, where the top block has more: the lower end of what
+/// physics.md asks for the Rayleigh waves (10-15), which carry most of the
+/// energy near the surface and decay with depth.
+const AUTO_BLOCK_PPW: f64 = 10.0;
+
 /// The blocks `kind = "auto"` chooses: top down, a block twice as coarse
 /// as the one above wherever every layer below keeps the top block's
-/// points per shear wavelength (at least the scheme's minimum), while the
-/// absorbing layers stay at least 6 cells thick in every block and each
-/// block keeps at least 4 of its own rows above the physical bottom.
+/// points per shear wavelength, or [`AUTO_BLOCK_PPW`] where the top block
+/// has more (and at least the scheme's minimum), while the absorbing
+/// layers stay at least 6 cells thick in every block and each block keeps
+/// at least 4 of its own rows above the physical bottom.
 pub(crate) fn auto_blocks(spec: &SoilSpec, ground: &Ground) -> Vec<BlockSpec> {
     let required = if spec.order == 2 { 12.0 } else { 8.0 };
     let target = ground
         .all()
         .map(|m| m.vs / (spec.f_max_hz * spec.h_m))
         .fold(f64::INFINITY, f64::min)
+        .min(AUTO_BLOCK_PPW)
         .max(required);
     let mut out = vec![];
     let (mut hb, mut top, mut r) = (spec.h_m, 0.0f64, 1usize);

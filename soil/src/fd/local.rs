@@ -189,6 +189,9 @@ pub(crate) struct LocalStep {
     /// The top block's velocities (m/s, grid axes) at n - 1/2 and n + 1/2.
     v_prev: [Vec<f32>; 3],
     v_now: [Vec<f32>; 3],
+    /// This step's point sources on the region's nodes, at its start and
+    /// end.
+    src: (Vec<PointSource>, Vec<PointSource>),
 }
 
 impl LocalStep {
@@ -214,6 +217,7 @@ impl LocalStep {
             s_next: zeros6(),
             v_prev: zeros3(),
             v_now: zeros3(),
+            src: (vec![], vec![]),
         })
     }
 
@@ -232,18 +236,33 @@ impl LocalStep {
         }
     }
 
-    /// One step of `top` (every block) with the region's substeps; `now`
-    /// and `next` are the point sources (top block) at the step's start
-    /// and end, interpolated linearly in time for the substeps.
+    /// One step of `top` (every block, at one step) with the region's
+    /// substeps; `now` and `next` are the point sources (top block) at the
+    /// step's start and end, interpolated linearly in time for the
+    /// substeps.
     pub(crate) fn step(
         &mut self,
         top: &mut Simulation,
         now: &[PointSource],
         next: &[PointSource],
     ) -> Result<(), BlowUp> {
-        let p = self.p;
-        let mid = (p - 1) / 2;
-        let (local_now, local_next) = (self.local(&top.geo, now), self.local(&top.geo, next));
+        self.begin(top, now, next);
+        top.half_step_velocity(now);
+        self.velocity_done(top);
+        self.to_mid(top);
+        // the block interface read the top block's rows before they held
+        // the region's values
+        top.fill_interfaces_velocity();
+        top.half_step_stress();
+        self.finish(top);
+        top.fill_interfaces_stress();
+        self.end(top)
+    }
+
+    /// Stage: the start of a step of the top block (stresses at n); `now`
+    /// and `next` are its point sources at the step's start and end.
+    pub(crate) fn begin(&mut self, top: &Simulation, now: &[PointSource], next: &[PointSource]) {
+        self.src = (self.local(&top.geo, now), self.local(&top.geo, next));
         gather(
             &top.geo,
             &top.st.s,
@@ -251,7 +270,10 @@ impl LocalStep {
             &mut self.s_now,
             self.off,
         );
-        top.half_step_velocity(now);
+    }
+
+    /// Stage: the top block's velocities are at n + 1/2.
+    pub(crate) fn velocity_done(&mut self, top: &Simulation) {
         gather(
             &top.geo,
             &top.st.v,
@@ -259,52 +281,42 @@ impl LocalStep {
             &mut self.v_now,
             self.off,
         );
-        for m in 0..p {
-            let th = m as f32 / p as f32;
-            let sg = self.sub.geo.clone();
-            let s = &mut self.sub.st.s;
-            if m <= mid {
-                fill_halo(&sg, s, &self.s_now, &self.s_prev, 1.0 + th, -th);
-            } else {
-                fill_halo(&sg, s, &self.s_now, &self.s_next, 1.0 - th, th);
+    }
+
+    /// The region's substeps up to the velocity update of the middle one,
+    /// then its velocities at n + 1/2 into the top block.
+    pub(crate) fn to_mid(&mut self, top: &mut Simulation) {
+        let mid = (self.p - 1) / 2;
+        for m in 0..=mid {
+            self.velocity_substep(m);
+            if m < mid {
+                self.stress_substep(m);
             }
-            self.sub.stage_velocity();
-            self.sub.stage_loads_scaled(&local_now, 1.0 - th as f64);
-            self.sub.stage_loads_scaled(&local_next, th as f64);
-            self.sub.stage_velocity_boundary();
-            self.sub.stage_velocity_ghosts();
-            if m == mid {
-                scatter(
-                    &self.sub.geo,
-                    &self.sub.st.v,
-                    &top.geo,
-                    &mut top.st.v,
-                    self.off,
-                );
-                // the block interface read the top block's rows before they
-                // held the region's values
-                top.fill_interfaces_velocity();
-                top.half_step_stress();
-                gather(
-                    &top.geo,
-                    &top.st.s,
-                    &self.sub.geo,
-                    &mut self.s_next,
-                    self.off,
-                );
-            }
-            // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/p
-            let tv = (m as f32 + 0.5) / p as f32 + 0.5;
-            fill_halo(
-                &sg,
-                &mut self.sub.st.v,
-                &self.v_prev,
-                &self.v_now,
-                1.0 - tv,
-                tv,
-            );
-            self.sub.stage_stress();
-            self.sub.stage_stress_ghosts();
+        }
+        scatter(
+            &self.sub.geo,
+            &self.sub.st.v,
+            &top.geo,
+            &mut top.st.v,
+            self.off,
+        );
+    }
+
+    /// Stage: the top block's stresses are at n + 1; the region's remaining
+    /// substeps, then its stresses and memory into the top block.
+    pub(crate) fn finish(&mut self, top: &mut Simulation) {
+        gather(
+            &top.geo,
+            &top.st.s,
+            &self.sub.geo,
+            &mut self.s_next,
+            self.off,
+        );
+        let mid = (self.p - 1) / 2;
+        self.stress_substep(mid);
+        for m in mid + 1..self.p {
+            self.velocity_substep(m);
+            self.stress_substep(m);
         }
         scatter(
             &self.sub.geo,
@@ -316,11 +328,15 @@ impl LocalStep {
         for (d, m) in top.st.mem.iter_mut().zip(&self.sub.st.mem) {
             scatter(&self.sub.geo, m, &top.geo, d, self.off);
         }
-        top.fill_interfaces_stress();
+    }
+
+    /// Stage: the end of the top block's step: the history moves on, and
+    /// the region's blow-up check.
+    pub(crate) fn end(&mut self, top: &Simulation) -> Result<(), BlowUp> {
         // the snapshots at n and n + 1/2 are the next step's previous ones
         std::mem::swap(&mut self.s_prev, &mut self.s_now);
         std::mem::swap(&mut self.v_prev, &mut self.v_now);
-        self.sub.step += p as u64;
+        self.sub.step += self.p as u64;
         if (top.step + 1).is_multiple_of(top.blow_every as u64) {
             self.sub.check_blowup().map_err(|b| BlowUp {
                 step: top.step + 1,
@@ -329,6 +345,43 @@ impl LocalStep {
             })?;
         }
         Ok(())
+    }
+
+    /// Substep m's velocity half: the halo stresses at n + m/p, the
+    /// velocities to n + (m + 1/2)/p with the loads at that time.
+    fn velocity_substep(&mut self, m: usize) {
+        let (p, mid) = (self.p, (self.p - 1) / 2);
+        let th = m as f32 / p as f32;
+        let sg = self.sub.geo.clone();
+        let s = &mut self.sub.st.s;
+        if m <= mid {
+            fill_halo(&sg, s, &self.s_now, &self.s_prev, 1.0 + th, -th);
+        } else {
+            fill_halo(&sg, s, &self.s_now, &self.s_next, 1.0 - th, th);
+        }
+        self.sub.stage_velocity();
+        self.sub.stage_loads_scaled(&self.src.0, 1.0 - th as f64);
+        self.sub.stage_loads_scaled(&self.src.1, th as f64);
+        self.sub.stage_velocity_boundary();
+        self.sub.stage_velocity_ghosts();
+    }
+
+    /// Substep m's stress half: the halo velocities at n + (m + 1/2)/p, the
+    /// stresses to n + (m + 1)/p.
+    fn stress_substep(&mut self, m: usize) {
+        // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/p
+        let tv = (m as f32 + 0.5) / self.p as f32 + 0.5;
+        let sg = self.sub.geo.clone();
+        fill_halo(
+            &sg,
+            &mut self.sub.st.v,
+            &self.v_prev,
+            &self.v_now,
+            1.0 - tv,
+            tv,
+        );
+        self.sub.stage_stress();
+        self.sub.stage_stress_ghosts();
     }
 
     /// The point sources that fall on the region's nodes, in its indices.

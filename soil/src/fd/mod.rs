@@ -14,8 +14,9 @@
 //! - [`exec`]: the thread pool and the per-plane work items;
 //! - [`simulation`]: the model that owns the blocks, its receivers and clock.
 //!
-//! All blocks share one time step; under local time stepping the pavement
-//! region of the top block takes substeps of its own inside it ([`local`]).
+//! All blocks share one time step, unless local time stepping gives the
+//! pavement region of the top block substeps of its own inside it
+//! ([`local`]) and the deeper blocks theirs ([`multirate`]).
 
 #![allow(
     clippy::needless_range_loop,
@@ -33,6 +34,7 @@ pub(crate) mod exec;
 pub(crate) mod interface;
 pub(crate) mod layout;
 pub(crate) mod local;
+pub(crate) mod multirate;
 pub(crate) mod record;
 pub(crate) mod simulation;
 pub(crate) mod step;

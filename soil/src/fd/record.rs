@@ -14,6 +14,17 @@ pub(super) struct Receiver {
     pub(super) taps: [Vec<(usize, f64)>; 3],
 }
 
+/// A receiver's velocity (m/s, grid axes) from the top block's velocities
+/// `top` or a deeper block's.
+fn receiver_velocity(top: &[Vec<f32>; 3], lower: &[Simulation], rc: &Receiver) -> [f64; 3] {
+    let v = if rc.block == 0 {
+        top
+    } else {
+        &lower[rc.block - 1].st.v
+    };
+    std::array::from_fn(|c| rc.taps[c].iter().map(|&(id, w)| w * v[c][id] as f64).sum())
+}
+
 impl Simulation {
     pub(super) fn stage_record(&mut self) {
         let g = &self.geo;
@@ -42,24 +53,22 @@ impl Simulation {
         }
         if self.step.is_multiple_of(self.out_every as u64) {
             let t = (self.step as f64 + 0.5) * dt;
-            for (rc, tr) in self.receivers.iter().zip(self.traces.iter_mut()) {
-                let v = if rc.block == 0 {
-                    &self.st.v
-                } else {
-                    &lower[rc.block - 1].st.v
-                };
-                let val = |c: usize| {
-                    rc.taps[c]
-                        .iter()
-                        .map(|&(id, w)| w * v[c][id] as f64)
-                        .sum::<f64>()
-                };
+            for (r, (rc, tr)) in self.receivers.iter().zip(self.traces.iter_mut()).enumerate() {
+                // deeper blocks with steps of their own passed n + 1/2
+                // inside the step
+                let mid = self.rate.as_ref().and_then(|q| q.mid.get(r).copied().flatten());
+                let v = mid.unwrap_or_else(|| receiver_velocity(&self.st.v, lower, rc));
                 tr.time_s.push(t);
-                tr.vx.push(val(0));
-                tr.vy.push(val(1));
-                tr.vz.push(grid_to_z_up(val(2)));
+                tr.vx.push(v[0]);
+                tr.vy.push(v[1]);
+                tr.vz.push(grid_to_z_up(v[2]));
             }
         }
+    }
+
+    /// A receiver's velocity now (m/s, grid axes).
+    pub(super) fn receiver_velocity(&self, rc: &Receiver) -> [f64; 3] {
+        receiver_velocity(&self.st.v, &self.lower, rc)
     }
 
     /// Surface vertical displacement and velocity averaged over the spec

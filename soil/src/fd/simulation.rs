@@ -9,6 +9,7 @@ use super::exec::Exec;
 use super::interface::Interface;
 use super::layout;
 use super::local::LocalStep;
+use super::multirate::LowerRate;
 use super::record::{Receiver, interp_taps};
 #[cfg(test)]
 use super::step::pair;
@@ -30,6 +31,8 @@ pub struct Simulation {
     pub(super) ifaces: Vec<Interface>,
     /// Local time stepping of the pavement region (top block only).
     pub(super) lts: Option<Box<LocalStep>>,
+    /// Local time stepping of the deeper blocks (top block only).
+    pub(super) rate: Option<Box<LowerRate>>,
     pub(super) pml_info: Vec<PmlInfo>,
     pub(super) pml_psi: Vec<PmlPsi>,
     pub(super) exec: Exec,
@@ -122,6 +125,10 @@ impl Simulation {
             Self::block(spec, g, p, pml_vp, ground, exec.clone(), chunks)
         })
         .map(Box::new);
+        top.rate = blocks
+            .first()
+            .and_then(|b| LowerRate::new(whole.lower_substeps, &b.geo))
+            .map(Box::new);
         top.plan = whole;
         top.lower = blocks;
         top.ifaces = ifaces;
@@ -201,6 +208,9 @@ impl Simulation {
         if let Some(l) = &mut self.lts {
             l.reset();
         }
+        if let Some(r) = &mut self.rate {
+            r.reset();
+        }
         for f in self.st.v.iter_mut().chain(self.st.s.iter_mut()) {
             f.fill(0.0);
         }
@@ -267,6 +277,17 @@ impl Simulation {
             self.exec
                 .install(|par| f.velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
         }
+        self.sync_rate();
+    }
+
+    /// The deeper blocks' kept restrictions from the current state (a state
+    /// set by a test is steady history).
+    #[cfg(test)]
+    fn sync_rate(&mut self) {
+        if let Some(mut r) = self.rate.take() {
+            r.sync(self);
+            self.rate = Some(r);
+        }
     }
 
     /// Set every velocity and stress component from `f(component, x, y,
@@ -311,6 +332,7 @@ impl Simulation {
                 f.stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par);
             });
         }
+        self.sync_rate();
     }
 
     /// Grid block `b`, 0 the top one (this).

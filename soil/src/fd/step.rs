@@ -16,12 +16,16 @@
 //! The energy check (`fd::energy`) runs the same stages. Under local time
 //! stepping the pavement region's substeps run between stages 4 and 5 and
 //! after 6, and the interface fills are repeated once the region's values
-//! are in the top block ([`super::local`]).
+//! are in the top block ([`super::local`]); the deeper blocks' own substeps
+//! run there too, half before the top block's stress update and half after
+//! ([`super::multirate`]).
 
 use thiserror::Error;
 
 use super::Simulation;
 use super::block::State;
+use super::local::LocalStep;
+use super::multirate::LowerRate;
 use super::cpml::plane_regs;
 use super::exec::{planes, transpose};
 use crate::kernel::{self, StressItem, VelItem};
@@ -127,19 +131,65 @@ impl Simulation {
         now: &[PointSource],
         next: &[PointSource],
     ) -> Result<(), BlowUp> {
-        match self.lts.take() {
-            None => {
+        match (self.lts.take(), self.rate.take()) {
+            (None, None) => {
                 self.half_step_velocity(now);
                 self.half_step_stress();
             }
-            Some(mut l) => {
+            (Some(mut l), None) => {
                 let r = l.step(self, now, next);
                 self.lts = Some(l);
+                r?;
+            }
+            (mut l, Some(mut q)) => {
+                let r = self.step_multirate(l.as_deref_mut(), &mut q, now, next);
+                self.lts = l;
+                self.rate = Some(q);
                 r?;
             }
         }
         self.stage_record();
         self.finish_step()
+    }
+
+    /// One step of the top block with the deeper blocks' own substeps
+    /// ([`super::multirate`]) and the pavement region's ([`super::local`]),
+    /// when it has one.
+    fn step_multirate(
+        &mut self,
+        mut lts: Option<&mut LocalStep>,
+        rate: &mut LowerRate,
+        now: &[PointSource],
+        next: &[PointSource],
+    ) -> Result<(), BlowUp> {
+        if let Some(l) = lts.as_deref_mut() {
+            l.begin(self, now, next);
+        }
+        self.top_half_step_velocity(now);
+        if let Some(l) = lts.as_deref_mut() {
+            l.velocity_done(self);
+            l.to_mid(self);
+        }
+        rate.top_velocity_done(self);
+        rate.to_mid(self);
+        self.stage_stress();
+        self.stage_stress_ghosts();
+        if let Some(l) = lts.as_deref_mut() {
+            l.finish(self);
+        }
+        rate.finish(self);
+        match lts {
+            Some(l) => l.end(self),
+            None => Ok(()),
+        }
+    }
+
+    /// Stages 1-4 in the top block alone.
+    fn top_half_step_velocity(&mut self, src: &[PointSource]) {
+        self.stage_velocity();
+        self.stage_loads(src);
+        self.stage_velocity_boundary();
+        self.stage_velocity_ghosts();
     }
 
     /// Stages 1-4 in every block, then the velocity ghost rows across the
@@ -192,8 +242,9 @@ impl Simulation {
     /// Stage 8: count the step, check for blow-up in every block.
     pub(super) fn finish_step(&mut self) -> Result<(), BlowUp> {
         self.step += 1;
+        let q = self.rate.as_ref().map_or(1, |r| r.substeps()) as u64;
         for b in &mut self.lower {
-            b.step += 1;
+            b.step += q;
         }
         if self.step.is_multiple_of(self.blow_every as u64) {
             self.check_blowup()?;

@@ -520,8 +520,10 @@ fn absorbing_layers_match_across_blocks() {
 }
 
 /// The validation ground (physics.md section 5) under the automatic
-/// layout: one block twice as coarse from 3.5 m (two cells below the top
-/// of layer 4), every block keeping the top block's points per wavelength.
+/// layout: one block twice as coarse from 2.0 m (two of its cells below
+/// the top of loam 3, which keeps 10.5 points per wavelength at 0.5 m),
+/// every block keeping at least 10 points per wavelength (the top block
+/// has 10.6).
 #[test]
 fn auto_layout_of_the_validation_ground() {
     let spec = validation_ground(14.0, 8.0, 15.0);
@@ -534,8 +536,8 @@ fn auto_layout_of_the_validation_ground() {
         );
     }
     assert_eq!(b.len(), 2);
-    assert!((b[1].top_m - 3.5).abs() < 1e-9 && (b[1].h_m - 0.5).abs() < 1e-12);
-    assert!(b[1].min_points_per_wavelength >= b[0].min_points_per_wavelength);
+    assert!((b[1].top_m - 2.0).abs() < 1e-9 && (b[1].h_m - 0.5).abs() < 1e-12);
+    assert!(b[1].min_points_per_wavelength >= 10.0);
     let mut uni = spec.clone();
     uni.grid = Default::default();
     let pu = crate::plan(&uni, &[], 5e-4).unwrap();
@@ -695,3 +697,4 @@ fn blocks_stable_with_a_contrast_below_the_interface() {
 fn blocks_stable_on_the_validation_ground_long() {
     assert_never_grows(&stability(200_000, 2_000, 6.0, 5.0));
 }
+

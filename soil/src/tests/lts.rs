@@ -35,7 +35,17 @@ fn recs() -> Vec<ReceiverSpec> {
 
 /// Receiver traces of a Ricker load on the road at x = 0.5 m.
 fn traces(spec: &crate::spec::SoilSpec, t_end: f64) -> (Vec<crate::Trace>, f64, usize) {
-    let mut sim = Simulation::build(spec, &recs(), 1e-3, PAR).unwrap();
+    traces_with(spec, &recs(), t_end)
+}
+
+/// [`traces`] at the receivers `recs`: the traces, the step (s) and the
+/// pavement region's substeps.
+pub(super) fn traces_with(
+    spec: &crate::spec::SoilSpec,
+    recs: &[ReceiverSpec],
+    t_end: f64,
+) -> (Vec<crate::Trace>, f64, usize) {
+    let mut sim = Simulation::build(spec, recs, 1e-3, PAR).unwrap();
     let load = WheelLoad {
         wheel: crate::WheelId::default(),
         x_m: 0.5,
@@ -88,8 +98,17 @@ fn local_steps_give_the_global_steps_answer() {
     let (loc, dt_l, p) = traces(&l, t_end);
     println!("global dt {dt_g:.3e} s, local dt {dt_l:.3e} s with {p} substeps in the pavement");
     assert!(p >= 3, "the pavement needs its own step here");
+    let bad = differences(&glob, &loc);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// Where the traces `loc` differ from `glob` (the same receivers) by 0.5 %
+/// or more in the peak, or 1 % or more in the RMS, of vz and (off the
+/// symmetry plane) vx; `loc` is compared at its samples with `glob`
+/// interpolated linearly.
+pub(super) fn differences(glob: &[crate::Trace], loc: &[crate::Trace]) -> Vec<String> {
     let mut bad = vec![];
-    for (a, b) in glob.iter().zip(&loc) {
+    for (a, b) in glob.iter().zip(loc) {
         let mut worst = 0.0f64;
         // vx vanishes on the symmetry plane x = 0
         let comps = if a.x_m > 0.0 { 2 } else { 1 };
@@ -119,7 +138,7 @@ fn local_steps_give_the_global_steps_answer() {
             bad.push(format!("{}: rms difference {worst}", a.name));
         }
     }
-    assert!(bad.is_empty(), "{bad:#?}");
+    bad
 }
 
 /// After a Ricker load on the road, the energy of the validation ground

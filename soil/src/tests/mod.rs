@@ -12,6 +12,7 @@ mod input;
 mod kernel;
 mod lamb;
 mod lts;
+mod multirate;
 mod medium;
 mod plane;
 mod pml_stability;

@@ -1,0 +1,104 @@
+//! Local time stepping of the deeper grid blocks (`fd::multirate`): on a
+//! ground whose stiff layer lies in the coarse block, the blocks below take
+//! three steps per step of the top block. Against the same grid at one
+//! step for all blocks (the second method), long-run stability after the
+//! source with the CPML and constant Q, and the plan.
+
+use super::blocks::{assert_never_grows, stability_of, validation_ground};
+use super::layer_e;
+use super::lts::{differences, traces_with};
+use crate::ReceiverSpec;
+use crate::spec::{BlockSpec, GridKind, SoilSpec, TimeStepping};
+
+/// The validation ground's pavement and loam 3 (vp 417 m/s) to 5 m over
+/// layer 5 (vp 1967 m/s, Poisson's ratio 0.47), a factor-2 block from 2 m:
+/// the stiff layer, 6 coarse cells below the interface, sets the coarse
+/// block's step at 0.4 times the top block's own.
+fn stiff_below(x_extent: f64, y_half: f64, depth: f64, stepping: TimeStepping) -> SoilSpec {
+    let mut s = validation_ground(x_extent, y_half, depth);
+    s.layers = vec![
+        layer_e(5.0, 223.0, 0.33, 1900.0),
+        layer_e(1.0, 1288.0, 0.47, 2000.0),
+    ];
+    s.grid.kind = GridKind::Blocks;
+    s.grid.blocks = vec![BlockSpec {
+        top_m: 2.0,
+        factor: 2,
+    }];
+    s.grid.time_stepping = stepping;
+    s
+}
+
+/// What `roadvib check` reports: the top block at the loam's step, the
+/// coarse block at a third of it, and the cell updates of both.
+#[test]
+fn the_plan_gives_the_deeper_blocks_their_own_step() {
+    let s = stiff_below(6.0, 5.0, 9.0, TimeStepping::Local);
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    assert_eq!(p.lower_substeps, 3, "{p:#?}");
+    assert_eq!(p.blocks.len(), 2);
+    let (top, low) = (&p.blocks[0], &p.blocks[1]);
+    assert!((top.dt_s - p.dt_s).abs() < 1e-15);
+    assert!((low.dt_s * 3.0 - p.dt_s).abs() < 1e-15);
+    assert!(top.dt_s <= top.dt_max_s && low.dt_s <= low.dt_max_s);
+    // the coarse block alone could not take the top block's step
+    assert!(low.dt_max_s < p.dt_s);
+    let r = p.lts.as_ref().expect("a pavement region");
+    let want = (top.cells + 3 * low.cells + r.cells * r.substeps) as f64;
+    assert!((p.cell_updates_per_step - want).abs() < 0.5);
+    // and it is cheaper than one step for all
+    let g = stiff_below(6.0, 5.0, 9.0, TimeStepping::Global);
+    let pg = crate::plan(&g, &[], 1e-3).unwrap();
+    let per_s = |p: &crate::Plan| p.cell_updates_per_step / p.dt_s;
+    assert!(per_s(&p) < 0.7 * per_s(&pg), "{} {}", per_s(&p), per_s(&pg));
+}
+
+/// The traces with the deeper blocks at their own step (and the pavement at
+/// its own) against one step for all blocks (set by the stiff layer), at
+/// receivers on the road, beside it, in the coarse block and under the
+/// stiff layer's top: within 0.5 % in the peak and 1 % RMS
+/// ([`differences`], the bounds of the pavement's local stepping).
+#[test]
+fn the_deeper_blocks_own_step_gives_the_global_steps_answer() {
+    let recs: Vec<ReceiverSpec> = [
+        ("road", 0.0, 0.0),
+        ("x5", 5.0, 0.0),
+        ("x1-d3", 1.0, 3.0),
+        ("x3-d6", 3.0, 6.0),
+    ]
+    .iter()
+    .map(|&(n, x, d)| ReceiverSpec {
+        name: n.into(),
+        x_m: x,
+        y_m: 0.0,
+        depth_m: d,
+    })
+    .collect();
+    let t_end = 0.2;
+    let (glob, dt_g, _) = traces_with(
+        &stiff_below(6.0, 5.0, 8.0, TimeStepping::Global),
+        &recs,
+        t_end,
+    );
+    let (loc, dt_l, p) = traces_with(
+        &stiff_below(6.0, 5.0, 8.0, TimeStepping::Local),
+        &recs,
+        t_end,
+    );
+    println!("global dt {dt_g:.3e} s; local: top {dt_l:.3e} s, the pavement {p} substeps");
+    assert!(dt_l > 2.0 * dt_g);
+    let bad = differences(&glob, &loc);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// After a Ricker load on the road, the energy never grows with the deeper
+/// blocks at their own step, the pavement at its own, constant Q and the
+/// CPML through the pavement, the interface and every corner: 10,000 steps
+/// of the top block (30,000 of the coarse block, 2.5 s) in a box of x 4 m,
+/// y +-3 m.
+#[test]
+fn the_deeper_blocks_own_step_is_stable() {
+    let s = stiff_below(4.0, 3.0, 9.0, TimeStepping::Local);
+    assert_never_grows(&stability_of(&s, 10_000, 250));
+}
+
