@@ -870,7 +870,13 @@ pub(crate) fn stack_plan(
     // the top block with the pavement: the region's own stable step
     let fine = if local {
         Some(make_block_plan(
-            spec, &geos[0], ground, window_s, None, last == 0, false,
+            spec,
+            &geos[0],
+            ground,
+            window_s,
+            None,
+            last == 0,
+            false,
         )?)
     } else {
         None
@@ -878,28 +884,39 @@ pub(crate) fn stack_plan(
     let (mut whole, mut plans) = if own.len() == 1 {
         (own[0].clone(), own)
     } else {
-        let lock = own
-            .iter()
-            .map(|p| p.dt_max_s)
-            .fold(f64::INFINITY, f64::min);
+        let lock = own.iter().map(|p| p.dt_max_s).fold(f64::INFINITY, f64::min);
         let (n, q) = match &fine {
             Some(fine) => rates(&geos[0], ground, &own, fine, window_s)?,
             None => (steps_per_window(window_s, lock), 1),
         };
+        #[cfg(test)]
+        let (n, q) = match FORCED_LOWER_SUBSTEPS.get() {
+            0 => (n, q),
+            f => (steps_per_window(window_s, own[0].dt_max_s), f),
+        };
         stack_of(geos, ground, &own, window_s, (n, q), block_plan)?
     };
-    if let Some(fine) = &fine {
-        if let Some(r) = crate::fd::local::plan(&geos[0], ground, &whole, fine)? {
-            // the region's cells are stepped p times, and once more as part
-            // of the top block (then replaced)
-            whole.cell_updates_per_step += (r.cells * r.substeps) as f64;
-            whole.memory_bytes += r.memory_bytes;
-            whole.blocks[0].memory_bytes += r.memory_bytes;
-            plans[0].lts = Some(r.clone());
-            whole.lts = Some(r);
-        }
+    if let Some(fine) = &fine
+        && let Some(r) = crate::fd::local::plan(&geos[0], ground, &whole, fine)?
+    {
+        // the region's cells are stepped p times, and once more as part
+        // of the top block (then replaced)
+        whole.cell_updates_per_step += (r.cells * r.substeps) as f64;
+        whole.memory_bytes += r.memory_bytes;
+        whole.blocks[0].memory_bytes += r.memory_bytes;
+        plans[0].lts = Some(r.clone());
+        whole.lts = Some(r);
     }
     Ok((whole, plans))
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: the deeper blocks' steps per step of the top block, forced
+    /// on a model built on this thread (0: chosen by [`stack_plan`]), so
+    /// that the multirate coupling can be run where one step would do.
+    pub(crate) static FORCED_LOWER_SUBSTEPS: std::cell::Cell<usize> =
+        const { std::cell::Cell::new(0) };
 }
 
 /// Steps per window of length `window_s` at a step of at most `dt_max_s`.

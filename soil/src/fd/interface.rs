@@ -17,27 +17,32 @@
 //!   between coarse ones, about 1 % at 10 points per wavelength, and send
 //!   it back as an echo);
 //! * the coarse block's two rows above its row 0 are restricted from the
-//!   fine block's own nodes at the same positions, with the same tricubic
-//!   interpolation: with an odd factor the staggered positions of both
-//!   grids coincide (plain injection, as in Kristek et al.); with factor 2
-//!   the coarse half-cell positions fall midway between two fine ones and
-//!   take the 4-point midpoint weights (-1, 9, 9, -1) / 16, which pass the
-//!   coarse grid's wavelengths to fourth order and null the fine grid's
-//!   Nyquist wave;
-//! * with factor 2, the coarse block's ghost row next to the interface at
-//!   half positions in depth (vz, sxz, syz) is then filtered in depth by
-//!   8-point low-pass weights ([`MID8`]) that also reach the fine block's
-//!   ghost rows (just filled from the coarse block). The 4-point weights pass 88 % of a
-//!   wave at the coarse grid's Nyquist: fine-grid waves the coarse grid
-//!   cannot carry are aliased into it. Kristek, Moczo & Galis (GJI 183,
-//!   2010) name this as the cause of the instability of discontinuous
-//!   grids and filter their restriction for it. Here, without the filter,
-//!   a material contrast in the coarse block's first rows made the energy
-//!   grow again a few thousand steps after the source (the validation
-//!   ground with the interface above layer 4: sevenfold every 500 steps);
-//!   with it the energy decays to its floor. The row next to the interface
-//!   is the one that matters (filtering the far row alone does not cure
-//!   it, and it is left unfiltered).
+//!   fine block's nodes. With an odd factor the staggered positions of both
+//!   grids coincide and the restriction is plain injection (as in Kristek
+//!   et al.). With factor 2 it is low-pass filtered along every axis: a
+//!   coarse position on a fine node takes the 7-point weights [`NODE7`],
+//!   one midway between two fine nodes the 8-point weights [`MID8`] (both
+//!   exact for cubic fields, passing 99.6-99.7 % of a wave at 20 fine
+//!   points per wavelength and 19-27 % at the coarse grid's Nyquist). In
+//!   depth the filter is applied to the ghost row next to the interface,
+//!   whose taps reach the fine block's ghost rows (filled from the coarse
+//!   block in between, so the interface fills in three passes); the far
+//!   ghost row takes cubic weights in depth. Near an open end of an axis
+//!   the taps fall back to cubic interpolation; at the symmetry plane
+//!   x = 0 they read the mirrored field.
+//!
+//!   Why filter: injection passes a fine-grid wave at the coarse grid's
+//!   Nyquist whole, and the 4-point midpoint weights 88 % of it, so
+//!   fine-grid waves the coarse grid cannot carry are aliased into it.
+//!   Kristek, Moczo & Galis (GJI 183, 2010) name this as the cause of the
+//!   instability of discontinuous grids and filter their restriction for
+//!   it. Here a material contrast just below the interface (the
+//!   validation ground with the coarse block from 2.0 m, layer 4 at 2.5 m)
+//!   made the energy grow again after the source: sevenfold every 500
+//!   steps unfiltered, and, filtered in depth alone, from 8,000 steps on.
+//!   Filtered along every axis it decays to its floor
+//!   (`tests::blocks::blocks_stable_with_a_contrast_below_the_interface`,
+//!   and the validation pass on that layout).
 //!
 //! What it guarantees: consistency (a field cubic in space crosses into
 //! the fine block unchanged), the same time step in both blocks, and no
@@ -48,10 +53,10 @@
 //! stops. Reflection and transmission are measured against a uniform fine
 //! grid on the same ground (plane waves at normal and oblique incidence, a
 //! point source). Measured at 10 coarse points per wavelength (with the
-//! filter): P and S at normal incidence below 0.7 % echo, oblique P (30-60
-//! degrees) below 0.5 %; the transmitted peaks within 0.25 % of the closed
-//! form; a point source above the interface within 1.3 % RMS at buried
-//! receivers below it.
+//! filters): P and S at normal incidence below 0.7 % echo, oblique P
+//! (30-60 degrees) below 0.5 %; the transmitted peaks within 0.25 % of the
+//! closed form; a point source above the interface within 1.3 % RMS at
+//! buried receivers below it.
 //!
 //! The absorbing layers run through the interface as one medium: every
 //! block's CPML has the damping profile d(x) of the uniform fine grid at
@@ -76,13 +81,14 @@ pub(crate) const S_OFFSETS: [[f64; 3]; 6] = [
     [0.5, 0.5, 0.5],
 ];
 
-/// Cubic (4-point Lagrange) interpolation along one axis: for each
-/// destination node its four source nodes and their weights (a node of the
-/// source takes that node alone).
+/// Interpolation along one axis: for each destination node its source
+/// nodes and their weights (up to [`TAPS`]; unused taps have weight 0).
 #[derive(Debug, Clone)]
 struct Interp {
-    nodes: Vec<[usize; 4]>,
-    w: Vec<[f32; 4]>,
+    nodes: Vec<[usize; TAPS]>,
+    w: Vec<[f32; TAPS]>,
+    /// Taps in use: every weight past them is 0.
+    taps: usize,
 }
 
 /// Lagrange weights at `x` of the nodes 0, 1, 2, 3.
@@ -95,11 +101,68 @@ fn lagrange4(x: f64) -> [f64; 4] {
     ]
 }
 
-/// The four source nodes and their weights at the continuous source index
-/// `f` of `n` nodes: centred on the bracketing pair, shifted inward at the
-/// ends of a non-periodic axis (a one-sided stencil of the same order, which
-/// also extrapolates to a position past the last node).
-fn stencil(f: f64, n: usize, periodic: bool) -> ([usize; 4], [f32; 4]) {
+/// How an axis of the source ends: the symmetry plane x = 0 mirrors the
+/// field about node 0 (a field at integer offset: odd, zero on the plane)
+/// or about -1/2 (half offset: even); otherwise the axis is periodic or
+/// simply ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ends {
+    Open,
+    Periodic,
+    /// Mirrored below node 0; `true`: about node 0, odd.
+    Mirror(bool),
+}
+
+/// A source index `q` of an axis of `n` nodes: the node and the sign it
+/// carries, or None past an open end.
+fn source_node(q: i64, n: usize, ends: Ends) -> Option<(usize, f64)> {
+    let n = n as i64;
+    match ends {
+        Ends::Periodic => Some((q.rem_euclid(n) as usize, 1.0)),
+        _ if (0..n).contains(&q) => Some((q as usize, 1.0)),
+        Ends::Mirror(true) if q < 0 && -q < n => Some(((-q) as usize, -1.0)),
+        Ends::Mirror(false) if q < 0 && -1 - q < n => Some(((-1 - q) as usize, 1.0)),
+        _ => None,
+    }
+}
+
+/// The low-pass restriction's taps at the continuous source index `f`: a
+/// node of the source takes [`NODE7`] around it, a midpoint [`MID8`]; None
+/// where `f` is neither or the taps do not fit on the axis.
+fn filtered(f: f64, n: usize, ends: Ends) -> Option<([usize; TAPS], [f32; TAPS])> {
+    let r = f.round();
+    let (first, w): (i64, &[f64]) = if (f - r).abs() < 1e-9 {
+        (r as i64 - 3, &NODE7)
+    } else if (f - f.floor() - 0.5).abs() < 1e-9 {
+        (f.floor() as i64 - 3, &MID8)
+    } else {
+        return None;
+    };
+    let (mut nodes, mut ws) = ([0usize; TAPS], [0.0f32; TAPS]);
+    for (t, &wt) in w.iter().enumerate() {
+        let (m, sign) = source_node(first + t as i64, n, ends)?;
+        nodes[t] = m;
+        ws[t] = (sign * wt) as f32;
+    }
+    // the unused eighth tap of NODE7 reads its first node at weight 0
+    for t in w.len()..TAPS {
+        nodes[t] = nodes[0];
+    }
+    Some((nodes, ws))
+}
+
+/// The source nodes and weights at the continuous source index `f` of `n`
+/// nodes. With `filter` (a restriction to a block twice as coarse), the
+/// low-pass taps of [`filtered`] where they fit; otherwise cubic (4-point
+/// Lagrange) interpolation, centred on the bracketing pair, shifted inward
+/// at the ends of a non-periodic axis (a one-sided stencil of the same
+/// order, which also extrapolates to a position past the last node), and a
+/// node of the source takes that node alone.
+fn stencil(f: f64, n: usize, ends: Ends, filter: bool) -> ([usize; TAPS], [f32; TAPS]) {
+    if filter && let Some(t) = filtered(f, n, ends) {
+        return t;
+    }
+    let periodic = ends == Ends::Periodic;
     let r = f.round();
     // a node of the source takes that node alone; past the last node (the
     // outermost half position of a coarser block) it is extrapolated
@@ -109,13 +172,15 @@ fn stencil(f: f64, n: usize, periodic: bool) -> ([usize; 4], [f32; 4]) {
         } else {
             r as usize
         };
-        return ([m; 4], [1.0, 0.0, 0.0, 0.0]);
+        let mut w = [0.0f32; TAPS];
+        w[0] = 1.0;
+        return ([m; TAPS], w);
     }
     let mut base = f.floor() as i64 - 1;
     if !periodic {
         base = base.clamp(0, (n as i64 - 4).max(0));
     }
-    let w = lagrange4(f - base as f64).map(|x| x as f32);
+    let l = lagrange4(f - base as f64);
     let node = |q: i64| {
         if periodic {
             q.rem_euclid(n as i64) as usize
@@ -123,15 +188,18 @@ fn stencil(f: f64, n: usize, periodic: bool) -> ([usize; 4], [f32; 4]) {
             q.clamp(0, n as i64 - 1) as usize
         }
     };
-    (
-        [node(base), node(base + 1), node(base + 2), node(base + 3)],
-        w,
-    )
+    let (mut nodes, mut w) = ([node(base); TAPS], [0.0f32; TAPS]);
+    for t in 0..4 {
+        nodes[t] = node(base + t as i64);
+        w[t] = l[t] as f32;
+    }
+    (nodes, w)
 }
 
 impl Interp {
     /// Destination nodes `0..n_dst` at positions `pos(i)` (m), source nodes
     /// at `x0 + (m + off) h`.
+    #[allow(clippy::too_many_arguments)]
     fn new(
         n_dst: usize,
         pos: impl Fn(f64) -> f64,
@@ -139,12 +207,18 @@ impl Interp {
         x0: f64,
         h: f64,
         off: f64,
-        periodic: bool,
+        ends: Ends,
+        filter: bool,
     ) -> Self {
-        let (nodes, w) = (0..n_dst)
-            .map(|i| stencil((pos(i as f64) - x0) / h - off, n_src, periodic))
+        let (nodes, w): (Vec<[usize; TAPS]>, Vec<[f32; TAPS]>) = (0..n_dst)
+            .map(|i| stencil((pos(i as f64) - x0) / h - off, n_src, ends, filter))
             .unzip();
-        Interp { nodes, w }
+        let taps = w
+            .iter()
+            .map(|w| w.iter().rposition(|&x| x != 0.0).map_or(1, |t| t + 1))
+            .max()
+            .unwrap_or(1);
+        Interp { nodes, w, taps }
     }
 }
 
@@ -179,6 +253,35 @@ const MID8: [f64; 8] = [
     -0.041_350_72,
 ];
 
+/// The restriction's low-pass weights at a coarse node that is a fine node
+/// (taps at -3 .. 3 fine cells), for a factor-2 interface: H(0) = 1,
+/// H''(0) = 0 (exact for cubic fields), zeros at fine kh = 0.6 pi and pi.
+/// They pass 99.7 % of a wave at 20 fine points per wavelength, 27 % at the
+/// coarse grid's Nyquist and at most 14 % above 0.55 pi, where plain
+/// injection passes everything.
+const NODE7: [f64; 7] = [
+    -0.060_347_384,
+    0.058_194_768,
+    0.310_347_384,
+    0.383_610_463,
+    0.310_347_384,
+    0.058_194_768,
+    -0.060_347_384,
+];
+
+/// How a fill filters a restriction to a block twice as coarse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Filter {
+    /// Plain interpolation (the prolongation to a finer block).
+    None,
+    /// Low-pass along x and y; cubic in depth from the rows of the block
+    /// above.
+    Lateral,
+    /// Low-pass along x, y and depth (the ghost row next to the interface,
+    /// whose depth taps reach the upper block's ghost rows).
+    Depth,
+}
+
 /// The ghost rows of one field of the destination block.
 #[derive(Debug, Clone)]
 struct Fill {
@@ -197,8 +300,23 @@ impl Fill {
         dst: &Geometry,
         src: &Geometry,
         src_rows: (isize, isize),
-        filter: bool,
+        filter: Filter,
     ) -> Self {
+        // a restriction to a block twice as coarse is low-pass filtered
+        // along x and y
+        let lateral = filter != Filter::None && (dst.h / src.h - 2.0).abs() < 1e-9;
+        let x_ends = if src.periodic_x {
+            Ends::Periodic
+        } else if src.x_sym {
+            Ends::Mirror(off[0] == 0.0)
+        } else {
+            Ends::Open
+        };
+        let y_ends = if src.periodic_y {
+            Ends::Periodic
+        } else {
+            Ends::Open
+        };
         let x = Interp::new(
             dst.nx,
             |i| dst.x_of(i + off[0]),
@@ -206,7 +324,8 @@ impl Fill {
             src.x0,
             src.h,
             off[0],
-            src.periodic_x,
+            x_ends,
+            lateral,
         );
         let y = Interp::new(
             dst.ny,
@@ -215,7 +334,8 @@ impl Fill {
             src.y0,
             src.h,
             off[1],
-            src.periodic_y,
+            y_ends,
+            lateral,
         );
         let rows = rows
             .iter()
@@ -234,16 +354,22 @@ impl Fill {
                 let c = cubic(t);
                 let mut ks = [lo - 1, lo, lo + 1, lo + 2, lo + 2, lo + 2, lo + 2, lo + 2];
                 let mut w = [c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0];
-                if filter && dst.h > src.h && (t - 0.5).abs() < 1e-9 {
-                    let lo = f.floor() as isize;
+                if filter == Filter::Depth && lateral {
+                    // a midpoint takes MID8, a node NODE7 (its eighth tap
+                    // at weight 0)
+                    let mid = (f - f.floor() - 0.5).abs() < 1e-9;
+                    let first = if mid { f.floor() as isize - 3 } else { f.round() as isize - 3 };
+                    let last = first + if mid { 7 } else { 6 };
                     assert!(
-                        lo - 3 >= src_rows.0 && lo + 4 <= src_rows.1,
-                        "the filtered restriction reads rows {} to {}, outside {src_rows:?}",
-                        lo - 3,
-                        lo + 4
+                        first >= src_rows.0 && last <= src_rows.1,
+                        "the filtered restriction reads rows {first} to {last}, outside {src_rows:?}"
                     );
-                    ks = [lo - 3, lo - 2, lo - 1, lo, lo + 1, lo + 2, lo + 3, lo + 4];
-                    w = MID8;
+                    ks = std::array::from_fn(|q| (first + q as isize).min(last));
+                    w = if mid {
+                        MID8
+                    } else {
+                        std::array::from_fn(|q| NODE7.get(q).copied().unwrap_or(0.0))
+                    };
                 }
                 (k, ks, w.map(|x| x as f32))
             })
@@ -251,24 +377,46 @@ impl Fill {
         Fill { field, rows, x, y }
     }
 
+    /// This fill with only its taps on the source rows `first..=last` (the
+    /// others' weights zero).
+    fn taps_in(&self, first: isize, last: isize) -> Fill {
+        let mut f = self.clone();
+        for (_, ks, w) in &mut f.rows {
+            for (k, w) in ks.iter().zip(w.iter_mut()) {
+                if !(first..=last).contains(k) {
+                    *w = 0.0;
+                }
+            }
+        }
+        f
+    }
+
     /// Fill the rows: per destination plane, first the source rows
     /// combined in depth and y over the whole source row (contiguous, so it
     /// vectorises), then the interpolation along x. Planes in parallel when
-    /// `par`.
-    fn apply(&self, dst: &mut [f32], dg: &Geometry, src: &[f32], sg: &Geometry, par: bool) {
+    /// `par`. With `add`, the result is added to the rows' values.
+    fn apply(
+        &self,
+        dst: &mut [f32],
+        dg: &Geometry,
+        src: &[f32],
+        sg: &Geometry,
+        par: bool,
+        add: bool,
+    ) {
         let (pl, px) = (dg.plane_len(), dg.padded().0);
-        let one = |(j, plane): (usize, &mut [f32])| {
-            let (js, wy) = (self.y.nodes[j], self.y.w[j]);
-            let mut tmp = vec![0.0f32; sg.nx];
+        let (ty, tx) = (self.y.taps, self.x.taps);
+        let one = |tmp: &mut Vec<f32>, (j, plane): (usize, &mut [f32])| {
+            let (js, wy) = (&self.y.nodes[j], &self.y.w[j]);
             for &(k, ks, wz) in &self.rows {
                 tmp.fill(0.0);
-                for q in 0..TAPS {
-                    for p in 0..4 {
-                        let w = wz[q] * wy[p];
+                for (&kq, &wq) in ks.iter().zip(&wz) {
+                    for (&jp, &wp) in js[..ty].iter().zip(&wy[..ty]) {
+                        let w = wq * wp;
                         if w == 0.0 {
                             continue;
                         }
-                        let ra = &src[sg.idx(0, js[p] as isize, ks[q])..][..sg.nx];
+                        let ra = &src[sg.idx(0, jp as isize, kq)..][..sg.nx];
                         for (t, &a) in tmp.iter_mut().zip(ra) {
                             *t += w * a;
                         }
@@ -276,38 +424,72 @@ impl Fill {
                 }
                 let row = &mut plane[(k + HALO as isize) as usize * px + HALO..][..dg.nx];
                 for (i, d) in row.iter_mut().enumerate() {
-                    let (is, wx) = (self.x.nodes[i], self.x.w[i]);
-                    *d = wx[0] * tmp[is[0]]
-                        + wx[1] * tmp[is[1]]
-                        + wx[2] * tmp[is[2]]
-                        + wx[3] * tmp[is[3]];
+                    let (is, wx) = (&self.x.nodes[i][..tx], &self.x.w[i][..tx]);
+                    let v: f32 = is.iter().zip(wx).map(|(&m, &w)| w * tmp[m]).sum();
+                    *d = if add { *d + v } else { v };
                 }
             }
         };
         let planes = &mut dst[HALO * pl..][..dg.ny * pl];
+        let scratch = || vec![0.0f32; sg.nx];
         if par {
-            planes.par_chunks_mut(pl).enumerate().for_each(one);
+            planes
+                .par_chunks_mut(pl)
+                .enumerate()
+                .for_each_init(scratch, one);
         } else {
-            planes.chunks_mut(pl).enumerate().for_each(one);
+            let mut tmp = scratch();
+            planes
+                .chunks_mut(pl)
+                .enumerate()
+                .for_each(|jp| one(&mut tmp, jp));
         }
     }
+}
+
+/// The fills of one kind of field (the 3 velocities or the 6 stresses)
+/// across one interface.
+#[derive(Debug, Clone)]
+struct FillSet {
+    /// The upper block's ghost rows below it, from the lower block.
+    up: Vec<Fill>,
+    /// The lower block's ghost rows above it, from the upper block (with
+    /// factor 2 low-pass filtered along x and y).
+    low: Vec<Fill>,
+    /// Factor 2: the lower block's ghost row next to the interface again,
+    /// low-pass filtered in depth too ([`NODE7`], [`MID8`]), from the upper
+    /// block's rows and its ghost rows below (filled from the lower block
+    /// in between).
+    low8: Vec<Fill>,
+    /// `low8` split by where its taps are: on the upper block's own rows,
+    /// and on its ghost rows (added to the first). A deeper block at its
+    /// own step takes the first from the upper block's step and the second
+    /// at its own substeps ([`super::multirate`]).
+    low8_own: Vec<Fill>,
+    low8_ghost: Vec<Fill>,
 }
 
 /// The coupling of the block above (`upper`) and the block below.
 #[derive(Debug, Clone)]
 pub(crate) struct Interface {
-    /// The upper block's ghost rows below it, from the lower block.
-    v_up: Vec<Fill>,
-    s_up: Vec<Fill>,
-    /// The lower block's ghost rows above it, from the upper block.
-    v_low: Vec<Fill>,
-    s_low: Vec<Fill>,
-    /// Factor 2: the lower block's ghost row next to the interface at half
-    /// positions in depth (vz, sxz, syz) again, low-pass filtered in depth
-    /// ([`MID8`]), from the upper block's rows and its ghost rows below
-    /// (filled from the lower block in between).
-    v_low8: Vec<Fill>,
-    s_low8: Vec<Fill>,
+    v: FillSet,
+    s: FillSet,
+}
+
+/// Apply `fills` from `src` to `dst`, writing (or, with `add`, adding to)
+/// the destination's ghost rows.
+fn run<const N: usize>(
+    fills: &[Fill],
+    dst: &mut [Vec<f32>; N],
+    dg: &Geometry,
+    src: &[Vec<f32>; N],
+    sg: &Geometry,
+    par: bool,
+    add: bool,
+) {
+    for f in fills {
+        f.apply(&mut dst[f.field], dg, &src[f.field], sg, par, add);
+    }
 }
 
 impl Interface {
@@ -317,16 +499,16 @@ impl Interface {
         let up_rows = [n, n + 1];
         let low_rows = [-1, -2];
         type Src<'a> = (&'a Geometry, (isize, isize));
-        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src| {
+        let fills = |offs: &[[f64; 3]], rows: &[isize], dst: &Geometry, src: Src, f: Filter| {
             offs.iter()
                 .enumerate()
-                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1, false))
+                .map(|(c, &o)| Fill::new(c, o, rows, dst, src.0, src.1, f))
                 .collect()
         };
         // The lower block's ghosts are filled first, from the upper block's
         // own rows; the upper block's ghosts then read the lower block's
         // rows from -2 (its ghosts) down; with factor 2 the lower block's
-        // ghosts at half positions in depth are then filtered again.
+        // ghost row next to the interface is then filtered in depth too.
         let from_upper = (upper, (0, n - 1));
         let from_lower = (lower, (-2, lower.nz as isize - 1));
         // the filtered rows read two rows further: the upper block's ghost
@@ -339,18 +521,48 @@ impl Interface {
             }
             offs.iter()
                 .enumerate()
-                .filter(|(_, o)| o[2] != 0.0)
-                .map(|(c, &o)| Fill::new(c, o, &[-1], lower, upper, rows8, true))
+                .map(|(c, &o)| Fill::new(c, o, &[-1], lower, upper, rows8, Filter::Depth))
                 .collect()
         };
+        let set = |offs: &[[f64; 3]]| {
+            let low8: Vec<Fill> = filtered(offs);
+            FillSet {
+                up: fills(offs, &up_rows, upper, from_lower, Filter::None),
+                low: fills(offs, &low_rows, lower, from_upper, Filter::Lateral),
+                low8_own: low8.iter().map(|f| f.taps_in(0, n - 1)).collect(),
+                low8_ghost: low8.iter().map(|f| f.taps_in(n, n + 1)).collect(),
+                low8,
+            }
+        };
         Interface {
-            v_up: fills(&V_OFFSETS, &up_rows, upper, from_lower),
-            s_up: fills(&S_OFFSETS, &up_rows, upper, from_lower),
-            v_low: fills(&V_OFFSETS, &low_rows, lower, from_upper),
-            s_low: fills(&S_OFFSETS, &low_rows, lower, from_upper),
-            v_low8: filtered(&V_OFFSETS),
-            s_low8: filtered(&S_OFFSETS),
+            v: set(&V_OFFSETS),
+            s: set(&S_OFFSETS),
         }
+    }
+
+    /// The fills of the 3 velocities (N = 3) or the 6 stresses (N = 6).
+    fn set<const N: usize>(&self) -> &FillSet {
+        if N == V_OFFSETS.len() {
+            &self.v
+        } else {
+            &self.s
+        }
+    }
+
+    /// Fill both blocks' ghost rows of the 3 velocities or the 6 stresses
+    /// across the interface, both blocks at the same time.
+    pub(crate) fn fill<const N: usize>(
+        &self,
+        upper: &mut [Vec<f32>; N],
+        ug: &Geometry,
+        lower: &mut [Vec<f32>; N],
+        lg: &Geometry,
+        par: bool,
+    ) {
+        let f = self.set::<N>();
+        run(&f.low, lower, lg, upper, ug, par, false);
+        run(&f.up, upper, ug, lower, lg, par, false);
+        run(&f.low8, lower, lg, upper, ug, par, false);
     }
 
     /// Fill both blocks' velocity ghost rows across the interface.
@@ -362,15 +574,7 @@ impl Interface {
         lg: &Geometry,
         par: bool,
     ) {
-        for f in &self.v_low {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
-        }
-        for f in &self.v_up {
-            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
-        }
-        for f in &self.v_low8 {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
-        }
+        self.fill(upper, ug, lower, lg, par);
     }
 
     /// Fill both blocks' stress ghost rows across the interface.
@@ -382,76 +586,60 @@ impl Interface {
         lg: &Geometry,
         par: bool,
     ) {
-        for f in &self.s_low {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
-        }
-        for f in &self.s_up {
-            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
-        }
-        for f in &self.s_low8 {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
-        }
+        self.fill(upper, ug, lower, lg, par);
     }
-}
 
-impl Interface {
-    /// The lower block's velocity ghost rows from the upper block's nodes
-    /// (and, filtered, from its ghost rows as they are).
-    pub(crate) fn velocity_to_lower(
+    /// The lower block's ghost rows from the upper block's own rows alone:
+    /// all of them unfiltered in depth, or (`own_taps`) only the filtered
+    /// row, with only the filter's taps on those rows;
+    /// [`Self::add_ghost_taps`] completes it.
+    pub(crate) fn to_lower<const N: usize>(
         &self,
-        upper: &[Vec<f32>; 3],
+        upper: &[Vec<f32>; N],
         ug: &Geometry,
-        lower: &mut [Vec<f32>; 3],
+        lower: &mut [Vec<f32>; N],
         lg: &Geometry,
+        own_taps: bool,
         par: bool,
     ) {
-        for f in self.v_low.iter().chain(&self.v_low8) {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
+        let f = self.set::<N>();
+        if own_taps {
+            run(&f.low8_own, lower, lg, upper, ug, par, false);
+        } else {
+            run(&f.low, lower, lg, upper, ug, par, false);
         }
     }
 
-    /// The upper block's velocity ghost rows from the lower block's rows
-    /// (its ghost rows included: fill those first).
-    pub(crate) fn velocity_to_upper(
+    /// The upper block's ghost rows from the lower block's rows, its ghost
+    /// rows included (unfiltered: fill them first); with `filtered_only`,
+    /// only the fields that the filtered row reads.
+    pub(crate) fn to_upper<const N: usize>(
         &self,
-        upper: &mut [Vec<f32>; 3],
+        upper: &mut [Vec<f32>; N],
         ug: &Geometry,
-        lower: &[Vec<f32>; 3],
+        lower: &[Vec<f32>; N],
         lg: &Geometry,
+        filtered_only: bool,
         par: bool,
     ) {
-        for f in &self.v_up {
-            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
+        let f = self.set::<N>();
+        for u in &f.up {
+            if !filtered_only || f.low8.iter().any(|g| g.field == u.field) {
+                u.apply(&mut upper[u.field], ug, &lower[u.field], lg, par, false);
+            }
         }
     }
 
-    /// The lower block's stress ghost rows from the upper block's nodes
-    /// (and, filtered, from its ghost rows as they are).
-    pub(crate) fn stress_to_lower(
+    /// Add the filter's taps on the upper block's ghost rows (filled from
+    /// the lower block) to the lower block's filtered row.
+    pub(crate) fn add_ghost_taps<const N: usize>(
         &self,
-        upper: &[Vec<f32>; 6],
+        upper: &[Vec<f32>; N],
         ug: &Geometry,
-        lower: &mut [Vec<f32>; 6],
+        lower: &mut [Vec<f32>; N],
         lg: &Geometry,
         par: bool,
     ) {
-        for f in self.s_low.iter().chain(&self.s_low8) {
-            f.apply(&mut lower[f.field], lg, &upper[f.field], ug, par);
-        }
-    }
-
-    /// The upper block's stress ghost rows from the lower block's rows (its
-    /// ghost rows included: fill those first).
-    pub(crate) fn stress_to_upper(
-        &self,
-        upper: &mut [Vec<f32>; 6],
-        ug: &Geometry,
-        lower: &[Vec<f32>; 6],
-        lg: &Geometry,
-        par: bool,
-    ) {
-        for f in &self.s_up {
-            f.apply(&mut upper[f.field], ug, &lower[f.field], lg, par);
-        }
+        run(&self.set::<N>().low8_ghost, lower, lg, upper, ug, par, true);
     }
 }

@@ -249,7 +249,7 @@ impl LocalStep {
         self.begin(top, now, next);
         top.half_step_velocity(now);
         self.velocity_done(top);
-        self.to_mid(top);
+        self.substeps_to_mid(top);
         // the block interface read the top block's rows before they held
         // the region's values
         top.fill_interfaces_velocity();
@@ -285,7 +285,7 @@ impl LocalStep {
 
     /// The region's substeps up to the velocity update of the middle one,
     /// then its velocities at n + 1/2 into the top block.
-    pub(crate) fn to_mid(&mut self, top: &mut Simulation) {
+    pub(crate) fn substeps_to_mid(&mut self, top: &mut Simulation) {
         let mid = (self.p - 1) / 2;
         for m in 0..=mid {
             self.velocity_substep(m);

@@ -31,6 +31,15 @@
 //! 4. L's remaining substeps; L's stresses at n + 1 fill U's stress ghost
 //!    rows.
 //!
+//! With factor 2, the first deeper block's ghost row next to the interface
+//! is low-pass filtered in depth too ([`super::interface`]), and the filter
+//! reads the top block's ghost rows, which hold L's own field. The filter
+//! is linear, so it is split: its taps on U's rows are taken with the
+//! restriction at U's times; its taps on U's ghost rows are added at each
+//! of L's substeps, from U's ghost rows filled from L as it is then
+//! (restricting the whole row at U's times would read U's ghost rows one U
+//! step old).
+//!
 //! The ghost rows take the restrictions at L's times linearly: velocities
 //! through G_v(n - 1/2) and G_v(n + 1/2); stresses through G_s(n - 1) and
 //! G_s(n) (extrapolated) for m <= (q - 1)/2, before U's s(n + 1) exists,
@@ -43,13 +52,38 @@
 //! Each block keeps its own stable step and unmodified update (absorbing
 //! layers, damping memory, no special form). The coupling is consistent
 //! and second order but conserves no discrete energy exactly, so its
-//! stability over long runs is measured (`tests::multirate`), as are the
-//! transmission and reflection of plane waves across the interface and the
-//! agreement with all blocks at the deeper blocks' step.
+//! stability over long runs is measured (`tests::multirate`: loam over a
+//! stiff layer, and the validation ground on its automatic layout, each
+//! with the pavement region and constant Q), as is the agreement with all
+//! blocks at the deeper blocks' step.
 
 use super::Simulation;
+use super::interface::Interface;
 use super::step::pair;
 use crate::model::{Geometry, HALO};
+
+/// The top block's field restricted to block 1's ghost rows at one time:
+/// unfiltered (`plain`), and with the filtered row taking only the filter's
+/// taps on the top block's own rows (`own`).
+struct Kept<const N: usize> {
+    plain: [Vec<f32>; N],
+    own: [Vec<f32>; N],
+}
+
+impl<const N: usize> Kept<N> {
+    fn zeros(len: usize) -> Self {
+        Kept {
+            plain: std::array::from_fn(|_| vec![0.0f32; len]),
+            own: std::array::from_fn(|_| vec![0.0f32; len]),
+        }
+    }
+
+    fn clear(&mut self) {
+        for f in self.plain.iter_mut().chain(self.own.iter_mut()) {
+            f.fill(0.0);
+        }
+    }
+}
 
 /// The deeper blocks' steps per step of the top block, and the top block's
 /// recent restrictions to the first deeper block's ghost rows.
@@ -58,12 +92,12 @@ pub(crate) struct LowerRate {
     q: usize,
     /// The restricted velocities at n - 1/2 and n + 1/2 (m/s, grid axes),
     /// the two ghost rows of every y plane of block 1.
-    v_prev: [Vec<f32>; 3],
-    v_now: [Vec<f32>; 3],
+    v_prev: Kept<3>,
+    v_now: Kept<3>,
     /// The restricted stresses at n - 1, n and n + 1 (Pa).
-    s_prev: [Vec<f32>; 6],
-    s_now: [Vec<f32>; 6],
-    s_next: [Vec<f32>; 6],
+    s_prev: Kept<6>,
+    s_now: Kept<6>,
+    s_next: Kept<6>,
     /// The deeper blocks' receivers' velocities at n + 1/2 (m/s, grid
     /// axes), by receiver index (None for the top block's receivers).
     pub(super) mid: Vec<Option<[f64; 3]>>,
@@ -78,15 +112,13 @@ impl LowerRate {
         }
         debug_assert!(q % 2 == 1, "the deeper blocks' substeps must be odd");
         let len = ghost_len(geo1);
-        let z6 = || std::array::from_fn(|_| vec![0.0f32; len]);
-        let z3 = || std::array::from_fn(|_| vec![0.0f32; len]);
         Some(LowerRate {
             q,
-            v_prev: z3(),
-            v_now: z3(),
-            s_prev: z6(),
-            s_now: z6(),
-            s_next: z6(),
+            v_prev: Kept::zeros(len),
+            v_now: Kept::zeros(len),
+            s_prev: Kept::zeros(len),
+            s_now: Kept::zeros(len),
+            s_next: Kept::zeros(len),
             mid: vec![],
         })
     }
@@ -98,16 +130,11 @@ impl LowerRate {
 
     /// Back to rest.
     pub(crate) fn reset(&mut self) {
-        for f in self
-            .v_prev
-            .iter_mut()
-            .chain(self.v_now.iter_mut())
-            .chain(self.s_prev.iter_mut())
-            .chain(self.s_now.iter_mut())
-            .chain(self.s_next.iter_mut())
-        {
-            f.fill(0.0);
-        }
+        self.v_prev.clear();
+        self.v_now.clear();
+        self.s_prev.clear();
+        self.s_now.clear();
+        self.s_next.clear();
         self.mid.clear();
     }
 
@@ -117,9 +144,7 @@ impl LowerRate {
     pub(crate) fn sync(&mut self, top: &mut Simulation) {
         restrict_velocity(top, &mut self.v_prev);
         restrict_stress(top, &mut self.s_now);
-        for (p, n) in self.s_prev.iter_mut().zip(&self.s_now) {
-            p.copy_from_slice(n);
-        }
+        restrict_stress(top, &mut self.s_prev);
     }
 
     /// Stage: the top block's velocities (the pavement region's included)
@@ -131,7 +156,7 @@ impl LowerRate {
     /// The deeper blocks' substeps up to the velocity update of the middle
     /// one, then their velocities at n + 1/2 into the top block's ghost
     /// rows.
-    pub(crate) fn to_mid(&mut self, top: &mut Simulation) {
+    pub(crate) fn substeps_to_mid(&mut self, top: &mut Simulation) {
         let mid = (self.q - 1) / 2;
         for m in 0..=mid {
             self.velocity_substep(top, m);
@@ -139,16 +164,23 @@ impl LowerRate {
                 self.stress_substep(top);
             }
         }
-        // the ghost rows at n + 1/2 exactly, which the fill below reads
-        set_ghosts(&top.lower[0].geo.clone(), &mut top.lower[0].st.v, &self.v_now, &self.v_now, 0.0, 1.0);
         self.mid = top
             .receivers
             .iter()
             .map(|rc| (rc.block > 0).then(|| top.receiver_velocity(rc)))
             .collect();
+        // the ghost rows on both sides at n + 1/2 exactly, as with one step
         let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
         top.exec.install(|par| {
-            top.ifaces[0].velocity_to_upper(&mut up.0.v, up.1, &low.0.v, low.1, par)
+            couple(
+                iface,
+                (&mut up.0.v, up.1),
+                (&mut low.0.v, low.1),
+                (&self.v_now, &self.v_now, 0.0, 1.0),
+                true,
+                par,
+            )
         });
     }
 
@@ -164,11 +196,17 @@ impl LowerRate {
             self.velocity_substep(top, m);
             self.stress_substep(top);
         }
-        let g1 = top.lower[0].geo.clone();
-        set_ghosts(&g1, &mut top.lower[0].st.s, &self.s_next, &self.s_next, 0.0, 1.0);
         let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
         top.exec.install(|par| {
-            top.ifaces[0].stress_to_upper(&mut up.0.s, up.1, &low.0.s, low.1, par)
+            couple(
+                iface,
+                (&mut up.0.s, up.1),
+                (&mut low.0.s, low.1),
+                (&self.s_next, &self.s_next, 0.0, 1.0),
+                true,
+                par,
+            )
         });
         // n + 1 and n + 1/2 are the next step's n and n - 1/2
         std::mem::swap(&mut self.s_prev, &mut self.s_now);
@@ -184,11 +222,24 @@ impl LowerRate {
         let q = self.q as f32;
         let th = m as f32 / q;
         let mid = (self.q - 1) / 2;
-        let g1 = top.lower[0].geo.clone();
-        if m <= mid {
-            set_ghosts(&g1, &mut top.lower[0].st.s, &self.s_now, &self.s_prev, 1.0 + th, -th);
+        let w = if m <= mid {
+            (&self.s_now, &self.s_prev, 1.0 + th, -th)
         } else {
-            set_ghosts(&g1, &mut top.lower[0].st.s, &self.s_now, &self.s_next, 1.0 - th, th);
+            (&self.s_now, &self.s_next, 1.0 - th, th)
+        };
+        {
+            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+            let iface = &top.ifaces[0];
+            top.exec.install(|par| {
+                couple(
+                    iface,
+                    (&mut up.0.s, up.1),
+                    (&mut low.0.s, low.1),
+                    w,
+                    false,
+                    par,
+                )
+            });
         }
         for b in &mut top.lower {
             b.stage_velocity();
@@ -204,7 +255,19 @@ impl LowerRate {
         }
         // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/q
         let tv = (m as f32 + 0.5) / q + 0.5;
-        set_ghosts(&g1, &mut top.lower[0].st.v, &self.v_prev, &self.v_now, 1.0 - tv, tv);
+        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
+        let w = (&self.v_prev, &self.v_now, 1.0 - tv, tv);
+        top.exec.install(|par| {
+            couple(
+                iface,
+                (&mut up.0.v, up.1),
+                (&mut low.0.v, low.1),
+                w,
+                false,
+                par,
+            )
+        });
     }
 
     /// A substep's stress half in the deeper blocks, and the interfaces
@@ -222,6 +285,28 @@ impl LowerRate {
     }
 }
 
+/// Block 1's ghost rows (`lower`) at one of its times, `wa a + wb b` of
+/// two kept restrictions, with the filtered row completed from the top
+/// block's ghost rows (`upper`) filled from block 1 as it is; with `full`,
+/// all of the top block's ghost rows are left filled from block 1 (at the
+/// top block's times), otherwise only those the filter reads.
+fn couple<const N: usize>(
+    iface: &Interface,
+    upper: (&mut [Vec<f32>; N], &Geometry),
+    lower: (&mut [Vec<f32>; N], &Geometry),
+    (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
+    full: bool,
+    par: bool,
+) {
+    let ((uf, ug), (lf, lg)) = (upper, lower);
+    // the top block's ghost rows read block 1's unfiltered ghost rows, as
+    // with one step for all
+    set_ghosts(lg, lf, &a.plain, &b.plain, wa, wb);
+    iface.to_upper(uf, ug, lf, lg, !full, par);
+    set_ghosts(lg, lf, &a.own, &b.own, wa, wb);
+    iface.add_ghost_taps(uf, ug, lf, lg, par);
+}
+
 /// Floats in the two ghost rows above row 0 over the y planes 0..ny.
 fn ghost_len(g: &Geometry) -> usize {
     g.ny * HALO * g.padded().0
@@ -234,20 +319,28 @@ fn ghost_start(g: &Geometry, j: usize) -> usize {
 
 /// The top block's velocities restricted to block 1's ghost rows, kept in
 /// `out`.
-fn restrict_velocity(top: &mut Simulation, out: &mut [Vec<f32>; 3]) {
+fn restrict_velocity(top: &mut Simulation, out: &mut Kept<3>) {
     let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-    top.exec
-        .install(|par| top.ifaces[0].velocity_to_lower(&up.0.v, up.1, &mut low.0.v, low.1, par));
-    save_ghosts(low.1, &low.0.v, out);
+    let iface = &top.ifaces[0];
+    top.exec.install(|par| {
+        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, false, par);
+        save_ghosts(low.1, &low.0.v, &mut out.plain);
+        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, true, par);
+        save_ghosts(low.1, &low.0.v, &mut out.own);
+    });
 }
 
 /// The top block's stresses restricted to block 1's ghost rows, kept in
 /// `out`.
-fn restrict_stress(top: &mut Simulation, out: &mut [Vec<f32>; 6]) {
+fn restrict_stress(top: &mut Simulation, out: &mut Kept<6>) {
     let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-    top.exec
-        .install(|par| top.ifaces[0].stress_to_lower(&up.0.s, up.1, &mut low.0.s, low.1, par));
-    save_ghosts(low.1, &low.0.s, out);
+    let iface = &top.ifaces[0];
+    top.exec.install(|par| {
+        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, false, par);
+        save_ghosts(low.1, &low.0.s, &mut out.plain);
+        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, true, par);
+        save_ghosts(low.1, &low.0.s, &mut out.own);
+    });
 }
 
 /// Copy the ghost rows of every field of block `g` into `out`.

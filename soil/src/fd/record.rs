@@ -53,10 +53,18 @@ impl Simulation {
         }
         if self.step.is_multiple_of(self.out_every as u64) {
             let t = (self.step as f64 + 0.5) * dt;
-            for (r, (rc, tr)) in self.receivers.iter().zip(self.traces.iter_mut()).enumerate() {
+            for (r, (rc, tr)) in self
+                .receivers
+                .iter()
+                .zip(self.traces.iter_mut())
+                .enumerate()
+            {
                 // deeper blocks with steps of their own passed n + 1/2
                 // inside the step
-                let mid = self.rate.as_ref().and_then(|q| q.mid.get(r).copied().flatten());
+                let mid = self
+                    .rate
+                    .as_ref()
+                    .and_then(|q| q.mid.get(r).copied().flatten());
                 let v = mid.unwrap_or_else(|| receiver_velocity(&self.st.v, lower, rc));
                 tr.time_s.push(t);
                 tr.vx.push(v[0]);

@@ -24,10 +24,10 @@ use thiserror::Error;
 
 use super::Simulation;
 use super::block::State;
-use super::local::LocalStep;
-use super::multirate::LowerRate;
 use super::cpml::plane_regs;
 use super::exec::{planes, transpose};
+use super::local::LocalStep;
+use super::multirate::LowerRate;
 use crate::kernel::{self, StressItem, VelItem};
 use crate::load::{PointSource, WheelLoad, weights_1d};
 use crate::model::{Geometry, HALO};
@@ -168,10 +168,10 @@ impl Simulation {
         self.top_half_step_velocity(now);
         if let Some(l) = lts.as_deref_mut() {
             l.velocity_done(self);
-            l.to_mid(self);
+            l.substeps_to_mid(self);
         }
         rate.top_velocity_done(self);
-        rate.to_mid(self);
+        rate.substeps_to_mid(self);
         self.stage_stress();
         self.stage_stress_ghosts();
         if let Some(l) = lts.as_deref_mut() {

@@ -8,7 +8,7 @@ use super::{PAR, base, layer_e, ricker, run_load};
 use crate::spec::{BlockSpec, DampingKind, DampingSpec, Domain, GridKind, PavementSpec, SoilSpec};
 use crate::{Parallelism, ReceiverSpec, Simulation, WheelLoad};
 
-fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
+pub(super) fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
     crate::spec::GridSpec {
         kind: GridKind::Blocks,
         blocks: list
@@ -20,7 +20,7 @@ fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
 }
 
 /// A laterally periodic column (plane waves travelling in depth).
-fn column(h: f64, depth: f64) -> SoilSpec {
+pub(super) fn column(h: f64, depth: f64) -> SoilSpec {
     let mut s = base(h, 400.0, 200.0, 2000.0, 30.0);
     s.domain = Domain::Full;
     s.periodic_x = true;
@@ -74,6 +74,12 @@ fn plane_pulse(
 /// incident peak.
 #[test]
 fn plane_waves_cross_the_interface() {
+    plane_wave_bounds();
+}
+
+/// The checks of [`plane_waves_cross_the_interface`] (also run with the
+/// deeper block at its own step, `tests::multirate`).
+pub(super) fn plane_wave_bounds() {
     let h = 0.25;
     for (c, name, speed) in [(2, "P", 400.0), (0, "S", 200.0)] {
         let uni = column(h, 40.0);
@@ -257,7 +263,7 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
 /// packet's spreading in depth but not the parts of its spectrum that
 /// leave at other angles or as the other wave type), so the packet went
 /// down as the one-way wave it was started as. Returns what failed.
-fn oblique_failures(s_wave: bool, angles: &[f64]) -> Vec<String> {
+pub(super) fn oblique_failures(s_wave: bool, angles: &[f64]) -> Vec<String> {
     let mut failed = vec![];
     let name = if s_wave { "SV" } else { "P" };
     for &theta in angles {
@@ -609,7 +615,7 @@ fn stability(steps: usize, every: usize, x_extent: f64, y_half: f64) -> Vec<f64>
 /// energy every `every` steps (of the top block's step) until `steps`.
 pub(super) fn stability_of(spec: &crate::spec::SoilSpec, steps: usize, every: usize) -> Vec<f64> {
     let mut sim = Simulation::build(spec, &[], 1e-3, PAR).unwrap();
-    assert_eq!(sim.plan().blocks.len(), 2);
+    assert!(sim.plan().blocks.len() >= 2);
     let load = WheelLoad {
         wheel: crate::WheelId::default(),
         x_m: 0.5,
@@ -671,23 +677,26 @@ fn blocks_stable_on_the_validation_ground() {
 }
 
 /// The interface above a material contrast: the validation ground without
-/// its pavement, the coarse block from 2.0 m, one coarse cell above layer
-/// 4 (vp 983 m/s under loam 3's 417). Without the restriction's filter
-/// ([`crate::fd::interface`]) the energy grew again from 3,000 steps after
-/// the source, sevenfold every 500 steps; with it, 12,000 steps (1.2 s)
-/// decay below 1e-10 of the start (measured 9.7e-12; asserted 1e-8).
+/// its pavement, 12 m deep, the coarse block from 2.0 m, one coarse cell
+/// above layer 4 (vp 983 m/s under loam 3's 417). With plain restriction
+/// the energy grew again from 3,000 steps after the source, sevenfold
+/// every 500 steps; with the filter in depth alone on the row next to the
+/// interface it grew from 8,000 steps, 20 times by 12,000 and 1e9 times by
+/// 28,500. With the restriction filtered along x, y and depth
+/// ([`crate::fd::interface`]) 16,000 steps (1.6 s) decay to a floor of
+/// 5e-11 of the start (asserted below 1e-9).
 #[test]
 fn blocks_stable_with_a_contrast_below_the_interface() {
-    let mut s = validation_ground(4.0, 3.0, 9.0);
+    let mut s = validation_ground(6.0, 5.0, 12.0);
     s.pavement = None;
     s.grid.kind = GridKind::Blocks;
     s.grid.blocks = vec![crate::spec::BlockSpec {
         top_m: 2.0,
         factor: 2,
     }];
-    let e = stability_of(&s, 12_000, 500);
+    let e = stability_of(&s, 16_000, 500);
     assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-8 * e[0], "{e:?}");
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
 }
 
 /// The long run: 200,000 steps (7.7 s of ground motion) in the larger box
@@ -697,4 +706,3 @@ fn blocks_stable_with_a_contrast_below_the_interface() {
 fn blocks_stable_on_the_validation_ground_long() {
     assert_never_grows(&stability(200_000, 2_000, 6.0, 5.0));
 }
-

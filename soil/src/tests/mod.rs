@@ -12,8 +12,8 @@ mod input;
 mod kernel;
 mod lamb;
 mod lts;
-mod multirate;
 mod medium;
+mod multirate;
 mod plane;
 mod pml_stability;
 

@@ -102,3 +102,44 @@ fn the_deeper_blocks_own_step_is_stable() {
     assert_never_grows(&stability_of(&s, 10_000, 250));
 }
 
+/// The validation ground on its automatic layout (the coarse block from
+/// 2.0 m, one coarse cell above layer 4) with the deeper blocks at a third
+/// of the top block's step and the pavement region at its own: 12,000
+/// steps of the top block (3 s) after the source. Before the restriction
+/// was filtered along x and y too ([`crate::fd::interface`]) this case
+/// grew sevenfold every 500 steps from 3,000 steps on, and the validation
+/// pass blew up at the interface at 1.41 s; now it decays to a floor of
+/// 6e-11 of the start (asserted below 1e-9).
+#[test]
+fn the_auto_layout_with_its_own_steps_is_stable() {
+    let mut s = super::blocks::validation_ground(6.0, 5.0, 12.0);
+    s.grid.time_stepping = TimeStepping::Local;
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    assert_eq!(p.blocks.len(), 2, "{p:#?}");
+    assert!((p.blocks[1].top_m - 2.0).abs() < 1e-9, "{:?}", p.blocks[1]);
+    assert_eq!(p.lower_substeps, 3);
+    let e = stability_of(&s, 12_000, 500);
+    assert_never_grows(&e);
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+}
+
+/// Plane waves across an interface of both kinds, a spatial factor and a
+/// time-step ratio: the coarse block at a third of the top block's step
+/// (forced: on this homogeneous ground it could take the top block's), with
+/// the bounds of the single-step interface: P and S at normal incidence,
+/// factor 2 and 3, echo below 1 % of the incident peak and the transmitted
+/// peak within 1 % of the closed form; P at 30, 45 and 60 degrees, echo
+/// below 1 % and the transmitted peaks within 1 % of the uniform grid's.
+#[test]
+fn plane_waves_cross_a_time_step_ratio() {
+    crate::model::FORCED_LOWER_SUBSTEPS.set(3);
+    let mut s = super::blocks::column(0.25, 40.0);
+    s.grid = super::blocks::blocks(&[(10.0, 2)]);
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    assert_eq!(p.lower_substeps, 3);
+    assert!((p.blocks[1].dt_s * 3.0 - p.blocks[0].dt_s).abs() < 1e-15);
+    super::blocks::plane_wave_bounds();
+    let failed = super::blocks::oblique_failures(false, &[30.0, 45.0, 60.0]);
+    crate::model::FORCED_LOWER_SUBSTEPS.set(0);
+    assert!(failed.is_empty(), "{failed:#?}");
+}
