@@ -13,6 +13,7 @@ mod kernel;
 mod lamb;
 mod lts;
 mod medium;
+mod multirate;
 mod plane;
 mod pml_stability;
 

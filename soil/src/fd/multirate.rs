@@ -1,0 +1,374 @@
+//! Local time stepping of the deeper grid blocks: every block below the
+//! top one takes q (odd) steps of dt / q per step dt of the top block.
+//!
+//! Why: the fastest layer of a deeper block (on the validation ground
+//! layer 5, vp about 2000 m/s) may allow a much shorter step than the top
+//! block's loam, which then sets the step of the top block's many fine
+//! cells. With its own step, the top block takes the step of its own
+//! ground, and the deeper blocks, with a few times fewer cells, the step
+//! of theirs.
+//!
+//! # Method
+//!
+//! The multirate coupling of [`super::local`] (Tessmer, Geophysics 65,
+//! 2000; Kang & Baag, BSSA 94, 2004, between grid blocks of different
+//! spacing and step), here across the block interface of
+//! [`super::interface`]: the upper block U steps at dt, the blocks below
+//! (L, in lockstep among themselves) at dt / q. The spatial coupling is
+//! unchanged (the same ghost rows, filled by the same interpolation); only
+//! the times at which they are filled differ. One step of U, from
+//! v(n - 1/2), s(n):
+//!
+//! 1. U's velocities to n + 1/2 (the pavement region's substeps to its
+//!    middle, when it has one); the restriction of U's velocities to L's
+//!    ghost rows is kept as G_v(n + 1/2);
+//! 2. L's substeps m = 0 .. (q - 1)/2, each with its stress ghost rows at
+//!    n + m/q and its velocity ghost rows at n + (m + 1/2)/q, linear in
+//!    time through the kept restrictions; at m = (q - 1)/2 L's velocities
+//!    are at n + 1/2, and fill U's velocity ghost rows;
+//! 3. U's stresses to n + 1 (and the pavement region's remaining
+//!    substeps); their restriction is kept as G_s(n + 1);
+//! 4. L's remaining substeps; L's stresses at n + 1 fill U's stress ghost
+//!    rows.
+//!
+//! With factor 2, the first deeper block's ghost row next to the interface
+//! is low-pass filtered in depth too ([`super::interface`]), and the filter
+//! reads the top block's ghost rows, which hold L's own field. The filter
+//! is linear, so it is split: its taps on U's rows are taken with the
+//! restriction at U's times; its taps on U's ghost rows are added at each
+//! of L's substeps, from U's ghost rows filled from L as it is then
+//! (restricting the whole row at U's times would read U's ghost rows one U
+//! step old).
+//!
+//! The ghost rows take the restrictions at L's times linearly: velocities
+//! through G_v(n - 1/2) and G_v(n + 1/2); stresses through G_s(n - 1) and
+//! G_s(n) (extrapolated) for m <= (q - 1)/2, before U's s(n + 1) exists,
+//! and through G_s(n) and G_s(n + 1) after. Each is second order in time,
+//! as the scheme; U's ghost rows are filled only at times that L's steps
+//! reach exactly (q odd).
+//!
+//! # What it guarantees, and what is measured
+//!
+//! Each block keeps its own stable step and unmodified update (absorbing
+//! layers, damping memory, no special form). The coupling is consistent
+//! and second order but conserves no discrete energy exactly, so its
+//! stability over long runs is measured (`tests::multirate`: loam over a
+//! stiff layer, and the validation ground on its automatic layout, each
+//! with the pavement region and constant Q), as is the agreement with all
+//! blocks at the deeper blocks' step.
+
+use super::Simulation;
+use super::interface::Interface;
+use super::step::pair;
+use crate::model::{Geometry, HALO};
+
+/// The top block's field restricted to block 1's ghost rows at one time:
+/// unfiltered (`plain`), and with the filtered row taking only the filter's
+/// taps on the top block's own rows (`own`).
+struct Kept<const N: usize> {
+    plain: [Vec<f32>; N],
+    own: [Vec<f32>; N],
+}
+
+impl<const N: usize> Kept<N> {
+    fn zeros(len: usize) -> Self {
+        Kept {
+            plain: std::array::from_fn(|_| vec![0.0f32; len]),
+            own: std::array::from_fn(|_| vec![0.0f32; len]),
+        }
+    }
+
+    fn clear(&mut self) {
+        for f in self.plain.iter_mut().chain(self.own.iter_mut()) {
+            f.fill(0.0);
+        }
+    }
+}
+
+/// The deeper blocks' steps per step of the top block, and the top block's
+/// recent restrictions to the first deeper block's ghost rows.
+pub(crate) struct LowerRate {
+    /// Steps of the deeper blocks per step of the top one (odd).
+    q: usize,
+    /// The restricted velocities at n - 1/2 and n + 1/2 (m/s, grid axes),
+    /// the two ghost rows of every y plane of block 1.
+    v_prev: Kept<3>,
+    v_now: Kept<3>,
+    /// The restricted stresses at n - 1, n and n + 1 (Pa).
+    s_prev: Kept<6>,
+    s_now: Kept<6>,
+    s_next: Kept<6>,
+    /// The deeper blocks' receivers' velocities at n + 1/2 (m/s, grid
+    /// axes), by receiver index (None for the top block's receivers).
+    pub(super) mid: Vec<Option<[f64; 3]>>,
+}
+
+impl LowerRate {
+    /// The stepping of the blocks below `top` (geometry of block 1: `geo1`)
+    /// at `q` steps per step of the top block; None for q = 1.
+    pub(crate) fn new(q: usize, geo1: &Geometry) -> Option<Self> {
+        if q <= 1 {
+            return None;
+        }
+        debug_assert!(q % 2 == 1, "the deeper blocks' substeps must be odd");
+        let len = ghost_len(geo1);
+        Some(LowerRate {
+            q,
+            v_prev: Kept::zeros(len),
+            v_now: Kept::zeros(len),
+            s_prev: Kept::zeros(len),
+            s_now: Kept::zeros(len),
+            s_next: Kept::zeros(len),
+            mid: vec![],
+        })
+    }
+
+    /// Steps of the deeper blocks per step of the top one.
+    pub(crate) fn substeps(&self) -> usize {
+        self.q
+    }
+
+    /// Back to rest.
+    pub(crate) fn reset(&mut self) {
+        self.v_prev.clear();
+        self.v_now.clear();
+        self.s_prev.clear();
+        self.s_now.clear();
+        self.s_next.clear();
+        self.mid.clear();
+    }
+
+    /// Take the current state of `top` as steady history: the restrictions
+    /// of its velocities (at n - 1/2) and stresses (at n, and at n - 1).
+    #[cfg(test)]
+    pub(crate) fn sync(&mut self, top: &mut Simulation) {
+        restrict_velocity(top, &mut self.v_prev);
+        restrict_stress(top, &mut self.s_now);
+        restrict_stress(top, &mut self.s_prev);
+    }
+
+    /// Stage: the top block's velocities (the pavement region's included)
+    /// are at n + 1/2; keep their restriction.
+    pub(crate) fn top_velocity_done(&mut self, top: &mut Simulation) {
+        restrict_velocity(top, &mut self.v_now);
+    }
+
+    /// The deeper blocks' substeps up to the velocity update of the middle
+    /// one, then their velocities at n + 1/2 into the top block's ghost
+    /// rows.
+    pub(crate) fn substeps_to_mid(&mut self, top: &mut Simulation) {
+        let mid = (self.q - 1) / 2;
+        for m in 0..=mid {
+            self.velocity_substep(top, m);
+            if m < mid {
+                self.stress_substep(top);
+            }
+        }
+        self.mid = top
+            .receivers
+            .iter()
+            .map(|rc| (rc.block > 0).then(|| top.receiver_velocity(rc)))
+            .collect();
+        // the ghost rows on both sides at n + 1/2 exactly, as with one step
+        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
+        top.exec.install(|par| {
+            couple(
+                iface,
+                (&mut up.0.v, up.1),
+                (&mut low.0.v, low.1),
+                (&self.v_now, &self.v_now, 0.0, 1.0),
+                true,
+                par,
+            )
+        });
+    }
+
+    /// Stage: the top block's stresses (the pavement region's included)
+    /// are at n + 1; keep their restriction, take the deeper blocks'
+    /// remaining substeps, and their stresses at n + 1 into the top block's
+    /// ghost rows.
+    pub(crate) fn finish(&mut self, top: &mut Simulation) {
+        restrict_stress(top, &mut self.s_next);
+        let mid = (self.q - 1) / 2;
+        self.stress_substep(top);
+        for m in mid + 1..self.q {
+            self.velocity_substep(top, m);
+            self.stress_substep(top);
+        }
+        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
+        top.exec.install(|par| {
+            couple(
+                iface,
+                (&mut up.0.s, up.1),
+                (&mut low.0.s, low.1),
+                (&self.s_next, &self.s_next, 0.0, 1.0),
+                true,
+                par,
+            )
+        });
+        // n + 1 and n + 1/2 are the next step's n and n - 1/2
+        std::mem::swap(&mut self.s_prev, &mut self.s_now);
+        std::mem::swap(&mut self.s_now, &mut self.s_next);
+        std::mem::swap(&mut self.v_prev, &mut self.v_now);
+    }
+
+    /// Substep m's velocity half in the deeper blocks: block 1's stress
+    /// ghost rows at n + m/q, every deeper block's velocity stages and the
+    /// interfaces between them, then block 1's velocity ghost rows at
+    /// n + (m + 1/2)/q.
+    fn velocity_substep(&mut self, top: &mut Simulation, m: usize) {
+        let q = self.q as f32;
+        let th = m as f32 / q;
+        let mid = (self.q - 1) / 2;
+        let w = if m <= mid {
+            (&self.s_now, &self.s_prev, 1.0 + th, -th)
+        } else {
+            (&self.s_now, &self.s_next, 1.0 - th, th)
+        };
+        {
+            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+            let iface = &top.ifaces[0];
+            top.exec.install(|par| {
+                couple(
+                    iface,
+                    (&mut up.0.s, up.1),
+                    (&mut low.0.s, low.1),
+                    w,
+                    false,
+                    par,
+                )
+            });
+        }
+        for b in &mut top.lower {
+            b.stage_velocity();
+        }
+        for b in &mut top.lower {
+            b.stage_velocity_boundary();
+            b.stage_velocity_ghosts();
+        }
+        for b in 1..top.ifaces.len() {
+            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, b);
+            top.exec
+                .install(|par| top.ifaces[b].velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
+        }
+        // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/q
+        let tv = (m as f32 + 0.5) / q + 0.5;
+        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+        let iface = &top.ifaces[0];
+        let w = (&self.v_prev, &self.v_now, 1.0 - tv, tv);
+        top.exec.install(|par| {
+            couple(
+                iface,
+                (&mut up.0.v, up.1),
+                (&mut low.0.v, low.1),
+                w,
+                false,
+                par,
+            )
+        });
+    }
+
+    /// A substep's stress half in the deeper blocks, and the interfaces
+    /// between them.
+    fn stress_substep(&mut self, top: &mut Simulation) {
+        for b in &mut top.lower {
+            b.stage_stress();
+            b.stage_stress_ghosts();
+        }
+        for b in 1..top.ifaces.len() {
+            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, b);
+            top.exec
+                .install(|par| top.ifaces[b].stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par));
+        }
+    }
+}
+
+/// Block 1's ghost rows (`lower`) at one of its times, `wa a + wb b` of
+/// two kept restrictions, with the filtered row completed from the top
+/// block's ghost rows (`upper`) filled from block 1 as it is; with `full`,
+/// all of the top block's ghost rows are left filled from block 1 (at the
+/// top block's times), otherwise only those the filter reads.
+fn couple<const N: usize>(
+    iface: &Interface,
+    upper: (&mut [Vec<f32>; N], &Geometry),
+    lower: (&mut [Vec<f32>; N], &Geometry),
+    (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
+    full: bool,
+    par: bool,
+) {
+    let ((uf, ug), (lf, lg)) = (upper, lower);
+    // the top block's ghost rows read block 1's unfiltered ghost rows, as
+    // with one step for all
+    set_ghosts(lg, lf, &a.plain, &b.plain, wa, wb);
+    iface.to_upper(uf, ug, lf, lg, !full, par);
+    set_ghosts(lg, lf, &a.own, &b.own, wa, wb);
+    iface.add_ghost_taps(uf, ug, lf, lg, par);
+}
+
+/// Floats in the two ghost rows above row 0 over the y planes 0..ny.
+fn ghost_len(g: &Geometry) -> usize {
+    g.ny * HALO * g.padded().0
+}
+
+/// The start of plane j's ghost rows (rows -HALO..0, every padded column).
+fn ghost_start(g: &Geometry, j: usize) -> usize {
+    g.idx(-(HALO as isize), j as isize, -(HALO as isize))
+}
+
+/// The top block's velocities restricted to block 1's ghost rows, kept in
+/// `out`.
+fn restrict_velocity(top: &mut Simulation, out: &mut Kept<3>) {
+    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+    let iface = &top.ifaces[0];
+    top.exec.install(|par| {
+        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, false, par);
+        save_ghosts(low.1, &low.0.v, &mut out.plain);
+        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, true, par);
+        save_ghosts(low.1, &low.0.v, &mut out.own);
+    });
+}
+
+/// The top block's stresses restricted to block 1's ghost rows, kept in
+/// `out`.
+fn restrict_stress(top: &mut Simulation, out: &mut Kept<6>) {
+    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+    let iface = &top.ifaces[0];
+    top.exec.install(|par| {
+        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, false, par);
+        save_ghosts(low.1, &low.0.s, &mut out.plain);
+        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, true, par);
+        save_ghosts(low.1, &low.0.s, &mut out.own);
+    });
+}
+
+/// Copy the ghost rows of every field of block `g` into `out`.
+fn save_ghosts<const N: usize>(g: &Geometry, f: &[Vec<f32>; N], out: &mut [Vec<f32>; N]) {
+    let n = HALO * g.padded().0;
+    for (o, f) in out.iter_mut().zip(f) {
+        for j in 0..g.ny {
+            o[j * n..][..n].copy_from_slice(&f[ghost_start(g, j)..][..n]);
+        }
+    }
+}
+
+/// Set the ghost rows of every field of block `g` to wa a + wb b.
+fn set_ghosts<const N: usize>(
+    g: &Geometry,
+    f: &mut [Vec<f32>; N],
+    a: &[Vec<f32>; N],
+    b: &[Vec<f32>; N],
+    wa: f32,
+    wb: f32,
+) {
+    let n = HALO * g.padded().0;
+    for ((f, a), b) in f.iter_mut().zip(a).zip(b) {
+        for j in 0..g.ny {
+            let dst = &mut f[ghost_start(g, j)..][..n];
+            for ((d, &x), &y) in dst.iter_mut().zip(&a[j * n..][..n]).zip(&b[j * n..][..n]) {
+                *d = wa * x + wb * y;
+            }
+        }
+    }
+}
