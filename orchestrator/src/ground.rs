@@ -122,14 +122,15 @@ impl Ground {
     }
 
     /// Writes `dir/receivers.csv` (and `dir/surface_peaks.csv` from the FD
-    /// engine); the layered engine computes its traces here.
-    pub fn write_pass_outputs(&mut self, dir: &Path) -> Result<(), GroundError> {
-        let traces = self.0.finish_traces().map_err(GroundError::Traces)?;
-        crate::cosim::write_receivers_csv(&dir.join("receivers.csv"), traces)?;
+    /// engine) and returns the traces written; the layered engine computes
+    /// its traces here.
+    pub fn write_pass_outputs(&mut self, dir: &Path) -> Result<&[Trace], GroundError> {
         if let Some(p) = self.0.surface_peaks() {
             crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p)?;
         }
-        Ok(())
+        let traces = self.0.finish_traces().map_err(GroundError::Traces)?;
+        crate::cosim::write_receivers_csv(&dir.join("receivers.csv"), traces)?;
+        Ok(traces)
     }
 }
 

@@ -9,7 +9,9 @@ use crate::cosim::soil_server::SoilServeError;
 use crate::cosim::vehicle_proc::VehicleRunError;
 use crate::ground::GroundError;
 use crate::passes::SimulatePassError;
-use crate::snapshots::SnapshotError;
+use crate::run::RunError;
+use crate::run::in_process::InProcessError;
+use crate::run::open::OpenError;
 
 impl From<GroundError> for CliError {
     fn from(e: GroundError) -> Self {
@@ -17,12 +19,6 @@ impl From<GroundError> for CliError {
             GroundError::Memory(m) => CliError::Memory(m),
             e => CliError::Failed(e.to_string()),
         }
-    }
-}
-
-impl From<SnapshotError> for CliError {
-    fn from(e: SnapshotError) -> Self {
-        CliError::Failed(e.to_string())
     }
 }
 
@@ -46,7 +42,18 @@ impl From<CosimError> for CliError {
         match e {
             CosimError::Interrupted => CliError::Interrupted,
             CosimError::External(e) => e.into(),
-            CosimError::Marker(e) => CliError::Resume(e),
+            e => CliError::Failed(e.to_string()),
+        }
+    }
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Open(OpenError::Output(e)) | RunError::Finish(e) => CliError::Output(e),
+            RunError::Open(OpenError::Resume(e)) | RunError::Marker(e) => CliError::Resume(e),
+            RunError::InProcess(InProcessError::Build(e)) => e.into(),
+            RunError::Cosim(e) => e.into(),
             e => CliError::Failed(e.to_string()),
         }
     }

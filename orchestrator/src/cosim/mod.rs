@@ -68,13 +68,19 @@ pub fn write_receivers_csv(path: &Path, traces: &[soil::Trace]) -> Result<(), Wr
         let mut row = vec![format!("{:.6}", traces[0].time_s[i])];
         for t in traces {
             for v in [&t.vx, &t.vy, &t.vz] {
-                row.push(format!("{:.6e}", v[i] * 1e3));
+                row.push(receivers_csv_value(v[i] * 1e3));
             }
         }
         w.write_record(&row).map_err(fail)?;
     }
     w.flush().map_err(|e| fail(e.into()))?;
     Ok(())
+}
+
+/// The text of one velocity (mm/s) in `receivers.csv`: seven significant
+/// digits, which is all a pass's summary and analyses see of it.
+pub fn receivers_csv_value(v_mm_s: f64) -> String {
+    format!("{v_mm_s:.6e}")
 }
 
 /// Writes `surface_peaks.csv`: one row per surface grid point of the

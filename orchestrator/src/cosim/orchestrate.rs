@@ -1,11 +1,12 @@
-//! The orchestrator's side of a co-simulated run: start the soil server,
-//! run the passes (their vehicles as processes, at the same time), collect
-//! the files, stop everything and release the shared memory.
+//! The orchestrator's processes of a co-simulated run: the soil server and
+//! the controller's connection to it ([`Session`]), the vehicles of a pass
+//! (started at the same time, waited for while the soil and Ctrl-C are
+//! watched), their axle-load files joined, and what dead runs left behind.
+//! The passes are sequenced by `crate::run` (its co-simulation backend).
 
 use crate::cosim::children::{ChildGuard, describe, log_tail};
 use crate::cosim::external::{self, ExternalError};
 use crate::io::axle_loads::JoinAxleLoadsError;
-use crate::resume::ResumeError;
 use crate::scenario::Scenario;
 use protocol::transport::{
     ControllerEndpoint, ExchangeError, RunConfig, VehicleOptions, cleanup_run,
@@ -52,42 +53,9 @@ pub enum CosimError {
         /// The exchange's reason.
         source: ExchangeError,
     },
-    /// A pass folder could not be created.
-    #[error("{}: {source}", path.display())]
-    PassDir {
-        /// The folder.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
     /// The vehicles' axle loads could not be joined.
     #[error(transparent)]
     AxleLoads(#[from] JoinAxleLoadsError),
-    /// The completion marker of a pass could not be written.
-    #[error(transparent)]
-    Marker(#[from] ResumeError),
-}
-
-/// What became of one pass.
-#[derive(Debug, Clone)]
-pub struct PassOutcome {
-    /// Pass name.
-    pub name: String,
-    /// `None` when the pass ran to its end; the reason it failed otherwise.
-    pub error: Option<String>,
-    /// Wall time of the pass, s.
-    pub wall_s: f64,
-}
-
-/// Facts about the whole co-simulated run.
-#[derive(Debug, Clone)]
-pub struct RunOutcome {
-    /// Per pass, in order.
-    pub passes: Vec<PassOutcome>,
-    /// Process id of the soil server (the same for every pass).
-    pub soil_pid: u32,
-    /// The run's iceoryx2 token.
-    pub token: String,
 }
 
 /// Set by Ctrl-C / SIGTERM; checked by the waiting loops.
@@ -112,139 +80,93 @@ fn interrupted() -> Result<(), CosimError> {
     }
 }
 
-/// Runs every pass of `scn` as a co-simulation, writing the pass folders
-/// into `out`, except the first `kept.len()` passes, kept from an
-/// interrupted run (their wall times in s); `inputs` is the inputs hash
-/// each finished pass's completion marker records (`crate::resume`).
-pub fn run(
-    scn: &Scenario,
-    scenario_path: &Path,
-    out: &Path,
-    threads: usize,
-    kept: &[f64],
-    inputs: &str,
-) -> Result<RunOutcome, CosimError> {
-    interrupt_flag();
-    clean_stale_runs();
-    let run = RunConfig::unique();
-    let result = run_inner(scn, scenario_path, out, threads, &run, (kept, inputs));
-    // The children are gone (their guards dropped); release what a crashed
-    // child may have left in shared memory and in the run's folder.
-    let _ = cleanup_run(&run);
-    result
+/// The run's soil server and the controller's connection to it: the
+/// processes that live for the whole co-simulated run.
+pub struct Session {
+    /// The controller's endpoint (commands to the soil server).
+    pub ctl: ControllerEndpoint,
+    soil: ChildGuard,
+    soil_log: PathBuf,
+    /// Process id of the soil server (0 if unknown).
+    pub soil_pid: u32,
 }
 
-fn run_inner(
-    scn: &Scenario,
-    scenario_path: &Path,
-    out: &Path,
-    threads: usize,
-    run: &RunConfig,
-    (kept, inputs): (&[f64], &str),
-) -> Result<RunOutcome, CosimError> {
-    let token = run.token().to_string();
-    let soil_log = out.join("soil.log");
-    let mut soil = spawn_soil(scenario_path, &token, out, threads, &soil_log)?;
-    let soil_pid = soil.pid().unwrap_or(0);
-    let soil_died = |soil: &mut ChildGuard| -> Option<CosimError> {
-        soil.try_wait().map(|s| CosimError::SoilStopped {
-            status: describe(&s),
-            log_tail: log_tail(&soil_log, 12),
-        })
-    };
-
-    // Connect as the controller once the soil has built its model.
-    let options = VehicleOptions {
-        connect_timeout: Duration::from_millis(500),
-        reply_timeout: Duration::from_secs(3600),
-        ..VehicleOptions::default()
-    };
-    let mut ctl = loop {
-        interrupted()?;
-        if let Some(e) = soil_died(&mut soil) {
-            return Err(e);
-        }
-        if let Ok(c) = ControllerEndpoint::connect(run, options.clone()) {
-            break c;
-        }
-    };
-    let mut passes = Vec::new();
-    let durations: Vec<f64> = scn
-        .file
-        .passes
-        .iter()
-        .map(|pass| crate::passes::duration_of(scn, pass))
-        .collect();
-    for (p, pass) in scn.file.passes.iter().enumerate() {
-        if let Some(&wall_s) = kept.get(p) {
-            passes.push(PassOutcome {
-                name: pass.name.clone(),
-                error: None,
-                wall_s,
-            });
-            continue;
-        }
-        let t0 = Instant::now();
-        // The pass's first window waits until all its vehicles attached.
-        let n = pass.vehicles.len() as u32;
-        if pass.continue_previous && p > 0 {
-            command("arm-barrier", ctl.arm_barrier(p as u32, n))?;
-        } else {
-            command("reset-to-rest", ctl.reset_to_rest(p as u32, n))?;
-        }
-        let pdir = out.join(&pass.name);
-        std::fs::create_dir_all(&pdir).map_err(|source| CosimError::PassDir {
-            path: pdir.clone(),
-            source,
-        })?;
-        let facts = external::RunFacts {
-            token: &token,
-            out,
-            scenario: scenario_path,
-            soil_node_id: ctl.soil_node_id(),
-            soil_pid,
+impl Session {
+    /// Starts the soil server of `run` (its log `out/soil.log`, `threads`
+    /// worker threads) and connects as the controller once it has built
+    /// its model.
+    pub fn start(
+        scenario_path: &Path,
+        out: &Path,
+        threads: usize,
+        run: &RunConfig,
+    ) -> Result<Session, CosimError> {
+        let soil_log = out.join("soil.log");
+        let mut soil = spawn_soil(scenario_path, run.token(), out, threads, &soil_log)?;
+        let soil_pid = soil.pid().unwrap_or(0);
+        let options = VehicleOptions {
+            connect_timeout: Duration::from_millis(500),
+            reply_timeout: Duration::from_secs(3600),
+            ..VehicleOptions::default()
         };
-        let mut vehicles = (0..pass.vehicles.len())
-            .map(|v| spawn_vehicle(scn, &facts, p, v, &pdir))
-            .collect::<Result<Vec<_>, _>>()?;
-        // Wait for the pass's vehicles, watching the soil and Ctrl-C.
-        let mut progress = scn.soil_plan.as_ref().map(|plan| {
-            crate::progress::Progress::in_run(
-                &pass.name,
-                crate::passes::duration_of(scn, pass),
-                plan.dt_s,
-                plan.cells,
-                crate::progress::RunShare::of(p, &durations),
-            )
-        });
-        let error = wait_vehicles(&mut vehicles, &mut ctl, progress.as_mut(), &mut || {
-            soil_died(&mut soil)
-        })?;
-        if error.is_none() {
-            command("flush-receivers", ctl.flush_receivers(p as u32))?;
-            merge_axle_loads(scn, pass, &pdir)?;
-            // Last: the marker that lets `--resume` keep this pass.
-            crate::resume::write_marker(&pdir, p, &pass.name, inputs, t0.elapsed().as_secs_f64())?;
-        }
-        if let Some(e) = &error {
-            crate::progress::log_line(&format!("pass {}: FAILED: {e}", pass.name));
-        }
-        passes.push(PassOutcome {
-            name: pass.name.clone(),
-            error,
-            wall_s: t0.elapsed().as_secs_f64(),
-        });
+        let ctl = loop {
+            interrupted()?;
+            if let Some(e) = soil_died(&mut soil, &soil_log) {
+                return Err(e);
+            }
+            if let Ok(c) = ControllerEndpoint::connect(run, options.clone()) {
+                break c;
+            }
+        };
+        Ok(Session {
+            ctl,
+            soil,
+            soil_log,
+            soil_pid,
+        })
     }
-    command("shutdown", ctl.shutdown_soil())?;
-    drop(ctl);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while soil.try_wait().is_none() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(20));
+
+    /// The error of a soil server that has exited, if it has.
+    pub fn soil_died(&mut self) -> Option<CosimError> {
+        soil_died(&mut self.soil, &self.soil_log)
     }
-    Ok(RunOutcome {
-        passes,
-        soil_pid,
-        token,
+
+    /// Waits until every vehicle of a pass has exited (see
+    /// [`wait_vehicles`]), watching the soil server.
+    pub fn wait_vehicles(
+        &mut self,
+        vehicles: &mut [(ChildGuard, PathBuf)],
+        progress: Option<&mut crate::progress::Progress>,
+    ) -> Result<Option<String>, CosimError> {
+        let Session {
+            ctl,
+            soil,
+            soil_log,
+            ..
+        } = self;
+        wait_vehicles(vehicles, ctl, progress, &mut || soil_died(soil, soil_log))
+    }
+
+    /// Tells the soil server to stop and gives it a few seconds to exit.
+    pub fn shutdown(self) -> Result<(), CosimError> {
+        let Session {
+            mut ctl, mut soil, ..
+        } = self;
+        command("shutdown", ctl.shutdown_soil())?;
+        drop(ctl);
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while soil.try_wait().is_none() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(())
+    }
+}
+
+/// The error of the soil server `soil` (its log `soil_log`) if it has exited.
+fn soil_died(soil: &mut ChildGuard, soil_log: &Path) -> Option<CosimError> {
+    soil.try_wait().map(|s| CosimError::SoilStopped {
+        status: describe(&s),
+        log_tail: log_tail(soil_log, 12),
     })
 }
 
@@ -278,7 +200,7 @@ fn spawn_soil(
 
 /// Starts vehicle `v` of pass `p` (the built-in `roadvib vehicle run`, or
 /// the pass's external command) with its log in `pdir`.
-fn spawn_vehicle(
+pub fn spawn_vehicle(
     scn: &Scenario,
     facts: &external::RunFacts,
     p: usize,
@@ -387,7 +309,7 @@ const PROGRESS_PING: Duration = Duration::from_millis(500);
 
 /// The reply to the controller's command `what`; a failed exchange or a
 /// refusal is an error.
-fn command(
+pub fn command(
     what: &'static str,
     reply: Result<ControlReply, ExchangeError>,
 ) -> Result<ControlReply, CosimError> {
@@ -434,7 +356,7 @@ pub fn clean_stale_runs() {
 /// `axle_loads.csv` (the same columns as `roadvib axle-loads`); writes none
 /// when no vehicle of the pass wrote its part (an external vehicle need
 /// not).
-fn merge_axle_loads(
+pub fn merge_axle_loads(
     scn: &Scenario,
     pass: &crate::scenario::PassSpec,
     pdir: &Path,

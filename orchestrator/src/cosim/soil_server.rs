@@ -12,8 +12,8 @@ use crate::cosim::parent_alive;
 use crate::ground::{Ground, GroundError};
 use crate::input::InputError;
 use crate::memory::MemoryError;
+use crate::run::soil_pass::{FlushError, PassGround, PassStart, WindowError};
 use crate::scenario::Scenario;
-use crate::snapshots::{Recorder, SnapshotError, SnapshotPlan};
 use protocol::transport::{
     ReplyError, RunConfig, RunConfigError, ServeError, SoilCreateError, SoilEndpoint, SoilEvent,
     SoilOptions, WindowRound,
@@ -72,39 +72,36 @@ pub enum SoilServeError {
 /// vehicle or the controller is told; the server goes on).
 #[derive(Debug, thiserror::Error)]
 enum PassError {
-    /// The ground model failed to advance.
+    /// The ground model failed to advance, or a snapshot after a window
+    /// could not be written.
     #[error(transparent)]
-    Engine(#[from] soil::EngineError),
-    /// A snapshot could not be written.
-    #[error(transparent)]
-    Snapshot(#[from] SnapshotError),
+    Window(#[from] WindowError),
     /// The pass index is not one of the scenario's passes.
     #[error("no pass {0}")]
     NoPass(usize),
-    /// A file or folder of the pass could not be written.
+    /// The pass's receivers, surface peaks or snapshots could not be
+    /// written.
+    #[error(transparent)]
+    Flush(#[from] FlushError),
+    /// `soil_timing.json` could not be written.
     #[error("{}: {source}", path.display())]
-    Io {
-        /// The file or folder.
+    Timing {
+        /// The file.
         path: PathBuf,
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// The pass's receivers or surface peaks could not be written.
-    #[error(transparent)]
-    Outputs(#[from] GroundError),
 }
 
 /// The soil server's state.
 struct Server {
-    sim: Ground,
+    /// The ground and the pass being served (from the last reset or armed
+    /// barrier).
+    soil: PassGround,
     pass_names: Vec<String>,
     out: PathBuf,
     window_s: f64,
     footprint: (f64, f64),
-    /// The pass being served (from the last reset or armed barrier).
-    pass: Option<usize>,
-    /// Snapshots of the pass being served.
-    recorder: Option<Recorder>,
     /// Where the soil's time of the pass went.
     timing: Timing,
     scenario: Scenario,
@@ -167,13 +164,11 @@ pub fn serve(
     let mut endpoint = SoilEndpoint::new(&run, options).map_err(SoilServeError::Endpoint)?;
     let footprint = (spec.footprint_x_m, spec.footprint_y_m);
     let mut server = Server {
-        sim,
+        soil: PassGround::new(sim),
         pass_names: scn.file.passes.iter().map(|p| p.name.clone()).collect(),
         out: out.to_path_buf(),
         window_s,
         footprint,
-        pass: None,
-        recorder: None,
         timing: Timing::default(),
         scenario: scn,
     };
@@ -219,11 +214,12 @@ impl Server {
         // the soil's window length); the ground's part is here.
         match req.kind {
             control_kind::RESET_TO_REST => {
-                self.sim.reset();
-                self.begin_pass(req.pass_index as usize);
+                self.begin_pass(req.pass_index as usize, PassStart::AtRest)
             }
             // A pass that continues the ground as the last one left it.
-            control_kind::ARM_BARRIER => self.begin_pass(req.pass_index as usize),
+            control_kind::ARM_BARRIER => {
+                self.begin_pass(req.pass_index as usize, PassStart::Continue)
+            }
             control_kind::RUN_ON => {
                 match self.run_on(req.run_on_mode, req.until_s, req.decay_threshold_m_s) {
                     Ok(v) => reply.max_surface_speed_m_s = v,
@@ -243,48 +239,30 @@ impl Server {
         }
         reply.status = reply_status;
         reply.set_message(&message);
-        reply.soil_time_s = self.sim.time_s();
+        reply.soil_time_s = self.soil.ground().time_s();
         endpoint
             .reply_control(call, &reply)
             .map_err(SoilServeError::Reply)
     }
 
-    /// Starts serving pass `p`: its snapshot plan and fresh timing.
-    fn begin_pass(&mut self, p: usize) {
-        self.pass = Some(p);
+    /// Starts serving pass `p` from `start`: its snapshot plan and fresh
+    /// timing.
+    fn begin_pass(&mut self, p: usize, start: PassStart) {
         self.timing = Timing::default();
-        self.recorder = self.scenario.file.passes.get(p).map(|pass| {
-            Recorder::new(
-                SnapshotPlan::for_pass(&self.scenario, pass),
-                self.sim.time_s(),
-            )
-        });
-    }
-
-    /// Takes the snapshots due after a window.
-    fn after_window(&mut self) -> Result<(), SnapshotError> {
-        let (Some(rec), Some(p)) = (self.recorder.as_mut(), self.pass) else {
-            return Ok(());
-        };
-        let Some(name) = self.pass_names.get(p) else {
-            return Ok(());
-        };
-        let Some(fd) = self.sim.fd() else {
-            return Ok(());
-        };
-        rec.after_window(fd, &self.out.join(name))
+        self.soil.begin(&self.scenario, &self.out, p, start);
     }
 
     /// Advances without loads; returns the largest receiver speed (m/s) of
     /// the last window.
     fn run_on(&mut self, mode: u32, until_s: f64, threshold: f64) -> Result<f64, PassError> {
         let mut last = f64::INFINITY;
-        while self.sim.time_s() + 0.5 * self.window_s < until_s {
-            let before: Vec<usize> = self.sim.traces().iter().map(|t| t.time_s.len()).collect();
-            self.sim.advance_window(&[], &[])?;
-            self.after_window()?;
+        while self.soil.ground().time_s() + 0.5 * self.window_s < until_s {
+            let ground = self.soil.ground();
+            let before: Vec<usize> = ground.traces().iter().map(|t| t.time_s.len()).collect();
+            self.soil.advance(&[], &[])?;
             last = self
-                .sim
+                .soil
+                .ground()
                 .traces()
                 .iter()
                 .zip(&before)
@@ -303,17 +281,10 @@ impl Server {
     fn flush(&mut self, pass: usize) -> Result<(), PassError> {
         let name = self.pass_names.get(pass).ok_or(PassError::NoPass(pass))?;
         let dir = self.out.join(name);
-        std::fs::create_dir_all(&dir).map_err(io_fail(&dir))?;
-        self.sim.write_pass_outputs(&dir)?;
-        // Snapshots are of the FD grid's surface (the layered engine has
-        // no field).
-        if let (Some(rec), Some(fd)) = (&self.recorder, self.sim.fd())
-            && self.pass == Some(pass)
-        {
-            rec.write(&dir, &fd.surface_peak_velocity())?;
-        }
+        // The peaks are the orchestrator's to read back from receivers.csv.
+        self.soil.flush(pass, &dir)?;
         let t = self.timing;
-        let (substeps, cells) = self.sim.fd().map_or((1, 0), |fd| {
+        let (substeps, cells) = self.soil.ground().fd().map_or((1, 0), |fd| {
             (fd.plan().substeps_per_window, fd.plan().cells)
         });
         let per_window = |s: f64| {
@@ -345,7 +316,8 @@ impl Server {
             },
         });
         let path = dir.join("soil_timing.json");
-        std::fs::write(&path, format!("{timing:#}\n")).map_err(io_fail(&path))
+        std::fs::write(&path, format!("{timing:#}\n"))
+            .map_err(|source| PassError::Timing { path, source })
     }
 
     /// Advances the ground by the window of `round` (the loads of every
@@ -376,15 +348,11 @@ impl Server {
         if let Some(last) = self.timing.last_end {
             self.timing.wait_s += began.duration_since(last).as_secs_f64();
         }
-        let result = self
-            .sim
-            .advance_window(&start, &end)
-            .map_err(PassError::from)
-            .and_then(|()| self.after_window().map_err(PassError::from));
+        let result = self.soil.advance(&start, &end);
         let motion = match &result {
             Ok(()) => {
                 self.timing.windows += 1;
-                self.sim.surface_motion(&points)
+                self.soil.ground().surface_motion(&points)
             }
             Err(e) => {
                 eprintln!("soil: window {} failed: {e}", round.index());
@@ -430,13 +398,5 @@ impl Server {
             footprint_x_m: self.footprint.0,
             footprint_y_m: self.footprint.1,
         }
-    }
-}
-
-/// The error of writing `path` from the operating system's.
-fn io_fail(path: &Path) -> impl FnOnce(std::io::Error) -> PassError + '_ {
-    move |source| PassError::Io {
-        path: path.to_path_buf(),
-        source,
     }
 }

@@ -1,0 +1,141 @@
+//! The ground's half of a pass's life cycle, the same in this process
+//! (`--in-process`) and in the soil server of a co-simulation: start the
+//! pass at rest or where the last one left the ground, advance it window
+//! by window (taking the snapshots that fall due), and flush the pass's
+//! files (receivers, surface peaks, snapshots) with the receivers' peaks.
+
+use crate::ground::{Ground, GroundError};
+use crate::run::peaks::ReceiverPeaks;
+use crate::scenario::Scenario;
+use crate::snapshots::{Recorder, SnapshotError, SnapshotPlan};
+use soil::{EngineError, WheelLoad};
+use std::path::{Path, PathBuf};
+
+/// How a pass finds the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PassStart {
+    /// Reset to rest first.
+    AtRest,
+    /// As the previous pass left it (`continue_previous`).
+    Continue,
+}
+
+impl PassStart {
+    /// How pass `p` of `scn` starts: a pass continues the ground only if
+    /// it asks to and there is a previous pass (the first finds a model
+    /// at rest either way).
+    pub fn of(scn: &Scenario, p: usize) -> PassStart {
+        if p > 0 && scn.file.passes[p].continue_previous {
+            PassStart::Continue
+        } else {
+            PassStart::AtRest
+        }
+    }
+}
+
+/// Why a window of a pass failed.
+#[derive(Debug, thiserror::Error)]
+pub enum WindowError {
+    /// The ground model failed to advance.
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    /// A snapshot due after the window could not be written.
+    #[error(transparent)]
+    Snapshot(#[from] SnapshotError),
+}
+
+/// Why the files of a pass could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FlushError {
+    /// The pass folder could not be created.
+    #[error("{}: {source}", path.display())]
+    Dir {
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// `receivers.csv` or `surface_peaks.csv` could not be written.
+    #[error(transparent)]
+    Outputs(#[from] GroundError),
+    /// The snapshot files could not be written.
+    #[error(transparent)]
+    Snapshots(#[from] SnapshotError),
+}
+
+/// The pass being computed: its index, its folder and its snapshots.
+struct Current {
+    index: usize,
+    dir: PathBuf,
+    recorder: Recorder,
+}
+
+/// The ground model of a run and the pass it is computing.
+pub struct PassGround {
+    ground: Ground,
+    current: Option<Current>,
+}
+
+impl PassGround {
+    /// The ground model `ground`, no pass begun.
+    pub fn new(ground: Ground) -> PassGround {
+        PassGround {
+            ground,
+            current: None,
+        }
+    }
+
+    /// The ground model.
+    pub fn ground(&self) -> &Ground {
+        &self.ground
+    }
+
+    /// Begins pass `p` of `scn`, whose files go to `out/<pass name>`:
+    /// resets the ground if `start` says so and plans its snapshots. An
+    /// index beyond the scenario's passes begins none (no snapshots).
+    pub fn begin(&mut self, scn: &Scenario, out: &Path, p: usize, start: PassStart) {
+        if start == PassStart::AtRest {
+            self.ground.reset();
+        }
+        let start_s = self.ground.time_s();
+        self.current = scn.file.passes.get(p).map(|pass| Current {
+            index: p,
+            dir: out.join(&pass.name),
+            recorder: Recorder::new(SnapshotPlan::for_pass(scn, pass), start_s),
+        });
+    }
+
+    /// Soil time since the start of the pass, s (the soil time before
+    /// any pass has begun).
+    pub fn pass_time_s(&self) -> f64 {
+        self.ground.time_s() - self.current.as_ref().map_or(0.0, |c| c.recorder.start_s())
+    }
+
+    /// One coupling window, the loads interpolated from `start` to `end`,
+    /// then the snapshots due (of the FD grid: the layered engine has no
+    /// field).
+    pub fn advance(&mut self, start: &[WheelLoad], end: &[WheelLoad]) -> Result<(), WindowError> {
+        self.ground.advance_window(start, end)?;
+        if let (Some(c), Some(fd)) = (self.current.as_mut(), self.ground.fd()) {
+            c.recorder.after_window(fd, &c.dir)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the files of pass `p` into `dir` (`receivers.csv`, the FD
+    /// engine's `surface_peaks.csv`, and the snapshots if `p` is the pass
+    /// begun) and returns the receivers' peaks.
+    pub fn flush(&mut self, p: usize, dir: &Path) -> Result<ReceiverPeaks, FlushError> {
+        std::fs::create_dir_all(dir).map_err(|source| FlushError::Dir {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let peaks = ReceiverPeaks::of_traces(self.ground.write_pass_outputs(dir)?);
+        if let (Some(c), Some(fd)) = (&self.current, self.ground.fd())
+            && c.index == p
+        {
+            c.recorder.write(dir, &fd.surface_peak_velocity())?;
+        }
+        Ok(peaks)
+    }
+}
