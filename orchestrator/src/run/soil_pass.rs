@@ -139,3 +139,74 @@ impl PassGround {
         Ok(peaks)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pass_starts_at_rest_or_where_the_last_left_the_ground_and_flushes_its_peaks() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/quick.toml");
+        let scn = Scenario::load(&path).unwrap();
+        let spec = scn.file.soil.as_ref().unwrap();
+        let window = scn.file.simulation.window_s;
+        let ground = Ground::build(spec, &scn.file.receivers, window, 1).unwrap();
+        let mut soil = PassGround::new(ground);
+        let out = std::env::temp_dir().join(format!("roadvib-soil-pass-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        // A wheel standing beside the receiver x4 (4 m, 0.95 m).
+        let load = WheelLoad {
+            wheel: soil::WheelId {
+                vehicle: 0,
+                wheel: 0,
+            },
+            x_m: 3.5,
+            y_m: 0.95,
+            force_n: 1e4,
+            footprint_x_m: spec.footprint_x_m,
+            footprint_y_m: spec.footprint_y_m,
+        };
+        soil.begin(&scn, &out, 0, PassStart::AtRest);
+        for _ in 0..40 {
+            soil.advance(&[load], &[load]).unwrap();
+        }
+        assert!((soil.pass_time_s() - 40.0 * window).abs() < 1e-9);
+        let dir = out.join("truck-30kmh");
+        let peaks = soil.flush(0, &dir).unwrap();
+        assert_eq!(
+            peaks,
+            ReceiverPeaks::read_csv(&dir.join("receivers.csv")).unwrap()
+        );
+        assert!(peaks.get("x4", "z").unwrap() > 0.0, "{peaks:?}");
+        assert!(dir.join("surface_peaks.csv").is_file());
+        assert!(dir.join("surface_snapshots.csv").is_file());
+
+        // A continued pass starts where the last one left the ground.
+        let before = soil.ground().time_s();
+        soil.begin(&scn, &out, 1, PassStart::Continue);
+        assert_eq!((soil.ground().time_s(), soil.pass_time_s()), (before, 0.0));
+        soil.advance(&[], &[]).unwrap();
+        // A flush for another pass than the one begun has no snapshots.
+        let other = out.join("other");
+        soil.flush(0, &other).unwrap();
+        assert!(other.join("receivers.csv").is_file());
+        assert!(!other.join("surface_snapshots.csv").exists());
+
+        soil.begin(&scn, &out, 1, PassStart::AtRest);
+        assert_eq!(soil.ground().time_s(), 0.0);
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn only_a_later_pass_that_asks_continues_the_ground() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/quick.toml");
+        let mut scn = Scenario::load(&path).unwrap();
+        for p in &mut scn.file.passes {
+            p.continue_previous = true;
+        }
+        assert_eq!(PassStart::of(&scn, 0), PassStart::AtRest);
+        assert_eq!(PassStart::of(&scn, 1), PassStart::Continue);
+        scn.file.passes[1].continue_previous = false;
+        assert_eq!(PassStart::of(&scn, 1), PassStart::AtRest);
+    }
+}
