@@ -16,6 +16,7 @@ use crate::input::InputError;
 use crate::run::Mode;
 use crate::scenario::{Coupling, Scenario};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// `--dry-run`: what a run of `scn` into `target` would start and write,
 /// and its cost from `check` (one short kernel calibration); nothing runs,
@@ -157,6 +158,8 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
         dry_run,
         resume,
     } = opts;
+    // The run's wall time counts reading and checking the scenario too.
+    let started = Instant::now();
     let scn = Scenario::load(scenario)?;
     if scn.file.soil.is_none() {
         return Err(InputError::invalid(
@@ -232,6 +235,7 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
             Mode::Cosim
         },
         threads,
+        started,
     })?;
     let path = finished.path;
     println!("wrote {}", path.display());

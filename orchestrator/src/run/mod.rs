@@ -92,6 +92,9 @@ pub struct Request<'a> {
     pub mode: Mode,
     /// Worker threads of the ground model.
     pub threads: usize,
+    /// When the command started (before the scenario was read and
+    /// checked): the start of the run's total wall time.
+    pub started: Instant,
 }
 
 /// A run that went to its end.
@@ -107,7 +110,6 @@ pub struct Finished {
 /// `summary.json` and the reports. A run that stops leaves its folder
 /// marked incomplete.
 pub fn execute(req: &Request) -> Result<Finished, RunError> {
-    let t_all = Instant::now();
     let scn = req.scn;
     let spec = scn.file.soil.as_ref().expect("checked by the caller");
     let inputs = crate::resume::inputs_sha256(scn);
@@ -135,7 +137,7 @@ pub fn execute(req: &Request) -> Result<Finished, RunError> {
         kept: kept.len(),
         inputs,
         plan,
-        wall_s: t_all.elapsed().as_secs_f64(),
+        wall_s: req.started.elapsed().as_secs_f64(),
     };
     let summary = summary::run_summary(facts, passes);
     summary.write(dir.path())?;
