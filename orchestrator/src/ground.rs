@@ -121,15 +121,17 @@ impl Ground {
         self.0.surface_motion(points)
     }
 
-    /// Writes `dir/receivers.csv` (and `dir/surface_peaks.csv` from the FD
-    /// engine) and returns the traces written; the layered engine computes
+    /// Writes `dir/receivers.csv`, then `dir/surface_peaks.csv` from the FD
+    /// engine, and returns the traces written; the layered engine computes
     /// its traces here.
     pub fn write_pass_outputs(&mut self, dir: &Path) -> Result<&[Trace], GroundError> {
-        if let Some(p) = self.0.surface_peaks() {
-            crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p)?;
-        }
+        // The peaks are taken first: the traces borrow the engine.
+        let peaks = self.0.surface_peaks();
         let traces = self.0.finish_traces().map_err(GroundError::Traces)?;
         crate::cosim::write_receivers_csv(&dir.join("receivers.csv"), traces)?;
+        if let Some(p) = peaks {
+            crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p)?;
+        }
         Ok(traces)
     }
 }
