@@ -126,11 +126,6 @@ impl Session {
         })
     }
 
-    /// The error of a soil server that has exited, if it has.
-    pub fn soil_died(&mut self) -> Option<CosimError> {
-        soil_died(&mut self.soil, &self.soil_log)
-    }
-
     /// Waits until every vehicle of a pass has exited (see
     /// [`wait_vehicles`]), watching the soil server.
     pub fn wait_vehicles(
