@@ -94,6 +94,36 @@ mod tests {
     }
 
     #[test]
+    fn an_interrupted_cosimulated_run_exits_with_130() {
+        let e: CliError = RunError::Cosim(CosimError::Interrupted).into();
+        assert!(matches!(e, CliError::Interrupted));
+        assert_eq!(e.exit_code(), 130);
+    }
+
+    #[test]
+    fn a_run_into_an_existing_folder_without_force_exits_with_2() {
+        let e: CliError = RunError::Open(OpenError::Output(crate::output::OutputError::Exists(
+            "out/quick".into(),
+        )))
+        .into();
+        assert!(matches!(
+            e,
+            CliError::Output(crate::output::OutputError::Exists(_))
+        ));
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
+    fn an_in_process_grid_too_large_for_the_machine_exits_with_2() {
+        let m = crate::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
+            .expect_err("too large");
+        let e: CliError = RunError::InProcess(InProcessError::Build(GroundError::Memory(m))).into();
+        assert!(matches!(e, CliError::Memory(_)));
+        assert!(e.to_string().contains("the grid needs 3.2 GB"), "{e}");
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
     fn an_external_vehicle_without_a_file_is_bad_input() {
         let e: CliError = CosimError::External(ExternalError::NoFile {
             vehicle: "van".into(),
