@@ -400,3 +400,20 @@ impl Server {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn a_ground_error_of_the_soil_server_keeps_its_message_and_source() {
+        let inner = || GroundError::Fd(soil::BuildError::Window { window_s: -1.0 });
+        let e = SoilServeError::Ground(inner());
+        assert_eq!(e.to_string(), inner().to_string());
+        assert_eq!(
+            e.source().map(|s| s.to_string()),
+            Some("window_s = -1: must be a finite number > 0".to_string())
+        );
+    }
+}
