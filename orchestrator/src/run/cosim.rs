@@ -7,7 +7,6 @@
 
 use crate::cosim::external;
 use crate::cosim::orchestrate::{self, CosimError, Session, command};
-use crate::progress::Progress;
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
@@ -86,16 +85,10 @@ impl<'a> Cosim<'a> {
             .map(|v| orchestrate::spawn_vehicle(scn, &facts, p, v, ctx.dir))
             .collect::<Result<Vec<_>, _>>()?;
         // Wait for the pass's vehicles, watching the soil and Ctrl-C.
-        let mut progress = scn.soil_plan.as_ref().map(|plan| {
-            let duration = crate::passes::duration_of(scn, pass);
-            Progress::in_run(
-                &pass.name,
-                duration,
-                plan.dt_s,
-                plan.cells,
-                ctx.share.clone(),
-            )
-        });
+        let mut progress = scn
+            .soil_plan
+            .as_ref()
+            .map(|plan| ctx.progress(plan.dt_s, plan.cells));
         let failure = s.wait_vehicles(&mut vehicles, progress.as_mut())?;
         if failure.is_none() {
             command("flush-receivers", s.ctl.flush_receivers(p as u32))?;

@@ -6,7 +6,6 @@
 use crate::ground::{Ground, GroundError};
 use crate::io::axle_loads::{self, WriteAxleLoadsError};
 use crate::passes::{PassLoads, SimulatePassError};
-use crate::progress::Progress;
 use crate::run::RunError;
 use crate::run::sequence::{Backend, PassContext};
 use crate::run::soil_pass::{FlushError, PassGround, WindowError};
@@ -124,8 +123,7 @@ impl<'a> InProcess<'a> {
             .map_or((scn.file.simulation.window_s, 0), |f| {
                 (f.plan().dt_s, f.plan().cells)
             });
-        let duration = crate::passes::duration_of(scn, pass);
-        let mut progress = Progress::in_run(&pass.name, duration, dt, cells, ctx.share.clone());
+        let mut progress = ctx.progress(dt, cells);
         // One coupling window per vehicle time step, the loads
         // interpolated linearly in time inside each window.
         let mut start = wheel_loads_at(&loads, 0, &self.rule);

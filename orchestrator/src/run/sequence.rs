@@ -4,7 +4,7 @@
 //! pass left the ground, is marked finished for `--resume` if it ran to
 //! its end, and is summarised.
 
-use crate::progress::RunShare;
+use crate::progress::{Progress, RunShare};
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
@@ -25,8 +25,24 @@ pub struct PassContext<'a> {
     pub dir: &'a Path,
     /// How it finds the ground.
     pub start: PassStart,
+    /// Its simulated duration, s.
+    pub duration_s: f64,
     /// Where it stands in the run (for the progress display).
     pub share: RunShare,
+}
+
+impl PassContext<'_> {
+    /// The progress display of the pass, for a ground of time step `dt_s`
+    /// and `cells` cells.
+    pub fn progress(&self, dt_s: f64, cells: usize) -> Progress {
+        Progress::in_run(
+            &self.pass.name,
+            self.duration_s,
+            dt_s,
+            cells,
+            self.share.clone(),
+        )
+    }
 }
 
 /// What computes the passes: this process, or the soil server and the
@@ -82,6 +98,7 @@ pub fn run_passes(
                     pass,
                     dir: &dir,
                     start: PassStart::of(scn, p),
+                    duration_s: durations[p],
                     share: RunShare::of(p, &durations),
                 };
                 let result = backend.run_pass(&ctx)?;
