@@ -98,7 +98,6 @@ struct Server {
     /// The ground and the pass being served (from the last reset or armed
     /// barrier).
     soil: PassGround,
-    pass_names: Vec<String>,
     out: PathBuf,
     window_s: f64,
     footprint: (f64, f64),
@@ -165,7 +164,6 @@ pub fn serve(
     let footprint = (spec.footprint_x_m, spec.footprint_y_m);
     let mut server = Server {
         soil: PassGround::new(sim),
-        pass_names: scn.file.passes.iter().map(|p| p.name.clone()).collect(),
         out: out.to_path_buf(),
         window_s,
         footprint,
@@ -249,7 +247,15 @@ impl Server {
     /// timing.
     fn begin_pass(&mut self, p: usize, start: PassStart) {
         self.timing = Timing::default();
-        self.soil.begin(&self.scenario, &self.out, p, start);
+        // An index beyond the passes begins none (and has no folder).
+        let dir = self.pass_dir(p).unwrap_or_default();
+        self.soil.begin(&self.scenario, &dir, p, start);
+    }
+
+    /// The folder of pass `p`, `out/<pass name>`, if the scenario has it.
+    fn pass_dir(&self, p: usize) -> Option<PathBuf> {
+        let pass = self.scenario.file.passes.get(p)?;
+        Some(self.out.join(&pass.name))
     }
 
     /// Advances without loads; returns the largest receiver speed (m/s) of
@@ -279,8 +285,7 @@ impl Server {
     }
 
     fn flush(&mut self, pass: usize) -> Result<(), PassError> {
-        let name = self.pass_names.get(pass).ok_or(PassError::NoPass(pass))?;
-        let dir = self.out.join(name);
+        let dir = self.pass_dir(pass).ok_or(PassError::NoPass(pass))?;
         // The peaks are the orchestrator's to read back from receivers.csv.
         self.soil.flush(pass, &dir)?;
         let t = self.timing;

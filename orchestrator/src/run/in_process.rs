@@ -13,7 +13,6 @@ use crate::run::summary::PassResult;
 use crate::scenario::Scenario;
 use crate::snapshots::SnapshotError;
 use soil::{EngineError, WheelLoad};
-use std::path::Path;
 use vehicle::SoilLoad;
 
 /// Why a pass computed in this process stopped (the run with it).
@@ -87,21 +86,18 @@ pub fn wheel_loads_at(loads: &PassLoads, i: usize, rule: &LoadRule) -> Vec<Wheel
 /// The passes of a run computed in this process, on one ground model.
 pub struct InProcess<'a> {
     scn: &'a Scenario,
-    out: &'a Path,
     soil: PassGround,
     rule: LoadRule,
 }
 
 impl<'a> InProcess<'a> {
-    /// Builds the ground model of `scn` (`threads` worker threads) for
-    /// passes written into `out`.
-    pub fn new(scn: &'a Scenario, out: &'a Path, threads: usize) -> Result<Self, InProcessError> {
+    /// Builds the ground model of `scn` (`threads` worker threads).
+    pub fn new(scn: &'a Scenario, threads: usize) -> Result<Self, InProcessError> {
         let spec = scn.file.soil.as_ref().expect("checked by the caller");
         let window = scn.file.simulation.window_s;
         let ground = Ground::build(spec, &scn.file.receivers, window, threads)?;
         Ok(InProcess {
             scn,
-            out,
             soil: PassGround::new(ground),
             rule: LoadRule {
                 part: scn.file.simulation.soil_load,
@@ -115,7 +111,7 @@ impl<'a> InProcess<'a> {
     fn pass(&mut self, ctx: &PassContext) -> Result<PassResult, InProcessError> {
         let (scn, pass) = (self.scn, ctx.pass);
         let loads = crate::passes::simulate_pass(scn, pass)?;
-        self.soil.begin(scn, self.out, ctx.index, ctx.start);
+        self.soil.begin(scn, ctx.dir, ctx.index, ctx.start);
         let (dt, cells) = self
             .soil
             .ground()

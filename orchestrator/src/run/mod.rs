@@ -159,7 +159,7 @@ fn compute(
     let scn = req.scn;
     match req.mode {
         Mode::InProcess => {
-            let mut backend = in_process::InProcess::new(scn, out, req.threads)?;
+            let mut backend = in_process::InProcess::new(scn, req.threads)?;
             let passes = run_passes(scn, out, kept, inputs, &mut backend)?;
             Ok((passes, backend.mode()))
         }

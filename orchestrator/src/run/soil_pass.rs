@@ -90,17 +90,18 @@ impl PassGround {
         &self.ground
     }
 
-    /// Begins pass `p` of `scn`, whose files go to `out/<pass name>`:
+    /// Begins pass `p` of `scn`, whose files go to its folder `dir`:
     /// resets the ground if `start` says so and plans its snapshots. An
-    /// index beyond the scenario's passes begins none (no snapshots).
-    pub fn begin(&mut self, scn: &Scenario, out: &Path, p: usize, start: PassStart) {
+    /// index beyond the scenario's passes begins none (no snapshots; `dir`
+    /// is not used).
+    pub fn begin(&mut self, scn: &Scenario, dir: &Path, p: usize, start: PassStart) {
         if start == PassStart::AtRest {
             self.ground.reset();
         }
         let start_s = self.ground.time_s();
         self.current = scn.file.passes.get(p).map(|pass| Current {
             index: p,
-            dir: out.join(&pass.name),
+            dir: dir.to_path_buf(),
             recorder: Recorder::new(SnapshotPlan::for_pass(scn, pass), start_s),
         });
     }
@@ -166,12 +167,12 @@ mod tests {
             footprint_x_m: spec.footprint_x_m,
             footprint_y_m: spec.footprint_y_m,
         };
-        soil.begin(&scn, &out, 0, PassStart::AtRest);
+        let dir = out.join("truck-30kmh");
+        soil.begin(&scn, &dir, 0, PassStart::AtRest);
         for _ in 0..40 {
             soil.advance(&[load], &[load]).unwrap();
         }
         assert!((soil.pass_time_s() - 40.0 * window).abs() < 1e-9);
-        let dir = out.join("truck-30kmh");
         let peaks = soil.flush(0, &dir).unwrap();
         assert_eq!(
             peaks,
@@ -183,7 +184,7 @@ mod tests {
 
         // A continued pass starts where the last one left the ground.
         let before = soil.ground().time_s();
-        soil.begin(&scn, &out, 1, PassStart::Continue);
+        soil.begin(&scn, &out.join("car-30kmh"), 1, PassStart::Continue);
         assert_eq!((soil.ground().time_s(), soil.pass_time_s()), (before, 0.0));
         soil.advance(&[], &[]).unwrap();
         // A flush for another pass than the one begun has no snapshots.
@@ -192,7 +193,7 @@ mod tests {
         assert!(other.join("receivers.csv").is_file());
         assert!(!other.join("surface_snapshots.csv").exists());
 
-        soil.begin(&scn, &out, 1, PassStart::AtRest);
+        soil.begin(&scn, &out.join("car-30kmh"), 1, PassStart::AtRest);
         assert_eq!(soil.ground().time_s(), 0.0);
         std::fs::remove_dir_all(&out).unwrap();
     }
