@@ -9,7 +9,9 @@ use crate::cosim::soil_server::SoilServeError;
 use crate::cosim::vehicle_proc::VehicleRunError;
 use crate::ground::GroundError;
 use crate::passes::SimulatePassError;
-use crate::snapshots::SnapshotError;
+use crate::run::RunError;
+use crate::run::in_process::InProcessError;
+use crate::run::open::OpenError;
 
 impl From<GroundError> for CliError {
     fn from(e: GroundError) -> Self {
@@ -17,12 +19,6 @@ impl From<GroundError> for CliError {
             GroundError::Memory(m) => CliError::Memory(m),
             e => CliError::Failed(e.to_string()),
         }
-    }
-}
-
-impl From<SnapshotError> for CliError {
-    fn from(e: SnapshotError) -> Self {
-        CliError::Failed(e.to_string())
     }
 }
 
@@ -46,7 +42,18 @@ impl From<CosimError> for CliError {
         match e {
             CosimError::Interrupted => CliError::Interrupted,
             CosimError::External(e) => e.into(),
-            CosimError::Marker(e) => CliError::Resume(e),
+            e => CliError::Failed(e.to_string()),
+        }
+    }
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Open(OpenError::Output(e)) | RunError::Finish(e) => CliError::Output(e),
+            RunError::Open(OpenError::Resume(e)) | RunError::Marker(e) => CliError::Resume(e),
+            RunError::InProcess(InProcessError::Build(e)) => e.into(),
+            RunError::Cosim(e) => e.into(),
             e => CliError::Failed(e.to_string()),
         }
     }
@@ -84,6 +91,36 @@ mod tests {
         let e: CliError = CosimError::Interrupted.into();
         assert!(matches!(e, CliError::Interrupted));
         assert_eq!(e.exit_code(), 130);
+    }
+
+    #[test]
+    fn an_interrupted_cosimulated_run_exits_with_130() {
+        let e: CliError = RunError::Cosim(CosimError::Interrupted).into();
+        assert!(matches!(e, CliError::Interrupted));
+        assert_eq!(e.exit_code(), 130);
+    }
+
+    #[test]
+    fn a_run_into_an_existing_folder_without_force_exits_with_2() {
+        let e: CliError = RunError::Open(OpenError::Output(crate::output::OutputError::Exists(
+            "out/quick".into(),
+        )))
+        .into();
+        assert!(matches!(
+            e,
+            CliError::Output(crate::output::OutputError::Exists(_))
+        ));
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
+    fn an_in_process_grid_too_large_for_the_machine_exits_with_2() {
+        let m = crate::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
+            .expect_err("too large");
+        let e: CliError = RunError::InProcess(InProcessError::Build(GroundError::Memory(m))).into();
+        assert!(matches!(e, CliError::Memory(_)));
+        assert!(e.to_string().contains("the grid needs 3.2 GB"), "{e}");
+        assert_eq!(e.exit_code(), 2);
     }
 
     #[test]
