@@ -60,21 +60,33 @@ fn rows_above(factor: usize) -> usize {
 
 /// The shallowest depth (m) at which a block of spacing `hb` may start:
 /// every layer from there down keeps `target` points per shear wavelength
-/// at `f_max`, with two cells of the block (its top ghost rows) inside those
-/// layers, below the pavement.
+/// at `f_max`, with two cells of the block (its top ghost rows) inside one
+/// layer, below the pavement. Why one layer: with a layer boundary between
+/// the block's ghost rows and its top, the interface is unstable even with
+/// its filtered restriction (the coarse validation case, h = 0.5 m for
+/// 20 Hz, with the coarse block from 3.0 m and layer 4 from 2.5 m, blew up
+/// after 0.5 s; from 4.5 m it runs through).
 fn coarsest_start(spec: &SoilSpec, ground: &Ground, hb: f64, target: f64) -> Option<f64> {
     let ok = |z: f64| {
         ground
             .within(z, f64::INFINITY)
             .all(|m| m.vs / (spec.f_max_hz * hb) >= target)
     };
-    let tops = ground
+    let tops: Vec<f64> = ground
         .subgrade
         .iter()
         .map(|(t, _)| *t)
-        .filter(|&t| t >= ground.pavement_depth);
-    tops.chain(std::iter::once(ground.pavement_depth))
-        .filter(|&t| ok(t))
+        .filter(|&t| t >= ground.pavement_depth)
+        .chain(std::iter::once(ground.pavement_depth))
+        .collect();
+    let one_layer = |t: f64| {
+        !tops
+            .iter()
+            .any(|&u| u > t + 1e-9 && u <= t + 2.0 * hb + 1e-9)
+    };
+    tops.iter()
+        .copied()
+        .filter(|&t| ok(t) && one_layer(t))
         .map(|t| t + 2.0 * hb)
         .reduce(f64::min)
 }

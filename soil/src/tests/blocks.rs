@@ -552,6 +552,25 @@ fn auto_layout_of_the_validation_ground() {
     assert_eq!(plan.dt_s, pu.dt_s, "the pavement sets the step of both");
 }
 
+/// The automatic layout keeps a coarse block's two ghost rows inside one
+/// layer: on the validation ground at h = 0.5 m for 20 Hz (the CI's coarse
+/// case) the block at h = 1 m may not start 2 cells below the top of loam 3
+/// (3.0 m, with layer 4's top at 2.5 m between its ghost rows and its
+/// top; that layout blew up after 0.5 s), so it starts 2 cells below the
+/// top of layer 4, at 4.5 m.
+#[test]
+fn auto_layout_keeps_the_ghost_rows_in_one_layer() {
+    let mut spec = validation_ground(14.0, 8.0, 10.0);
+    spec.h_m = 0.5;
+    spec.f_max_hz = 20.0;
+    spec.damping.f2_hz = Some(20.0);
+    let plan = crate::plan(&spec, &[], 5e-4).unwrap();
+    let b = &plan.blocks;
+    assert_eq!(b.len(), 2, "{b:#?}");
+    assert!((b[1].top_m - 4.5).abs() < 1e-9, "{:?}", b[1]);
+    assert!((b[1].h_m - 1.0).abs() < 1e-12);
+}
+
 /// Bad layouts are refused with the key named.
 #[test]
 fn bad_layouts_name_their_key() {
