@@ -143,3 +143,17 @@ fn plane_waves_cross_a_time_step_ratio() {
     crate::model::FORCED_LOWER_SUBSTEPS.set(0);
     assert!(failed.is_empty(), "{failed:#?}");
 }
+
+/// The long run of [`the_auto_layout_with_its_own_steps_is_stable`]: 40,000
+/// steps of the top block (10 s of ground motion; 120,000 of the coarse
+/// block, 280,000 of the pavement region). Measured: 1.1e-1 -> 6.4e-12 J
+/// after the source, never growing.
+#[test]
+#[ignore = "about 5 minutes on 2 cores"]
+fn the_auto_layout_with_its_own_steps_is_stable_long() {
+    let mut s = super::blocks::validation_ground(6.0, 5.0, 12.0);
+    s.grid.time_stepping = TimeStepping::Local;
+    let e = stability_of(&s, 40_000, 2_000);
+    assert_never_grows(&e);
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+}
