@@ -252,10 +252,10 @@ impl LocalStep {
         self.substeps_to_mid(top);
         // the block interface read the top block's rows before they held
         // the region's values
-        top.fill_interfaces_velocity();
+        top.fill_interfaces_velocity(0);
         top.half_step_stress();
         self.finish(top);
-        top.fill_interfaces_stress();
+        top.fill_interfaces_stress(0);
         self.end(top)
     }
 

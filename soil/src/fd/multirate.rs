@@ -58,7 +58,7 @@
 //! blocks at the deeper blocks' step.
 
 use super::Simulation;
-use super::interface::Interface;
+use super::block::State;
 use super::step::pair;
 use crate::model::{Geometry, HALO};
 
@@ -142,15 +142,15 @@ impl LowerRate {
     /// of its velocities (at n - 1/2) and stresses (at n, and at n - 1).
     #[cfg(test)]
     pub(crate) fn sync(&mut self, top: &mut Simulation) {
-        restrict_velocity(top, &mut self.v_prev);
-        restrict_stress(top, &mut self.s_now);
-        restrict_stress(top, &mut self.s_prev);
+        restrict(top, velocities, &mut self.v_prev);
+        restrict(top, stresses, &mut self.s_now);
+        restrict(top, stresses, &mut self.s_prev);
     }
 
     /// Stage: the top block's velocities (the pavement region's included)
     /// are at n + 1/2; keep their restriction.
     pub(crate) fn top_velocity_done(&mut self, top: &mut Simulation) {
-        restrict_velocity(top, &mut self.v_now);
+        restrict(top, velocities, &mut self.v_now);
     }
 
     /// The deeper blocks' substeps up to the velocity update of the middle
@@ -164,24 +164,13 @@ impl LowerRate {
                 self.stress_substep(top);
             }
         }
+        // the ghost rows on both sides at n + 1/2 exactly, as with one step
+        couple(top, velocities, (&self.v_now, &self.v_now, 0.0, 1.0), true);
         self.mid = top
             .receivers
             .iter()
             .map(|rc| (rc.block > 0).then(|| top.receiver_velocity(rc)))
             .collect();
-        // the ghost rows on both sides at n + 1/2 exactly, as with one step
-        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-        let iface = &top.ifaces[0];
-        top.exec.install(|par| {
-            couple(
-                iface,
-                (&mut up.0.v, up.1),
-                (&mut low.0.v, low.1),
-                (&self.v_now, &self.v_now, 0.0, 1.0),
-                true,
-                par,
-            )
-        });
     }
 
     /// Stage: the top block's stresses (the pavement region's included)
@@ -189,25 +178,14 @@ impl LowerRate {
     /// remaining substeps, and their stresses at n + 1 into the top block's
     /// ghost rows.
     pub(crate) fn finish(&mut self, top: &mut Simulation) {
-        restrict_stress(top, &mut self.s_next);
+        restrict(top, stresses, &mut self.s_next);
         let mid = (self.q - 1) / 2;
         self.stress_substep(top);
         for m in mid + 1..self.q {
             self.velocity_substep(top, m);
             self.stress_substep(top);
         }
-        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-        let iface = &top.ifaces[0];
-        top.exec.install(|par| {
-            couple(
-                iface,
-                (&mut up.0.s, up.1),
-                (&mut low.0.s, low.1),
-                (&self.s_next, &self.s_next, 0.0, 1.0),
-                true,
-                par,
-            )
-        });
+        couple(top, stresses, (&self.s_next, &self.s_next, 0.0, 1.0), true);
         // n + 1 and n + 1/2 are the next step's n and n - 1/2
         std::mem::swap(&mut self.s_prev, &mut self.s_now);
         std::mem::swap(&mut self.s_now, &mut self.s_next);
@@ -217,7 +195,8 @@ impl LowerRate {
     /// Substep m's velocity half in the deeper blocks: block 1's stress
     /// ghost rows at n + m/q, every deeper block's velocity stages and the
     /// interfaces between them, then block 1's velocity ghost rows at
-    /// n + (m + 1/2)/q.
+    /// n + (m + 1/2)/q (for the middle substep, n + 1/2, by
+    /// [`Self::substeps_to_mid`]).
     fn velocity_substep(&mut self, top: &mut Simulation, m: usize) {
         let q = self.q as f32;
         let th = m as f32 / q;
@@ -227,20 +206,7 @@ impl LowerRate {
         } else {
             (&self.s_now, &self.s_next, 1.0 - th, th)
         };
-        {
-            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-            let iface = &top.ifaces[0];
-            top.exec.install(|par| {
-                couple(
-                    iface,
-                    (&mut up.0.s, up.1),
-                    (&mut low.0.s, low.1),
-                    w,
-                    false,
-                    par,
-                )
-            });
-        }
+        couple(top, stresses, w, false);
         for b in &mut top.lower {
             b.stage_velocity();
         }
@@ -248,26 +214,19 @@ impl LowerRate {
             b.stage_velocity_boundary();
             b.stage_velocity_ghosts();
         }
-        for b in 1..top.ifaces.len() {
-            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, b);
-            top.exec
-                .install(|par| top.ifaces[b].velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
-        }
-        // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/q
-        let tv = (m as f32 + 0.5) / q + 0.5;
-        let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-        let iface = &top.ifaces[0];
-        let w = (&self.v_prev, &self.v_now, 1.0 - tv, tv);
-        top.exec.install(|par| {
+        top.fill_interfaces_velocity(1);
+        // the middle substep reaches n + 1/2, where the caller fills both
+        // sides at once
+        if m != mid {
+            // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/q
+            let tv = (m as f32 + 0.5) / q + 0.5;
             couple(
-                iface,
-                (&mut up.0.v, up.1),
-                (&mut low.0.v, low.1),
-                w,
+                top,
+                velocities,
+                (&self.v_prev, &self.v_now, 1.0 - tv, tv),
                 false,
-                par,
-            )
-        });
+            );
+        }
     }
 
     /// A substep's stress half in the deeper blocks, and the interfaces
@@ -277,34 +236,43 @@ impl LowerRate {
             b.stage_stress();
             b.stage_stress_ghosts();
         }
-        for b in 1..top.ifaces.len() {
-            let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, b);
-            top.exec
-                .install(|par| top.ifaces[b].stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par));
-        }
+        top.fill_interfaces_stress(1);
     }
 }
 
-/// Block 1's ghost rows (`lower`) at one of its times, `wa a + wb b` of
-/// two kept restrictions, with the filtered row completed from the top
-/// block's ghost rows (`upper`) filled from block 1 as it is; with `full`,
-/// all of the top block's ghost rows are left filled from block 1 (at the
-/// top block's times), otherwise only those the filter reads.
+/// The velocities of a block's state.
+fn velocities(s: &mut State) -> &mut [Vec<f32>; 3] {
+    &mut s.v
+}
+
+/// The stresses of a block's state.
+fn stresses(s: &mut State) -> &mut [Vec<f32>; 6] {
+    &mut s.s
+}
+
+/// Block 1's ghost rows of one kind of field (`field`) at one of its
+/// times, `wa a + wb b` of two kept restrictions, with the filtered row
+/// completed from the top block's ghost rows filled from block 1 as it is;
+/// with `full`, all of the top block's ghost rows are left filled from
+/// block 1 (at the top block's times), otherwise only those the filter
+/// reads.
 fn couple<const N: usize>(
-    iface: &Interface,
-    upper: (&mut [Vec<f32>; N], &Geometry),
-    lower: (&mut [Vec<f32>; N], &Geometry),
+    top: &mut Simulation,
+    field: fn(&mut State) -> &mut [Vec<f32>; N],
     (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
     full: bool,
-    par: bool,
 ) {
-    let ((uf, ug), (lf, lg)) = (upper, lower);
-    // the top block's ghost rows read block 1's unfiltered ghost rows, as
-    // with one step for all
-    set_ghosts(lg, lf, &a.plain, &b.plain, wa, wb);
-    iface.to_upper(uf, ug, lf, lg, !full, par);
-    set_ghosts(lg, lf, &a.own, &b.own, wa, wb);
-    iface.add_ghost_taps(uf, ug, lf, lg, par);
+    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+    let ((uf, ug), (lf, lg)) = ((field(up.0), up.1), (field(low.0), low.1));
+    let iface = &top.ifaces[0];
+    top.exec.install(|par| {
+        // the top block's ghost rows read block 1's unfiltered ghost rows,
+        // as with one step for all
+        set_ghosts(lg, lf, &a.plain, &b.plain, wa, wb);
+        iface.to_upper(uf, ug, lf, lg, !full, par);
+        set_ghosts(lg, lf, &a.own, &b.own, wa, wb);
+        iface.add_ghost_taps(uf, ug, lf, lg, par);
+    });
 }
 
 /// Floats in the two ghost rows above row 0 over the y planes 0..ny.
@@ -317,29 +285,21 @@ fn ghost_start(g: &Geometry, j: usize) -> usize {
     g.idx(-(HALO as isize), j as isize, -(HALO as isize))
 }
 
-/// The top block's velocities restricted to block 1's ghost rows, kept in
-/// `out`.
-fn restrict_velocity(top: &mut Simulation, out: &mut Kept<3>) {
+/// The top block's field (`field`) restricted to block 1's ghost rows,
+/// kept in `out`.
+fn restrict<const N: usize>(
+    top: &mut Simulation,
+    field: fn(&mut State) -> &mut [Vec<f32>; N],
+    out: &mut Kept<N>,
+) {
     let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
+    let ((uf, ug), (lf, lg)) = ((&*field(up.0), up.1), (field(low.0), low.1));
     let iface = &top.ifaces[0];
     top.exec.install(|par| {
-        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, false, par);
-        save_ghosts(low.1, &low.0.v, &mut out.plain);
-        iface.to_lower(&up.0.v, up.1, &mut low.0.v, low.1, true, par);
-        save_ghosts(low.1, &low.0.v, &mut out.own);
-    });
-}
-
-/// The top block's stresses restricted to block 1's ghost rows, kept in
-/// `out`.
-fn restrict_stress(top: &mut Simulation, out: &mut Kept<6>) {
-    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-    let iface = &top.ifaces[0];
-    top.exec.install(|par| {
-        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, false, par);
-        save_ghosts(low.1, &low.0.s, &mut out.plain);
-        iface.to_lower(&up.0.s, up.1, &mut low.0.s, low.1, true, par);
-        save_ghosts(low.1, &low.0.s, &mut out.own);
+        iface.to_lower(uf, ug, lf, lg, false, par);
+        save_ghosts(lg, lf, &mut out.plain);
+        iface.to_lower(uf, ug, lf, lg, true, par);
+        save_ghosts(lg, lf, &mut out.own);
     });
 }
 

@@ -206,21 +206,23 @@ impl Simulation {
             b.stage_velocity_boundary();
             b.stage_velocity_ghosts();
         }
-        self.fill_interfaces_velocity();
+        self.fill_interfaces_velocity(0);
     }
 
-    /// The velocity ghost rows across every block interface.
-    pub(super) fn fill_interfaces_velocity(&mut self) {
-        for (b, f) in self.ifaces.iter().enumerate() {
+    /// The velocity ghost rows across every block interface from `first`
+    /// down.
+    pub(super) fn fill_interfaces_velocity(&mut self, first: usize) {
+        for (b, f) in self.ifaces.iter().enumerate().skip(first) {
             let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
             self.exec
                 .install(|par| f.velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
         }
     }
 
-    /// The stress ghost rows across every block interface.
-    pub(super) fn fill_interfaces_stress(&mut self) {
-        for (b, f) in self.ifaces.iter().enumerate() {
+    /// The stress ghost rows across every block interface from `first`
+    /// down.
+    pub(super) fn fill_interfaces_stress(&mut self, first: usize) {
+        for (b, f) in self.ifaces.iter().enumerate().skip(first) {
             let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
             self.exec
                 .install(|par| f.stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par));
@@ -236,7 +238,7 @@ impl Simulation {
             b.stage_stress();
             b.stage_stress_ghosts();
         }
-        self.fill_interfaces_stress();
+        self.fill_interfaces_stress(0);
     }
 
     /// Stage 8: count the step, check for blow-up in every block.

@@ -16,21 +16,25 @@ fn local(mut s: crate::spec::SoilSpec) -> crate::spec::SoilSpec {
 }
 
 fn recs() -> Vec<ReceiverSpec> {
-    [
+    receivers_at(&[
         ("road", 0.0, 0.0),
         ("edge", 3.0, 0.0),
         ("x5", 5.0, 0.0),
         ("x5-d3", 5.0, 3.0),
         ("deep", 1.0, 2.0),
-    ]
-    .iter()
-    .map(|&(n, x, d)| ReceiverSpec {
-        name: n.into(),
-        x_m: x,
-        y_m: 0.0,
-        depth_m: d,
-    })
-    .collect()
+    ])
+}
+
+/// Receivers on the line y = 0: (name, x (m), depth (m)).
+pub(super) fn receivers_at(list: &[(&str, f64, f64)]) -> Vec<ReceiverSpec> {
+    list.iter()
+        .map(|&(n, x, d)| ReceiverSpec {
+            name: n.into(),
+            x_m: x,
+            y_m: 0.0,
+            depth_m: d,
+        })
+        .collect()
 }
 
 /// Receiver traces of a Ricker load on the road at x = 0.5 m.

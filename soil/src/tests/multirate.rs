@@ -6,8 +6,7 @@
 
 use super::blocks::{assert_never_grows, stability_of, validation_ground};
 use super::layer_e;
-use super::lts::{differences, traces_with};
-use crate::ReceiverSpec;
+use super::lts::{differences, receivers_at, traces_with};
 use crate::spec::{BlockSpec, GridKind, SoilSpec, TimeStepping};
 
 /// The validation ground's pavement and loam 3 (vp 417 m/s) to 5 m over
@@ -60,20 +59,12 @@ fn the_plan_gives_the_deeper_blocks_their_own_step() {
 /// ([`differences`], the bounds of the pavement's local stepping).
 #[test]
 fn the_deeper_blocks_own_step_gives_the_global_steps_answer() {
-    let recs: Vec<ReceiverSpec> = [
+    let recs = receivers_at(&[
         ("road", 0.0, 0.0),
         ("x5", 5.0, 0.0),
         ("x1-d3", 1.0, 3.0),
         ("x3-d6", 3.0, 6.0),
-    ]
-    .iter()
-    .map(|&(n, x, d)| ReceiverSpec {
-        name: n.into(),
-        x_m: x,
-        y_m: 0.0,
-        depth_m: d,
-    })
-    .collect();
+    ]);
     let t_end = 0.2;
     let (glob, dt_g, _) = traces_with(
         &stiff_below(6.0, 5.0, 8.0, TimeStepping::Global),
