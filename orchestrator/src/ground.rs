@@ -56,10 +56,7 @@ impl Ground {
                 // exists.
                 let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
                 crate::memory::ensure_fits(
-                    &format!(
-                        "the soil grid ({} x {} x {} nodes at soil.h_m = {} m)",
-                        plan.nx, plan.ny, plan.nz, plan.h_m
-                    ),
+                    &format!("the soil grid ({})", crate::memory::grid_text(&plan)),
                     plan.memory_bytes as f64,
                     "; use a larger soil.h_m or a smaller domain",
                 )?;

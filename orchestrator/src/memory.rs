@@ -32,6 +32,27 @@ pub enum MemoryError {
     },
 }
 
+/// The FD grid of `plan` for a message: its nodes, or, on grid blocks,
+/// the cells of all blocks and the top block's nodes.
+pub fn grid_text(plan: &soil::Plan) -> String {
+    if plan.blocks.len() > 1 {
+        format!(
+            "{} cells in {} blocks, the top one {} x {} x {} nodes at soil.h_m = {} m",
+            plan.cells,
+            plan.blocks.len(),
+            plan.nx,
+            plan.ny,
+            plan.nz,
+            plan.h_m
+        )
+    } else {
+        format!(
+            "{} x {} x {} nodes at soil.h_m = {} m",
+            plan.nx, plan.ny, plan.nz, plan.h_m
+        )
+    }
+}
+
 /// Refuses `needed_bytes` beyond the memory available; passes where the
 /// available memory cannot be read.
 pub fn ensure_fits(what: &str, needed_bytes: f64, hint: &str) -> Result<(), MemoryError> {

@@ -1,8 +1,8 @@
 //! `cargo run --release -p roadvib-soil --example grid_cost -- SCENARIO.toml [STEPS] [THREADS] [ONLY]`
 //!
 //! Times STEPS steps (default 200) of a scenario's `[soil]` ground on the
-//! uniform grid and on the grid its `[soil.grid]` gives (or `auto` when it
-//! gives none), alternating, and prints the wall time per step of each:
+//! uniform grid and on the grid its `[soil.grid]` gives (the default grid
+//! when it gives the uniform one), alternating, and prints the wall time per step of each:
 //! how much of the cell-count saving of grid blocks reaches the clock.
 //! ONLY = `uniform` or `blocks` times that one alone (for a profiler).
 
@@ -45,10 +45,10 @@ fn main() {
     let threads = args.get(2).map_or(2, |s| s.parse().expect("THREADS"));
     let mut blocks = soil_spec(path);
     if blocks.grid.is_uniform() {
-        blocks.grid.kind = soil::GridKind::Auto;
+        blocks.grid = soil::GridSpec::default();
     }
     let mut uniform = blocks.clone();
-    uniform.grid = Default::default();
+    uniform.grid = soil::GridSpec::uniform();
     if let Some(only) = args.get(3) {
         let spec = if only == "uniform" { &uniform } else { &blocks };
         let (t, c) = per_step(spec, steps, threads);

@@ -204,7 +204,8 @@ fn spec(cfg: &BenchConfig, nx: usize, ny: usize, nz: usize) -> SoilSpec {
         pml_f0_hz: None,
         pml_multiaxial_ratio: 0.1,
         damping: Default::default(),
-        grid: Default::default(),
+        // the kernel's throughput is measured on one uniform box
+        grid: crate::spec::GridSpec::uniform(),
         layers: vec![
             layer(5.0, 400.0, 200.0, 1900.0),
             layer(20.0, 800.0, 400.0, 2000.0),

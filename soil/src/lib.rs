@@ -67,6 +67,7 @@ pub use output::{SurfaceField, SurfaceMotion, SurfacePeaks, Trace, VolumeField};
 pub use spec::{
     Absorbing, BlockSpec, Bottom, DampingKind, DampingSpec, Domain, Engine, GridKind, GridSpec,
     Lateral, LayerSpec, Material, PavementSpec, QMemory, ReceiverSpec, SoilSpec, SpecError,
+    TimeStepping,
 };
 
 use thiserror::Error;

@@ -411,6 +411,9 @@ pub struct Plan {
     /// Steps of every block below the top one per step of `dt_s` (odd,
     /// under local time stepping; 1: all blocks share `dt_s`).
     pub lower_substeps: usize,
+    /// The time stepping the model takes ([`SoilSpec::time_stepping`], or
+    /// global where the default's pavement region does not fit).
+    pub time_stepping: TimeStepping,
 }
 
 /// The region of the top block that advances with its own, smaller time
@@ -841,6 +844,7 @@ pub(crate) fn make_block_plan(
         lts: None,
         cell_updates_per_step: geo.cells() as f64,
         lower_substeps: 1,
+        time_stepping: TimeStepping::Global,
     })
 }
 
@@ -857,10 +861,30 @@ pub(crate) fn stack_plan(
     ground: &Ground,
     window_s: f64,
 ) -> Result<(Plan, Vec<Plan>), BuildError> {
+    let local = spec.time_stepping() == TimeStepping::Local;
+    match stack_plan_at(spec, geos, ground, window_s, local) {
+        // the default's local steps where the pavement's region fits, else
+        // one step for all
+        Err(_) if local && spec.grid.time_stepping.is_none() => {
+            stack_plan_at(spec, geos, ground, window_s, false)
+        }
+        r => r,
+    }
+}
+
+/// [`stack_plan`] with (`local`) or without the parts' own steps.
+fn stack_plan_at(
+    spec: &SoilSpec,
+    geos: &[Geometry],
+    ground: &Ground,
+    window_s: f64,
+    local: bool,
+) -> Result<(Plan, Vec<Plan>), BuildError> {
     let last = geos.len() - 1;
-    let local = spec.grid.time_stepping == TimeStepping::Local && !ground.pavement.is_empty();
+    // the pavement strip's own step, inside the top block
+    let region = local && !ground.pavement.is_empty();
     let block_plan = |b: usize, g: &Geometry, cap: Option<f64>| {
-        make_block_plan(spec, g, ground, window_s, cap, b == last, local && b == 0)
+        make_block_plan(spec, g, ground, window_s, cap, b == last, region && b == 0)
     };
     let own = geos
         .iter()
@@ -868,7 +892,7 @@ pub(crate) fn stack_plan(
         .map(|(b, g)| block_plan(b, g, None))
         .collect::<Result<Vec<_>, _>>()?;
     // the top block with the pavement: the region's own stable step
-    let fine = if local {
+    let fine = if region {
         Some(make_block_plan(
             spec,
             &geos[0],
@@ -885,9 +909,10 @@ pub(crate) fn stack_plan(
         (own[0].clone(), own)
     } else {
         let lock = own.iter().map(|p| p.dt_max_s).fold(f64::INFINITY, f64::min);
-        let (n, q) = match &fine {
-            Some(fine) => rates(&geos[0], ground, &own, fine, window_s)?,
-            None => (steps_per_window(window_s, lock), 1),
+        let (n, q) = if local {
+            rates(&geos[0], ground, &own, fine.as_ref(), window_s)?
+        } else {
+            (steps_per_window(window_s, lock), 1)
         };
         #[cfg(test)]
         let (n, q) = match FORCED_LOWER_SUBSTEPS.get() {
@@ -907,6 +932,11 @@ pub(crate) fn stack_plan(
         plans[0].lts = Some(r.clone());
         whole.lts = Some(r);
     }
+    whole.time_stepping = if local {
+        TimeStepping::Local
+    } else {
+        TimeStepping::Global
+    };
     Ok((whole, plans))
 }
 
@@ -931,14 +961,15 @@ fn odd_at_least(x: f64) -> usize {
 
 /// Local time stepping of a stack of blocks: the top block's steps per
 /// window n and the deeper blocks' steps per top step q (odd), the
-/// cheapest in cell updates (the pavement region's substeps included)
-/// from the top block's own step (n smallest) to the deeper blocks' (q =
-/// 1, one step for all).
+/// cheapest in cell updates (the pavement region's substeps included, when
+/// `fine`, the top block's plan with the pavement, is given) from the top
+/// block's own step (n smallest) to the deeper blocks' (q = 1, one step
+/// for all).
 fn rates(
     top: &Geometry,
     ground: &Ground,
     own: &[Plan],
-    fine: &Plan,
+    fine: Option<&Plan>,
     window_s: f64,
 ) -> Result<(usize, usize), BuildError> {
     let lower_dt = own[1..]
@@ -958,8 +989,11 @@ fn rates(
         };
         let mut at = own[0].clone();
         at.dt_s = dt;
-        let region = crate::fd::local::plan(top, ground, &at, fine)?
-            .map_or(0.0, |r| (r.cells * r.substeps) as f64);
+        let region = match fine {
+            Some(fine) => crate::fd::local::plan(top, ground, &at, fine)?
+                .map_or(0.0, |r| (r.cells * r.substeps) as f64),
+            None => 0.0,
+        };
         let cost = n as f64 * (own[0].cells as f64 + region + (q * lower_cells) as f64);
         if best.is_none_or(|b| cost < b.0) {
             best = Some((cost, n, q));

@@ -190,13 +190,14 @@ impl DampingSpec {
 #[serde(rename_all = "lowercase")]
 pub enum GridKind {
     /// One grid at `h_m` from the surface to the bottom (the reference).
-    #[default]
     Uniform,
     /// The blocks listed in `[[soil.grid.block]]`.
     Blocks,
-    /// Blocks chosen from the layers: each deeper block twice as coarse
-    /// wherever every layer below keeps at least the top block's points per
-    /// shear wavelength at `f_max_hz` ([`crate::model::auto_blocks`]).
+    /// Blocks chosen from the layers (the default): each deeper block twice
+    /// as coarse wherever every layer below keeps at least the top block's
+    /// points per shear wavelength at `f_max_hz`
+    /// (`soil/src/fd/layout.rs`).
+    #[default]
     Auto,
 }
 
@@ -218,10 +219,14 @@ pub struct BlockSpec {
 pub enum TimeStepping {
     /// One time step for every cell, set by the fastest wave anywhere (the
     /// reference).
-    #[default]
     Global,
-    /// The pavement strip advances with its own, smaller step inside each
-    /// step of the rest of the ground (`soil/src/fd/local.rs`).
+    /// Each part of the grid at its own step (the default where the ground
+    /// allows it, [`SoilSpec::time_stepping`]): the pavement strip with a
+    /// smaller step inside each step of the rest of the ground
+    /// (`soil/src/fd/local.rs`), and the deeper blocks an odd number of
+    /// steps per step of the top block where that costs fewer cell updates
+    /// (`soil/src/fd/multirate.rs`).
+    #[default]
     Local,
 }
 
@@ -229,27 +234,41 @@ pub enum TimeStepping {
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
-    /// `"uniform"` (default), `"blocks"` or `"auto"`.
+    /// `"auto"` (default), `"blocks"` or `"uniform"`.
     #[serde(default)]
     pub kind: GridKind,
     /// The deeper blocks of `kind = "blocks"`, top down.
     #[serde(default, rename = "block", skip_serializing_if = "Vec::is_empty")]
     pub blocks: Vec<BlockSpec>,
-    /// `"global"` (default) or `"local"`.
-    #[serde(default, skip_serializing_if = "is_global")]
-    pub time_stepping: TimeStepping,
-}
-
-fn is_global(t: &TimeStepping) -> bool {
-    *t == TimeStepping::Global
+    /// `"local"` or `"global"`; when not given, local wherever the ground
+    /// allows it ([`SoilSpec::time_stepping`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_stepping: Option<TimeStepping>,
 }
 
 impl GridSpec {
-    /// The default uniform grid with no blocks listed, one time step.
+    /// The reference grid: one spacing from the surface to the bottom, one
+    /// time step for every cell (`kind = "uniform"`, `time_stepping =
+    /// "global"`).
+    pub fn uniform() -> Self {
+        GridSpec {
+            kind: GridKind::Uniform,
+            blocks: vec![],
+            time_stepping: Some(TimeStepping::Global),
+        }
+    }
+
+    /// Whether this is the default grid (`kind = "auto"`, the time stepping
+    /// not given).
+    pub fn is_default(&self) -> bool {
+        *self == GridSpec::default()
+    }
+
+    /// The reference grid of [`GridSpec::uniform`].
     pub fn is_uniform(&self) -> bool {
         self.kind == GridKind::Uniform
             && self.blocks.is_empty()
-            && self.time_stepping == TimeStepping::Global
+            && self.time_stepping == Some(TimeStepping::Global)
     }
 }
 
@@ -360,10 +379,10 @@ pub struct SoilSpec {
     /// `[soil.damping]` (default none).
     #[serde(default)]
     pub damping: DampingSpec,
-    /// `[soil.grid]`: uniform (default) or blocks coarsening with depth.
-    /// Not written when uniform, so scenario texts of uniform-grid runs
-    /// (the validation archive's stamps) stay as they were.
-    #[serde(default, skip_serializing_if = "GridSpec::is_uniform")]
+    /// `[soil.grid]`: blocks coarsening with depth, chosen from the layers
+    /// (default), listed, or the uniform reference grid. Not written when
+    /// it is the default.
+    #[serde(default, skip_serializing_if = "GridSpec::is_default")]
     pub grid: GridSpec,
     /// `[[soil.layer]]`: subgrade layers from the surface down; the last one
     /// extends to the bottom.
@@ -528,6 +547,27 @@ impl LayerSpec {
 }
 
 impl SoilSpec {
+    /// The time stepping asked for, or, when `[soil.grid] time_stepping` is
+    /// not given, local wherever the rest of the spec allows it: no
+    /// Rayleigh damping (its terms are tied to one step), no periodic x, and
+    /// absorbing (PML) lateral faces, which the pavement's own region needs.
+    /// Where the pavement's region does not fit the top block, a model built
+    /// from the default falls back to one step for all (`roadvib check`
+    /// says which it took).
+    pub fn time_stepping(&self) -> TimeStepping {
+        match self.grid.time_stepping {
+            Some(t) => t,
+            None if self.damping.kind != DampingKind::Rayleigh
+                && !self.periodic_x
+                && self.lateral == Lateral::Absorbing
+                && self.absorbing == Absorbing::Pml =>
+            {
+                TimeStepping::Local
+            }
+            None => TimeStepping::Global,
+        }
+    }
+
     /// Subgrade materials, validated.
     pub fn subgrade(&self) -> Result<Vec<Material>, SpecError> {
         if self.layers.is_empty() {
@@ -666,7 +706,7 @@ impl SoilSpec {
                 "needs domain = \"full\"",
             ));
         }
-        if self.grid.time_stepping == TimeStepping::Local {
+        if self.grid.time_stepping == Some(TimeStepping::Local) {
             if self.damping.kind == DampingKind::Rayleigh {
                 return Err(SpecError::new(
                     "soil.grid.time_stepping",

@@ -17,7 +17,7 @@ mod quick;
 const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
-const SECTIONS: [&str; 13] = [
+const SECTIONS: [&str; 14] = [
     "## Results at a glance",
     "## 1. Vehicle eigenfrequencies",
     "## 2. Front axle load over the plateau at 30 and 58 km/h",
@@ -29,7 +29,8 @@ const SECTIONS: [&str; 13] = [
     "## 8. One-way against two-way coupling",
     "## 9. Finite differences against the layered engine",
     "## 10. Grid convergence",
-    "## 11. Differences larger than 30%",
+    "## 11. The default grid against the uniform reference grid",
+    "## 12. Differences larger than 30%",
     "## The runs",
 ];
 
@@ -124,7 +125,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
         .lines()
         .filter(|l| l.starts_with("| `"))
         .count();
-    assert_eq!(runs, 11);
+    assert_eq!(runs, 12);
     for e in std::fs::read_dir(out.join("runs")).unwrap() {
         let p = e.unwrap().path();
         if p.is_dir() {
@@ -158,7 +159,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     assert!(o.status.success(), "second validate failed: {}", stderr(&o));
     assert_eq!(
         stderr(&o).matches(": reused (").count(),
-        11,
+        12,
         "{}",
         stderr(&o)
     );
@@ -176,7 +177,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     }
 }
 
-/// All fourteen studies of the full plan on the coarse grid (h = 1 m),
+/// All sixteen studies of the full plan on the coarse grid (h = 1 m),
 /// through the whole report. Ignored in CI for its cost (about 3 minutes
 /// on 2 cores); run with `cargo test --release -p roadvib-tests --test
 /// validate -- --ignored`.
@@ -218,7 +219,7 @@ fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studi
         .lines()
         .filter(|l| l.starts_with("| `"))
         .collect();
-    assert_eq!(runs.len(), 14);
+    assert_eq!(runs.len(), 16);
     for r in &runs {
         let engine = r.split('|').nth(3).unwrap().trim();
         let layered =

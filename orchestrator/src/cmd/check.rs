@@ -176,10 +176,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             ));
         }
         if let Err(e) = crate::memory::ensure_fits(
-            &format!(
-                "[soil]: the grid ({} x {} x {} nodes at soil.h_m = {} m)",
-                p.nx, p.ny, p.nz, p.h_m
-            ),
+            &format!("[soil]: the grid ({})", crate::memory::grid_text(p)),
             p.memory_bytes as f64,
             "; use a larger soil.h_m or a smaller domain",
         ) {
@@ -205,7 +202,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
         }
         // the same scenario on the uniform grid, for the saving
         let mut su = s.clone();
-        su.grid = Default::default();
+        su.grid = soil::GridSpec::uniform();
         let uniform_updates = soil::plan(&su, &f.receivers, f.simulation.window_s)
             .map(|u| (total_steps * p.dt_s / u.dt_s).round() * u.cells as f64)
             .unwrap_or(f64::NAN);
@@ -224,7 +221,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             "grid_nodes": [p.nx, p.ny, p.nz], "cells": p.cells, "memory_bytes": p.memory_bytes,
             "grid": s.grid.kind, "blocks": blocks,
             "cell_updates": total_steps.round() * p.cell_updates_per_step,
-            "time_stepping": s.grid.time_stepping,
+            "time_stepping": p.time_stepping,
             "pavement_region": p.lts.as_ref().map(|l| json!({
                 "substeps": l.substeps, "dt_s": l.dt_s, "dt_max_s": l.dt_max_s,
                 "dt_limiting_layer": l.dt_limiting_layer, "x_range_m": [l.x_range_m.0, l.x_range_m.1],

@@ -56,6 +56,9 @@ pub struct Edit {
     pub coupling: Option<&'static str>,
     /// Grid spacing factor against the scenario's `h_m`.
     pub h_factor: Option<f64>,
+    /// The uniform reference grid (`[soil.grid] kind = "uniform"`, one time
+    /// step) instead of the default blocks at their own steps.
+    pub uniform_grid: bool,
 }
 
 /// What a study is for; decides where the report puts it.
@@ -83,6 +86,10 @@ pub enum Role {
     ValidationContact,
     /// A contact variant of the short hump.
     HumpContact,
+    /// The validation pass on the uniform reference grid.
+    UniformGrid,
+    /// The short hump on the uniform reference grid.
+    HumpUniformGrid,
 }
 
 /// One run of the study.
@@ -237,7 +244,34 @@ pub fn studies(plan: Plan) -> Vec<Study> {
                 ..e()
             },
         },
+        Study {
+            id: "validation-uniform".into(),
+            scenario: v,
+            what: "validation pass on the uniform reference grid",
+            role: Role::UniformGrid,
+            engine: Engine::Fd,
+            edit: Edit {
+                uniform_grid: true,
+                ..e()
+            },
+        },
     ];
+    if plan == Plan::Full {
+        // the short hump's default grid is the speed-reducers study's, on
+        // FD in the full plan only
+        list.push(Study {
+            id: "hump-uniform".into(),
+            scenario: "speed-reducers.toml",
+            what: "short hump on the uniform reference grid",
+            role: Role::HumpUniformGrid,
+            engine: Engine::Fd,
+            edit: Edit {
+                only_pass: Some(HUMP_PASS),
+                uniform_grid: true,
+                ..e()
+            },
+        });
+    }
     match plan {
         // seconds on the layered engine: the shipped sweep as it is, one
         // soil process for the four passes
@@ -294,12 +328,14 @@ pub fn studies(plan: Plan) -> Vec<Study> {
         }
     }
     // In the full plan the FD studies run before the long sweeps too, so the
-    // validation pass is the first FD result to look at.
+    // validation pass is the first FD result to look at, and the default
+    // grid's checks against the uniform grid come next.
     if plan == Plan::Full {
         list.sort_by_key(|s| match s.role {
             Role::OtherEngine | Role::SweepOtherEngine => 0,
             Role::Validation => 1,
-            _ => 2,
+            Role::UniformGrid | Role::Reducers | Role::HumpUniformGrid => 2,
+            _ => 3,
         });
     }
     list
@@ -440,17 +476,25 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), Missing
             .ok_or(Missing::SoilH)?;
         soil.insert("h_m".into(), Value::Float(round6(h * f)));
     }
+    if edit.uniform_grid {
+        let mut g = toml::Table::new();
+        g.insert("kind".into(), Value::String("uniform".into()));
+        g.insert("time_stepping".into(), Value::String("global".into()));
+        soil.insert("grid".into(), Value::Table(g));
+    }
     Ok(())
 }
 
 /// The coarse smoke-test grid: h = 1 m for 10 Hz (10.6 points per shear
-/// wavelength of the slowest layer, as the shipped grid at 40 Hz), 6 PML
-/// cells, 10 m deep.
+/// wavelength of the slowest layer, as the shipped grid at 40 Hz), 12 PML
+/// cells, the shipped 15 m depth: deep enough for the default grid to lay
+/// out a block twice as coarse (from 7 m, in layer 4), whose absorbing
+/// layers keep 6 of its own cells.
 fn coarsen(soil: &mut toml::Table) {
     soil.insert("h_m".into(), Value::Float(1.0));
     soil.insert("f_max_hz".into(), Value::Float(10.0));
-    soil.insert("pml_cells".into(), Value::Integer(6));
-    soil.insert("depth_m".into(), Value::Float(10.0));
+    soil.insert("pml_cells".into(), Value::Integer(12));
+    soil.insert("depth_m".into(), Value::Float(15.0));
     if let Some(Value::Table(d)) = soil.get_mut("damping")
         && d.get("f2_hz").and_then(Value::as_float).unwrap_or(0.0) > 10.0
     {
@@ -524,9 +568,13 @@ mod tests {
                 Role::Suspensions,
                 Role::ValidationContact,
                 Role::HumpContact,
+                Role::UniformGrid,
             ] {
                 assert!(list.iter().any(|s| s.role == role), "{role:?}");
             }
+            // the short hump's reference where the reducers run on FD
+            let hump = list.iter().any(|s| s.role == Role::HumpUniformGrid);
+            assert_eq!(hump, plan == Plan::Full, "{plan:?}");
             // the layered check of the FD sweep only where the sweep is FD
             let check = list.iter().any(|s| s.role == Role::SweepOtherEngine);
             assert_eq!(check, plan == Plan::Full, "{plan:?}");
@@ -554,6 +602,22 @@ mod tests {
             Some(FOOTPRINT_M)
         );
         assert_eq!(foot["soil"]["engine"].as_str(), Some("layered"));
+        // the default grid is the scenario's own; the reference says so
+        assert!(base["soil"].get("grid").is_none());
+        let uniform = derived("validation-uniform", Plan::Full, Grid::Shipped);
+        assert_eq!(uniform["soil"]["grid"]["kind"].as_str(), Some("uniform"));
+        assert_eq!(
+            uniform["soil"]["grid"]["time_stepping"].as_str(),
+            Some("global")
+        );
+        let mut same = uniform.clone();
+        same["soil"].as_table_mut().unwrap().remove("grid");
+        same.insert("name".into(), base["name"].clone());
+        assert_eq!(same, base);
+        let hump = derived("hump-uniform", Plan::Full, Grid::Shipped);
+        assert_eq!(hump["pass"].as_array().unwrap().len(), 1);
+        assert_eq!(hump["pass"][0]["name"].as_str(), Some(HUMP_PASS));
+        assert_eq!(hump["soil"]["engine"].as_str(), Some("fd"));
         let file = base["pass"][0]["vehicle"][0]["file"].as_str().unwrap();
         assert!(
             Path::new(file).is_absolute() && Path::new(file).is_file(),
@@ -606,7 +670,10 @@ mod tests {
     #[test]
     fn the_fast_plan_keeps_the_fd_checks_on_fd() {
         for s in studies(Plan::Fast) {
-            let fd = matches!(s.role, Role::Validation | Role::TwoWay | Role::FineGrid);
+            let fd = matches!(
+                s.role,
+                Role::Validation | Role::TwoWay | Role::FineGrid | Role::UniformGrid
+            );
             assert_eq!(s.engine == Engine::Fd, fd, "{}", s.id);
         }
         assert!(studies(Plan::Full).iter().all(|s| (s.engine == Engine::Fd)

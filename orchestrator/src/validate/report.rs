@@ -33,8 +33,14 @@ pub const GOAL_REL: f64 = 0.35;
 pub const DISCUSS_REL: f64 = 0.30;
 /// ... and the grid-convergence change at 8 and 16 m below this.
 pub const GRID_REL: f64 = 0.10;
+/// The default grid (blocks, each part at its own step) against the uniform
+/// reference grid: PPV vz within this relative difference at every
+/// receiver ...
+pub const DEFAULT_GRID_VZ_REL: f64 = 0.03;
+/// ... and PPV vx within this.
+pub const DEFAULT_GRID_VX_REL: f64 = 0.05;
 
-/// Section 11 calls a discussed cell a step in the paper's column when the
+/// Section 12 calls a discussed cell a step in the paper's column when the
 /// paper's relative fall into the cell exceeds ours by more than this and
 /// its fall out of the cell is below ours.
 pub const PAPER_STEP_FALL: f64 = 0.15;
@@ -269,6 +275,7 @@ pub fn write(inp: &Inputs<'_>, docs: &Path) -> Result<Vec<PathBuf>, ReportError>
         one(st, Role::Validation)?,
         one(st, Role::FineGrid)?,
     )?;
+    default_grid(&mut doc, st)?;
     discussion(&mut doc, inp.paper, &sweep, &ours, other.as_ref());
 
     let mut out = header(inp);
@@ -1478,7 +1485,88 @@ fn grid_convergence(
     Ok(())
 }
 
-/// Section 11.
+/// Section 11: the default grid against the uniform reference grid, for
+/// the validation pass and, where the speed reducers ran on FD, the short
+/// hump.
+fn default_grid(doc: &mut Doc, st: &[StudyResult]) -> Result<(), ReportError> {
+    doc.body.push_str(
+        "\n## 11. The default grid against the uniform reference grid\n\n\
+         The default FD grid stacks blocks that coarsen with depth, each at its own time step, \
+         with the pavement strip at a smaller step of its own (`soil/src/fd/`). The uniform grid, \
+         one spacing and one time step everywhere, is the reference it must reproduce: PPV vz \
+         within 3% and PPV vx within 5% at every receiver.\n",
+    );
+    let validation = one(st, Role::Validation)?;
+    let mut cases = vec![(
+        "validation pass",
+        validation,
+        first_pass(validation)?,
+        one(st, Role::UniformGrid)?,
+    )];
+    if let Ok(reference) = one(st, Role::HumpUniformGrid) {
+        let reducers = one(st, Role::Reducers)?;
+        if reducers.study.engine == Engine::Fd {
+            let hump = reducers
+                .pass(HUMP_PASS)
+                .ok_or_else(|| ReportError::NoPassIn(reducers.study.id.clone()))?;
+            cases.push(("short hump", reducers, hump, reference));
+        }
+    }
+    for (what, study, default, reference) in cases {
+        let _ = writeln!(
+            doc.body,
+            "\n{what}: study `{}` (default grid, {} cells) against `{}` (uniform grid, {} cells).\n",
+            study.study.id,
+            study.cells(),
+            reference.study.id,
+            reference.cells()
+        );
+        let uniform = first_pass(reference)?;
+        pair_table(doc, uniform, default, "uniform", "default");
+        let (mut vz, mut vx, mut finite) = (0.0f64, 0.0f64, true);
+        let mut missing = Vec::new();
+        for r in &uniform.receivers {
+            match default.receiver(&r.name) {
+                Some(q) => {
+                    let dz = (q.ppv_mm_s[2] / r.ppv_mm_s[2] - 1.0).abs();
+                    let dx = (q.ppv_mm_s[0] / r.ppv_mm_s[0] - 1.0).abs();
+                    // a zero reference PPV is no agreement
+                    finite &= dz.is_finite() && dx.is_finite();
+                    vz = vz.max(dz);
+                    vx = vx.max(dx);
+                }
+                None => missing.push(r.name.as_str()),
+            }
+        }
+        let ok = missing.is_empty()
+            && finite
+            && !uniform.receivers.is_empty()
+            && vz < DEFAULT_GRID_VZ_REL
+            && vx < DEFAULT_GRID_VX_REL;
+        let detail = if missing.is_empty() {
+            format!(
+                "largest difference vz {:.2}%, vx {:.2}%",
+                100.0 * vz,
+                100.0 * vx
+            )
+        } else {
+            format!("receivers missing: {}", missing.join(", "))
+        };
+        let _ = writeln!(doc.body, "\n{detail}.");
+        doc.check(
+            format!(
+                "default grid against the uniform grid, {what}: PPV vz within {:.0}%, vx within {:.0}%",
+                100.0 * DEFAULT_GRID_VZ_REL,
+                100.0 * DEFAULT_GRID_VX_REL
+            ),
+            ok,
+            detail,
+        );
+    }
+    Ok(())
+}
+
+/// Section 12.
 fn discussion(
     doc: &mut Doc,
     paper: &PaperTable,
@@ -1487,7 +1575,7 @@ fn discussion(
     other: Option<&(Sweep<'_>, Vec<Vec<f64>>)>,
 ) {
     doc.body
-        .push_str("\n## 11. Differences larger than 30% from the paper\n\n");
+        .push_str("\n## 12. Differences larger than 30% from the paper\n\n");
     let mut cells = Vec::new();
     for (i, x) in paper.x_m.iter().enumerate() {
         for (j, v) in paper.speed_kmh.iter().enumerate() {

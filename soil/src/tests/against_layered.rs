@@ -147,8 +147,12 @@ struct Case {
     damping: f64,
     /// Static part of the axle load (N).
     static_n: f64,
-    /// The `[grid]` table of the FD engine ("" for the uniform grid).
+    /// The `[grid]` table of the FD engine ("" for the default grid).
     grid: &'static str,
+    /// Absorbing layer thickness (cells of the top block).
+    pml_cells: usize,
+    /// Receivers: distance from the road centre line (m), at y = 0.
+    receivers_x_m: &'static [f64],
 }
 
 /// The horizontal layers of a case.
@@ -199,7 +203,7 @@ y_max_m = {ymax}
 depth_m = {d}
 bottom = "absorbing"
 absorbing = "{a}"
-pml_cells = 12
+pml_cells = {pml}
 output_interval_s = 1e-9
 
 {grid}
@@ -214,6 +218,7 @@ output_interval_s = 1e-9
         d = c.depth_m,
         a = c.absorbing,
         grid = c.grid,
+        pml = c.pml_cells,
         layers = match c.ground {
             Ground::Validation => format!("{PAVEMENT}{SUBGRADE}"),
             Ground::Subgrade => SUBGRADE.to_string(),
@@ -384,7 +389,8 @@ type Report = Vec<(f64, f64, f64, f64, f64)>;
 
 fn compare(c: &Case) -> Report {
     let spec: SoilSpec = toml::from_str(&spec_toml(c)).expect("spec parses");
-    let receivers: Vec<ReceiverSpec> = RECEIVER_X
+    let receivers: Vec<ReceiverSpec> = c
+        .receivers_x_m
         .iter()
         .map(|&x| ReceiverSpec {
             name: format!("x{x}"),
@@ -486,7 +492,7 @@ fn compare(c: &Case) -> Report {
 
     let fd: &[Trace] = sim.traces();
     let mut report = Report::new();
-    for (k, &x) in RECEIVER_X.iter().enumerate() {
+    for (k, &x) in c.receivers_x_m.iter().enumerate() {
         let (tf, vf) = (&fd[k].time_s, &fd[k].vz);
         let vf = band_limit(vf, tf[1] - tf[0], c.f_max_hz);
         let lay = &layered[k];
@@ -601,6 +607,8 @@ const COARSE: Case = Case {
     damping: DAMPING,
     static_n: 30.0e3,
     grid: "[grid]\nkind = \"auto\"\n",
+    pml_cells: 12,
+    receivers_x_m: &RECEIVER_X,
 };
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
@@ -651,6 +659,8 @@ fn fd_matches_layered_on_the_validation_grid() {
         damping: DAMPING,
         static_n: 30.0e3,
         grid: "",
+        pml_cells: 12,
+        receivers_x_m: &RECEIVER_X,
     });
     check(&report);
 }
@@ -680,6 +690,8 @@ fn coarse_grid_diagnostics() {
         damping: DAMPING,
         static_n: 30.0e3,
         grid: "",
+        pml_cells: 12,
+        receivers_x_m: &RECEIVER_X,
     };
     let which = std::env::var("FDCMP_DIAG").unwrap_or_default();
     if which.is_empty() || which.split(',').any(|w| w == "subgrade") {
@@ -760,5 +772,42 @@ fn coarse_grid_diagnostics() {
             damping: 0.0,
             ..base
         });
+    }
+}
+
+/// Receivers of the convergence study: 4 m as well, where the horizontal
+/// near field is largest against vz.
+const CONVERGENCE_X: [f64; 3] = [4.0, 8.0, 16.0];
+
+/// The horizontal component against the top block's spacing, on the CI
+/// domain at 20 Hz: the automatic blocks under a top block of h = 0.5 m
+/// (the CI grid), 0.25 m and 0.125 m, the absorbing layer 3 m thick in
+/// each (the validation grid's). Printed, not asserted (its numbers are in `soil/PERFORMANCE.md`);
+/// `FDCMP_TOP` selects the spacings (a comma list, default "0.5,0.25").
+#[test]
+#[ignore = "convergence study: 5 to 60 minutes per spacing on 2 cores"]
+fn vx_against_the_top_block_spacing() {
+    let which = std::env::var("FDCMP_TOP").unwrap_or_else(|_| "0.5,0.25".into());
+    for h in which.split(',') {
+        let (h_m, pml_cells, name) = match h.trim() {
+            "0.5" => (0.5, 6, "top block 0.5 m"),
+            "0.25" => (0.25, 12, "top block 0.25 m"),
+            "0.125" => (0.125, 24, "top block 0.125 m"),
+            other => panic!("FDCMP_TOP: {other} is not 0.5, 0.25 or 0.125"),
+        };
+        let report = compare(&Case {
+            name,
+            h_m,
+            pml_cells,
+            receivers_x_m: &CONVERGENCE_X,
+            ..COARSE
+        });
+        for &(x, pf, pl, rel, rx) in &report {
+            println!(
+                "  {name}: x = {x} m: vz FD/layered {:.4} (relative RMS {:.1}%), vx FD/layered {rx:.4}",
+                pf / pl,
+                100.0 * rel
+            );
+        }
     }
 }

@@ -15,7 +15,8 @@ pub(super) fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
             .iter()
             .map(|&(top_m, factor)| BlockSpec { top_m, factor })
             .collect(),
-        ..Default::default()
+        // one step for all blocks: the spatial interface alone
+        time_stepping: Some(crate::spec::TimeStepping::Global),
     }
 }
 
@@ -489,7 +490,7 @@ fn absorbing_layers_match_across_blocks() {
     let nb = blk.plan().blocks.len();
     assert!(nb >= 2, "the validation ground gets blocks");
     let mut us = spec.clone();
-    us.grid = Default::default();
+    us.grid = crate::spec::GridSpec::uniform();
     let uni = Simulation::build(&us, &[], 1e-3, PAR).unwrap();
     assert_eq!(blk.dt_s(), uni.dt_s());
     let reference = uni.pml_profile(0);
@@ -545,7 +546,7 @@ fn auto_layout_of_the_validation_ground() {
     assert!((b[1].top_m - 2.0).abs() < 1e-9 && (b[1].h_m - 0.5).abs() < 1e-12);
     assert!(b[1].min_points_per_wavelength >= 10.0);
     let mut uni = spec.clone();
-    uni.grid = Default::default();
+    uni.grid = crate::spec::GridSpec::uniform();
     let pu = crate::plan(&uni, &[], 5e-4).unwrap();
     println!("cells: uniform {}, blocks {}", pu.cells, plan.cells);
     assert!(plan.cells * 5 < pu.cells * 2);

@@ -24,6 +24,11 @@ footprint_x_m = 0.3
 footprint_y_m = 0.3
 output_interval_s = 0.0005
 
+# the uniform reference grid: the tests of this table check one grid's plan
+[grid]
+kind = "uniform"
+time_stepping = "global"
+
 [damping]
 kind = "rayleigh"
 ratio = 0.03
@@ -92,6 +97,47 @@ density_kg_m3 = 1800.0
 
 fn example() -> SoilSpec {
     toml::from_str(EXAMPLE).expect("example parses")
+}
+
+/// Without `[grid]` the ground gets the automatic blocks, each at its own
+/// step, and the pavement strip its own step; with Rayleigh damping (whose
+/// terms are tied to one step) one step for all, unless `time_stepping =
+/// "local"` asks for it, which is then an error naming the key.
+#[test]
+fn the_default_grid_is_the_automatic_blocks_at_their_own_steps() {
+    let no_grid = EXAMPLE.replace(
+        "[grid]\nkind = \"uniform\"\ntime_stepping = \"global\"\n",
+        "",
+    );
+    assert_ne!(no_grid, EXAMPLE);
+    let q: SoilSpec = toml::from_str(&no_grid.replace("\"rayleigh\"", "\"constant-q\"")).unwrap();
+    assert_eq!(q.grid, crate::spec::GridSpec::default());
+    assert_eq!(q.grid.kind, crate::spec::GridKind::Auto);
+    let p = plan(&q, &[], 0.0005).unwrap();
+    assert_eq!(p.time_stepping, crate::spec::TimeStepping::Local);
+    assert!(p.blocks.len() >= 2, "{:#?}", p.blocks);
+    assert!(p.lts.is_some(), "the pavement's own step");
+    let uq: SoilSpec = toml::from_str(&EXAMPLE.replace("\"rayleigh\"", "\"constant-q\"")).unwrap();
+    let u = plan(&uq, &[], 0.0005).unwrap();
+    assert_eq!(u.blocks.len(), 1);
+    assert_eq!(u.time_stepping, crate::spec::TimeStepping::Global);
+    assert!(u.lts.is_none() && u.lower_substeps == 1);
+    assert!(p.cell_updates_per_step / p.dt_s < 0.2 * (u.cell_updates_per_step / u.dt_s));
+    // Rayleigh damping: one step, by default
+    let r: SoilSpec = toml::from_str(&no_grid).unwrap();
+    let pr = plan(&r, &[], 0.0005).unwrap();
+    assert_eq!(pr.time_stepping, crate::spec::TimeStepping::Global);
+    assert!(pr.lts.is_none() && pr.lower_substeps == 1);
+    // and asked for, an error naming the key
+    let asked = no_grid.replace(
+        "[damping]",
+        "[grid]\ntime_stepping = \"local\"\n\n[damping]",
+    );
+    let e = toml::from_str::<SoilSpec>(&asked)
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("soil.grid.time_stepping"), "{e}");
 }
 
 #[test]

@@ -11,7 +11,7 @@ use crate::{ReceiverSpec, Simulation, WheelLoad};
 use super::blocks::{assert_never_grows, stability_of, validation_ground};
 
 fn local(mut s: crate::spec::SoilSpec) -> crate::spec::SoilSpec {
-    s.grid.time_stepping = TimeStepping::Local;
+    s.grid.time_stepping = Some(TimeStepping::Local);
     s
 }
 

@@ -70,7 +70,8 @@ pub(crate) fn base(h: f64, vp: f64, vs: f64, rho: f64, f_max: f64) -> SoilSpec {
         pml_f0_hz: None,
         pml_multiaxial_ratio: 0.1,
         damping: DampingSpec::default(),
-        grid: Default::default(),
+        // the reference grid: tests of blocks or local steps ask for them
+        grid: crate::spec::GridSpec::uniform(),
         layers: vec![layer_v(1.0, vp, vs, rho)],
         pavement: None,
         footprint_x_m: 0.3,

@@ -24,7 +24,7 @@ fn stiff_below(x_extent: f64, y_half: f64, depth: f64, stepping: TimeStepping) -
         top_m: 2.0,
         factor: 2,
     }];
-    s.grid.time_stepping = stepping;
+    s.grid.time_stepping = Some(stepping);
     s
 }
 
@@ -82,6 +82,32 @@ fn the_deeper_blocks_own_step_gives_the_global_steps_answer() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// Without a pavement (no region of its own in the top block) the deeper
+/// blocks still take their own step: three per step of the top block, and
+/// the traces of one step for all within the same bounds.
+#[test]
+fn without_a_pavement_the_deeper_blocks_take_their_own_step() {
+    let bare = |stepping| {
+        let mut s = stiff_below(6.0, 5.0, 8.0, stepping);
+        s.pavement = None;
+        s
+    };
+    let p = crate::plan(&bare(TimeStepping::Local), &[], 1e-3).unwrap();
+    assert!(p.lts.is_none(), "{p:#?}");
+    assert_eq!(p.lower_substeps, 3, "{p:#?}");
+    let (top, low) = (&p.blocks[0], &p.blocks[1]);
+    assert!((low.dt_s * 3.0 - top.dt_s).abs() < 1e-15);
+    assert!(low.dt_max_s < top.dt_s && top.dt_s <= top.dt_max_s);
+    let want = (top.cells + 3 * low.cells) as f64;
+    assert!((p.cell_updates_per_step - want).abs() < 0.5);
+    let recs = receivers_at(&[("road", 0.0, 0.0), ("x5", 5.0, 0.0), ("x3-d6", 3.0, 6.0)]);
+    let (glob, dt_g, _) = traces_with(&bare(TimeStepping::Global), &recs, 0.2);
+    let (loc, dt_l, _) = traces_with(&bare(TimeStepping::Local), &recs, 0.2);
+    assert!(dt_l > 2.0 * dt_g, "{dt_l} {dt_g}");
+    let bad = differences(&glob, &loc);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// After a Ricker load on the road, the energy never grows with the deeper
 /// blocks at their own step, the pavement at its own, constant Q and the
 /// CPML through the pavement, the interface and every corner: 10,000 steps
@@ -104,7 +130,7 @@ fn the_deeper_blocks_own_step_is_stable() {
 #[test]
 fn the_auto_layout_with_its_own_steps_is_stable() {
     let mut s = super::blocks::validation_ground(6.0, 5.0, 12.0);
-    s.grid.time_stepping = TimeStepping::Local;
+    s.grid.time_stepping = Some(TimeStepping::Local);
     let p = crate::plan(&s, &[], 1e-3).unwrap();
     assert_eq!(p.blocks.len(), 2, "{p:#?}");
     assert!((p.blocks[1].top_m - 2.0).abs() < 1e-9, "{:?}", p.blocks[1]);
@@ -143,7 +169,7 @@ fn plane_waves_cross_a_time_step_ratio() {
 #[ignore = "about 5 minutes on 2 cores"]
 fn the_auto_layout_with_its_own_steps_is_stable_long() {
     let mut s = super::blocks::validation_ground(6.0, 5.0, 12.0);
-    s.grid.time_stepping = TimeStepping::Local;
+    s.grid.time_stepping = Some(TimeStepping::Local);
     let e = stability_of(&s, 40_000, 2_000);
     assert_never_grows(&e);
     assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");

@@ -21,20 +21,71 @@ fn check_of_the_validation_scenario_derives_the_right_numbers() {
         .iter()
         .map(|x| x.as_u64().unwrap())
         .collect();
-    assert_eq!(s["cells"].as_u64().unwrap(), n[0] * n[1] * n[2]);
-    // Asphalt (physics.md): E = 9150 MPa, nu = 0.33, rho = 2100 -> vp = 2541 m/s.
-    let (e, nu, rho) = (9150e6_f64, 0.33_f64, 2100.0_f64);
-    let vp = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt();
-    assert!((vp - 2541.0).abs() < 2.0, "{vp}");
-    let dt = s["dt_s"].as_f64().unwrap();
-    let h = s["h_m"].as_f64().unwrap();
-    assert!(
-        vp * dt / h <= 6.0 / (7.0 * 3f64.sqrt()) + 1e-12,
-        "the 4th-order CFL limit is broken"
+    // The default grid: blocks, the top one's nodes first, their cells in all.
+    let blocks = s["blocks"].as_array().unwrap();
+    assert_eq!(blocks.len(), 2, "{blocks:?}");
+    let nodes = |b: &serde_json::Value| -> u64 {
+        b["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap())
+            .product()
+    };
+    assert_eq!(nodes(&blocks[0]), n[0] * n[1] * n[2]);
+    assert_eq!(
+        s["cells"].as_u64().unwrap(),
+        blocks.iter().map(nodes).sum::<u64>()
     );
-    // The time step divides the 0.5 ms coupling window.
+    // P speeds (physics.md): vp = sqrt(E (1 - nu) / ((1 + nu) (1 - 2 nu) rho)).
+    let vp = |e_mpa: f64, nu: f64, rho: f64| {
+        (e_mpa * 1e6 * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt()
+    };
+    let asphalt = vp(9150.0, 0.33, 2100.0);
+    assert!((asphalt - 2541.0).abs() < 2.0, "{asphalt}");
+    // The 4th-order CFL limit in every part at its own step: the pavement
+    // region (the asphalt), the top block (loam 3, the fastest subgrade
+    // layer above 2 m) and the coarse block (layer 5).
+    let limit = 6.0 / (7.0 * 3f64.sqrt()) + 1e-12;
+    let h = s["h_m"].as_f64().unwrap();
+    let region = &s["pavement_region"];
+    let dt_region = region["dt_s"].as_f64().unwrap();
+    assert!(
+        asphalt * dt_region / h <= limit,
+        "the pavement region's step"
+    );
+    let top = blocks[0]["dt_s"].as_f64().unwrap();
+    assert!(
+        vp(223.0, 0.33, 1900.0) * top / h <= limit,
+        "the top block's step"
+    );
+    assert!(
+        asphalt * top / h > limit,
+        "the top block steps past the asphalt's limit"
+    );
+    let low = &blocks[1];
+    assert!(
+        vp(1288.0, 0.47, 2000.0) * low["dt_s"].as_f64().unwrap() / low["h_m"].as_f64().unwrap()
+            <= limit,
+        "the coarse block's step"
+    );
+    let dt = s["dt_s"].as_f64().unwrap();
+    assert_eq!(dt, top);
+    // The time step divides the 0.5 ms coupling window, the region's and
+    // the coarse block's divide it.
     let k = s["substeps_per_window"].as_f64().unwrap();
     assert!((k * dt - 0.0005).abs() < 1e-12);
+    for sub in [dt_region, low["dt_s"].as_f64().unwrap()] {
+        let r = dt / sub;
+        assert!(
+            (r - r.round()).abs() < 1e-9 && r.round() as u64 % 2 == 1,
+            "{r}"
+        );
+    }
+    // The bar: at least 10 times fewer cell updates than the
+    // uniform grid at one step.
+    let ratio = s["uniform_cell_updates"].as_f64().unwrap() / s["cell_updates"].as_f64().unwrap();
+    assert!(ratio >= 10.0, "{ratio}");
     // Points per wavelength of loam 1: vs = sqrt(E / (2 (1 + nu) rho)) / (f h).
     let vs = (57e6_f64 / (2.0 * 1.33 * 1900.0)).sqrt();
     let want = vs / (40.0 * 0.25);
