@@ -120,6 +120,26 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
     ] {
         assert!(doc.contains(check), "{check}");
     }
+    // the default grid's check against the uniform reference grid is there
+    // (met or not: the coarse grid is no result), with both grids' cells
+    assert!(
+        doc.contains("| default grid against the uniform grid, validation pass: PPV vz within 3%, vx within 5% |"),
+        "the default grid's check"
+    );
+    assert!(
+        !doc.contains("default grid against the uniform grid, short hump"),
+        "the fast plan has no hump on FD"
+    );
+    let line = doc
+        .lines()
+        .find(|l| l.starts_with("validation pass: study `validation` (default grid, "))
+        .expect("the section names both studies");
+    let cells: Vec<u64> = line
+        .split(", ")
+        .filter_map(|w| w.split(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(cells.len(), 2, "{line}");
+    assert!(cells[0] < cells[1], "two different grids: {line}");
     // every study is a real run folder of `roadvib run`
     let runs = doc[doc.find("## The runs").unwrap()..]
         .lines()
@@ -214,6 +234,14 @@ fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studi
         "section 3 must show the layered engine's sweep beside the FD one"
     );
     assert!(doc.contains("r², layered engine |"));
+    for what in ["validation pass", "short hump"] {
+        assert!(
+            doc.contains(&format!(
+                "| default grid against the uniform grid, {what}: PPV vz within 3%, vx within 5% |"
+            )),
+            "the default grid's check of the {what}"
+        );
+    }
     // every study but the two engine checks on the FD grid
     let runs: Vec<&str> = doc[doc.find("## The runs").unwrap()..]
         .lines()

@@ -780,12 +780,14 @@ fn coarse_grid_diagnostics() {
 const CONVERGENCE_X: [f64; 3] = [4.0, 8.0, 16.0];
 
 /// The horizontal component against the top block's spacing, on the CI
-/// domain at 20 Hz: the automatic blocks under a top block of h = 0.5 m
-/// (the CI grid), 0.25 m and 0.125 m, the absorbing layer 3 m thick in
-/// each (the validation grid's). Printed, not asserted (its numbers are in `soil/PERFORMANCE.md`);
+/// domain at 20 Hz: a top block of h = 0.5 m (the CI grid's spacing; its 6
+/// absorbing cells allow no coarser block, so it is uniform), 0.25 m and
+/// 0.125 m, each over the automatic blocks, the absorbing layer 3 m thick
+/// in each (the validation grid's). A study, printed and not asserted: it
+/// fails only if a run blows up (its numbers are in `soil/PERFORMANCE.md`);
 /// `FDCMP_TOP` selects the spacings (a comma list, default "0.5,0.25").
 #[test]
-#[ignore = "convergence study: 5 to 60 minutes per spacing on 2 cores"]
+#[ignore = "convergence study: 1 minute (0.5 m) to hours (0.125 m) per spacing on 2 cores"]
 fn vx_against_the_top_block_spacing() {
     let which = std::env::var("FDCMP_TOP").unwrap_or_else(|_| "0.5,0.25".into());
     for h in which.split(',') {

@@ -119,7 +119,7 @@ fn rayon_equals_sequential() {
             top_m: 2.0,
             factor: 2,
         }],
-        ..Default::default()
+        time_stepping: Some(crate::spec::TimeStepping::Global),
     };
     let rec = [
         ReceiverSpec {

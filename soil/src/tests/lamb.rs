@@ -121,7 +121,8 @@ fn lamb_run_on(h: f64, block_top_m: Option<f64>) -> LambRun {
         spec.grid = crate::spec::GridSpec {
             kind: crate::spec::GridKind::Blocks,
             blocks: vec![crate::spec::BlockSpec { top_m, factor: 2 }],
-            ..Default::default()
+            // one step for all: the spatial interface alone
+            time_stepping: Some(crate::spec::TimeStepping::Global),
         };
     }
     spec.x_extent_m = 55.0;

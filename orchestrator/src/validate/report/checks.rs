@@ -173,13 +173,21 @@ pub(super) fn default_grid(doc: &mut Doc, st: &[StudyResult]) -> Result<(), Repo
         first_pass(validation)?,
         one(st, Role::UniformGrid)?,
     )];
-    if let Ok(reference) = one(st, Role::HumpUniformGrid) {
-        let reducers = one(st, Role::Reducers)?;
-        if reducers.study.engine == Engine::Fd {
-            let hump = reducers
-                .pass(HUMP_PASS)
-                .ok_or_else(|| ReportError::NoPassIn(reducers.study.id.clone()))?;
-            cases.push(("short hump", reducers, hump, reference));
+    let reducers = one(st, Role::Reducers)?;
+    // the short hump's check where the reducers ran on FD (the full plan)
+    if reducers.study.engine == Engine::Fd {
+        match one(st, Role::HumpUniformGrid) {
+            Ok(reference) => {
+                let hump = reducers
+                    .pass(HUMP_PASS)
+                    .ok_or_else(|| ReportError::NoPassIn(reducers.study.id.clone()))?;
+                cases.push(("short hump", reducers, hump, reference));
+            }
+            Err(_) => doc.check(
+                default_grid_check("short hump"),
+                false,
+                "no study of the short hump on the uniform grid",
+            ),
         }
     }
     for (what, study, default, reference) in cases {
@@ -208,30 +216,54 @@ pub(super) fn default_grid(doc: &mut Doc, st: &[StudyResult]) -> Result<(), Repo
                 None => missing.push(r.name.as_str()),
             }
         }
+        // the check means something only if the two ran on different grids
+        let grids = (
+            has_blocks_or_own_steps(study),
+            has_blocks_or_own_steps(reference),
+        );
         let ok = missing.is_empty()
             && finite
             && !uniform.receivers.is_empty()
+            && grids == (true, false)
             && vz < DEFAULT_GRID_VZ_REL
             && vx < DEFAULT_GRID_VX_REL;
-        let detail = if missing.is_empty() {
+        let detail = if !missing.is_empty() {
+            format!("receivers missing: {}", missing.join(", "))
+        } else if !finite || uniform.receivers.is_empty() {
+            "a PPV of the uniform grid is zero or missing".to_string()
+        } else if grids != (true, false) {
+            format!(
+                "the runs' grids are not the default's blocks and the uniform reference (blocks or \
+                 own steps: {} and {})",
+                grids.0, grids.1
+            )
+        } else {
             format!(
                 "largest difference vz {:.2}%, vx {:.2}%",
                 100.0 * vz,
                 100.0 * vx
             )
-        } else {
-            format!("receivers missing: {}", missing.join(", "))
         };
         let _ = writeln!(doc.body, "\n{detail}.");
-        doc.check(
-            format!(
-                "default grid against the uniform grid, {what}: PPV vz within {:.0}%, vx within {:.0}%",
-                100.0 * DEFAULT_GRID_VZ_REL,
-                100.0 * DEFAULT_GRID_VX_REL
-            ),
-            ok,
-            detail,
-        );
+        doc.check(default_grid_check(what), ok, detail);
     }
     Ok(())
+}
+
+/// The name of the default grid's check of `what`.
+fn default_grid_check(what: &str) -> String {
+    format!(
+        "default grid against the uniform grid, {what}: PPV vz within {:.0}%, vx within {:.0}%",
+        100.0 * DEFAULT_GRID_VZ_REL,
+        100.0 * DEFAULT_GRID_VX_REL
+    )
+}
+
+/// Whether a study's FD grid had more than one block or a part at its
+/// own time step (from the soil plan in its `summary.json`).
+fn has_blocks_or_own_steps(s: &StudyResult) -> bool {
+    let plan = &s.summary.solver.plan;
+    let blocks = plan["blocks"].as_array().map_or(0, Vec::len);
+    let lower = plan["lower_substeps"].as_u64().unwrap_or(1);
+    blocks > 1 || !plan["lts"].is_null() || lower > 1
 }
