@@ -133,6 +133,24 @@ fn eigen_markers() -> Vec<(String, f64)> {
         .collect()
 }
 
+/// The passes of study `s`, which must have `expected` of them (`study`
+/// names it in the error).
+fn passes_of<'a>(
+    s: &'a StudyResult,
+    study: &'static str,
+    expected: usize,
+) -> Result<Vec<&'a Pass>, ReportError> {
+    let passes: Vec<&Pass> = s.passes.iter().collect();
+    if passes.len() != expected {
+        return Err(ReportError::PassCount {
+            study,
+            found: passes.len(),
+            expected,
+        });
+    }
+    Ok(passes)
+}
+
 /// Section 5.
 pub(super) fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
     let _ = writeln!(
@@ -141,14 +159,7 @@ pub(super) fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError
         s.study.id,
         s.study.engine.as_str()
     );
-    let passes: Vec<&Pass> = s.passes.iter().collect();
-    if passes.len() != 3 {
-        return Err(ReportError::PassCount {
-            study: "speed reducers",
-            found: passes.len(),
-            expected: 3,
-        });
-    }
+    let passes = passes_of(s, "speed reducers", 3)?;
     axle_rows(doc, &passes);
     ppv_rows(doc, &passes, None);
     history_figure(
@@ -275,14 +286,7 @@ pub(super) fn suspensions(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportEr
         s.study.id,
         s.study.engine.as_str()
     );
-    let passes: Vec<&Pass> = s.passes.iter().collect();
-    if passes.len() != 2 {
-        return Err(ReportError::PassCount {
-            study: "suspensions",
-            found: passes.len(),
-            expected: 2,
-        });
-    }
+    let passes = passes_of(s, "suspensions", 2)?;
     axle_rows(doc, &passes);
     ppv_rows(doc, &passes, Some(passes[0]));
     history_figure(
