@@ -133,16 +133,104 @@ pub(super) fn plane_wave_bounds() {
 /// uniform fine grid and for the blocks.
 struct Oblique {
     /// Above the interface: the largest difference of vx and vz, blocks
-    /// minus uniform. Below it: the peaks of vx and vz (m/s per unit
-    /// amplitude), blocks and uniform (vz corrected for its interpolation).
+    /// minus uniform, over the incident packet's peak speed there. Below
+    /// it: the peaks of vx and vz (m/s), blocks and uniform (vz corrected
+    /// for its interpolation).
     echo: f64,
     below_blocks: [f64; 2],
     below_uniform: [f64; 2],
-    /// The packet's component amplitudes (vx, vz) at the receivers below:
-    /// the plane wave's, times the spreading of a Gaussian packet of the
-    /// same depth under the dispersion omega(k_z) = c |k| at fixed k_x
-    /// (second order in k_z - k_z0).
-    amplitude: [f64; 2],
+    /// The closed form's peaks of vx and vz at the receivers below
+    /// ([`Packet`]).
+    exact: [f64; 2],
+}
+
+/// A one-way plane-wave packet of one wave type in a homogeneous medium,
+/// laterally periodic (horizontal wavenumber `kx`): a sum of plane waves
+/// of vertical wavenumbers q > 0, each with its own direction n_q =
+/// (kx, 0, q) / |k|, its own polarisation (n_q for P, n_q turned by 90
+/// degrees in the x-depth plane for SV), its own frequency c |k| and the
+/// stress that makes it travel down alone. The weights are the Fourier
+/// transform of the envelope exp(-((d - d0) / w)^2) about the central
+/// wavenumber `kz`, tapered smoothly to zero at q = 0 so that every mode
+/// goes down. The sum is the closed form of the initial-value problem at
+/// any time: no part of the packet leaves as the other wave type or
+/// upwards, which a single polarisation under an envelope does.
+struct Packet {
+    kx: f64,
+    d0: f64,
+    modes: Vec<Mode>,
+}
+
+/// One plane wave of [`Packet`]: weight `a` (m/s per unit amplitude),
+/// vertical wavenumber `q` (1/m), angular frequency `omega` (rad/s),
+/// polarisation `p` (x, y, depth) and stress per unit velocity `s` (Pa
+/// s/m; sxx, syy, szz, sxy, sxz, syz).
+struct Mode {
+    a: f64,
+    q: f64,
+    omega: f64,
+    p: [f64; 3],
+    s: [f64; 6],
+}
+
+impl Packet {
+    /// `c` the wave speed (vp or vs), `lam`, `mu` the Lamé constants (Pa);
+    /// the modes are spaced so that the sum repeats only beyond four times
+    /// `depth_m`.
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        kx: f64,
+        kz: f64,
+        w: f64,
+        d0: f64,
+        c: f64,
+        s_wave: bool,
+        lam: f64,
+        mu: f64,
+        depth_m: f64,
+    ) -> Self {
+        let dq = std::f64::consts::TAU / (4.0 * depth_m);
+        let q_max = kz + 10.0 / w;
+        let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+        let modes = (1..)
+            .map(|m| m as f64 * dq)
+            .take_while(|&q| q <= q_max)
+            .map(|q| {
+                let k = (kx * kx + q * q).sqrt();
+                let n = [kx / k, 0.0, q / k];
+                let p = if s_wave { [n[2], 0.0, -n[0]] } else { n };
+                let np = n[0] * p[0] + n[2] * p[2];
+                // sigma_ij = -C_ijkl n_k p_l v / c for v = p g(n.r - c t)
+                let s = pairs.map(|(i, j)| {
+                    let delta = if i == j { 1.0 } else { 0.0 };
+                    -(lam * delta * np + mu * (n[i] * p[j] + n[j] * p[i])) / c
+                });
+                let taper = 1.0 - (-(q / (0.5 * kz)).powi(4)).exp();
+                let a = taper * dq * w / (2.0 * std::f64::consts::PI.sqrt())
+                    * (-((q - kz) * w / 2.0).powi(2)).exp();
+                Mode {
+                    a,
+                    q,
+                    omega: c * k,
+                    p,
+                    s,
+                }
+            })
+            .collect();
+        Packet { kx, d0, modes }
+    }
+
+    /// Component `comp` (0-2 velocity in m/s, 3-8 stress in Pa, grid axes)
+    /// at (x, depth d) and time t.
+    fn at(&self, comp: usize, x: f64, d: f64, t: f64) -> f64 {
+        self.modes
+            .iter()
+            .map(|m| {
+                let f = if comp < 3 { m.p[comp] } else { m.s[comp - 3] };
+                m.a * f * (self.kx * x + m.q * (d - self.d0) - m.omega * t).cos()
+            })
+            .sum()
+    }
 }
 
 fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
@@ -156,7 +244,7 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
     let lambda = lx * th.sin();
     let c = if s_wave { vs } else { vp };
     let k = std::f64::consts::TAU / lambda;
-    let (kx, kz, omega) = (k * th.sin(), k * th.cos(), k * c);
+    let (kx, kz) = (k * th.sin(), k * th.cos());
     // the envelope in depth, 1/e half-width 0.6 vertical wavelengths;
     // it is below 1e-4 of its peak at the interface
     let lz = lambda / th.cos();
@@ -189,36 +277,15 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
         rec("vx", x_vx, below_d - 0.25),
         rec("vz", x_vz, below_d),
     ];
-    // propagation direction n and polarisation p in (x, y, depth)
-    let n = [th.sin(), 0.0, th.cos()];
-    let p = if s_wave {
-        [th.cos(), 0.0, -th.sin()]
-    } else {
-        n
-    };
     let (lam, mu) = (rho * (vp * vp - 2.0 * vs * vs), rho * vs * vs);
-    let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
-    // stress of a plane wave v = p g(n.r - c t): sigma_ij = -C_ijkl n_k p_l g / c
-    let stress = |a: usize, b: usize| {
-        let delta = if a == b { 1.0 } else { 0.0 };
-        let np = n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
-        -(lam * delta * np + mu * (n[a] * p[b] + n[b] * p[a])) / c
-    };
+    let packet = Packet::new(kx, kz, w, d0, c, s_wave, lam, mu, depth);
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
         let dt = sim.dt_s();
-        let g = move |x: f64, d: f64, t: f64| {
-            let e = (d - d0 - c * th.cos() * t) / w;
-            (-e * e).exp() * (kx * x + kz * (d - d0) - omega * t).cos()
-        };
         // velocities at -dt/2, stresses at 0 (the leapfrog's levels)
         sim.set_state(|comp, x, _y, d| {
-            if comp < 3 {
-                p[comp] * g(x, d, -0.5 * dt)
-            } else {
-                let (a, b) = pairs[comp - 3];
-                stress(a, b) * g(x, d, 0.0)
-            }
+            let t = if comp < 3 { -0.5 * dt } else { 0.0 };
+            packet.at(comp, x, d, t)
         });
         let t_end = (below_d - d0 + 2.5 * w) / (c * th.cos());
         for _ in 0..(t_end / dt).ceil() as usize {
@@ -238,19 +305,28 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
             .fold(0.0, f64::max)
     };
     Oblique {
-        echo: diff(&uni[0].vx, &blk[0].vx).max(diff(&uni[0].vz, &blk[0].vz)),
+        // relative to the incident packet's peak speed there
+        echo: diff(&uni[0].vx, &blk[0].vx).max(diff(&uni[0].vz, &blk[0].vz))
+            / uni[0]
+                .vx
+                .iter()
+                .zip(&uni[0].vz)
+                .map(|(x, z)| x.hypot(*z))
+                .fold(0.0, f64::max),
         below_blocks: [peak(&blk[1].vx), peak(&blk[2].vz)],
         below_uniform: [
             peak(&uni[1].vx),
             peak(&uni[2].vz) / ((kx * h / 2.0).cos() * (kz * h / 2.0).cos()),
         ],
-        amplitude: {
-            // envelope exp(-(z / w)^2): the peak falls as
-            // (1 + (4 beta t / w^2)^2)^(-1/4), beta = omega''(k_z) / 2
-            let beta = 0.5 * c * kx * kx / k.powi(3);
-            let t = (below_d - d0) / (c * th.cos());
-            let a = (1.0 + (4.0 * beta * t / (w * w)).powi(2)).powf(-0.25);
-            [a * p[0].abs(), a * p[2].abs()]
+        exact: {
+            let times = &uni[1].time_s;
+            let peak_at = |comp: usize, x: f64, d: f64| {
+                times
+                    .iter()
+                    .map(|&t| packet.at(comp, x, d, t).abs())
+                    .fold(0.0, f64::max)
+            };
+            [peak_at(0, x_vx, below_d - 0.25), peak_at(2, x_vz, below_d)]
         },
     }
 }
@@ -258,45 +334,56 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
 /// Oblique plane-wave packets across a factor-2 interface in a homogeneous
 /// medium, where the closed form reflects nothing and transmits
 /// everything: the echo above the interface must stay below 1 % of the
-/// incident amplitude and the transmitted peaks must match the uniform fine
-/// grid's within 1 %. The set-up check: the uniform grid's peaks are the
-/// packet's estimated amplitude within 10 % (the estimate holds the
-/// packet's spreading in depth but not the parts of its spectrum that
-/// leave at other angles or as the other wave type), so the packet went
-/// down as the one-way wave it was started as. Returns what failed.
+/// incident peak speed, and the transmitted peaks must match the closed
+/// form ([`Packet`]) and the uniform fine grid's within 1 %. The set-up
+/// check: the uniform grid's peaks are the closed form's within 1 % too,
+/// so the packet went down as the one-way wave it was started as. Returns
+/// what failed.
 pub(super) fn oblique_failures(s_wave: bool, angles: &[f64]) -> Vec<String> {
     let mut failed = vec![];
     let name = if s_wave { "SV" } else { "P" };
     for &theta in angles {
         let r = oblique_packet(theta, s_wave);
         println!(
-            "{name} {theta} deg: echo {:.5}, below vx/vz blocks {:.4}/{:.4}, uniform {:.4}/{:.4}, estimate {:.4}/{:.4}",
+            "{name} {theta} deg: echo {:.5}, below vx/vz blocks {:.4}/{:.4}, uniform {:.4}/{:.4}, closed form {:.4}/{:.4}",
             r.echo,
             r.below_blocks[0],
             r.below_blocks[1],
             r.below_uniform[0],
             r.below_uniform[1],
-            r.amplitude[0],
-            r.amplitude[1]
+            r.exact[0],
+            r.exact[1]
         );
         if r.echo >= 0.01 {
             failed.push(format!("{name} {theta} deg: echo {:.4}", r.echo));
         }
         for c in 0..2 {
-            let t = r.below_blocks[c] / r.below_uniform[c] - 1.0;
-            if t.abs() >= 0.01 {
-                failed.push(format!("{name} {theta} deg, component {c}: {t:+.4}"));
-            }
-            let u = r.below_uniform[c] / r.amplitude[c] - 1.0;
-            if u.abs() >= 0.1 {
-                failed.push(format!("{name} {theta} deg, uniform grid {c}: {u:+.4}"));
+            let checks = [
+                ("blocks / closed form", r.below_blocks[c] / r.exact[c]),
+                (
+                    "blocks / uniform grid",
+                    r.below_blocks[c] / r.below_uniform[c],
+                ),
+                (
+                    "uniform grid / closed form",
+                    r.below_uniform[c] / r.exact[c],
+                ),
+            ];
+            for (what, ratio) in checks {
+                if (ratio - 1.0).abs() >= 0.01 {
+                    failed.push(format!(
+                        "{name} {theta} deg, component {c}: {what} {ratio:.4}"
+                    ));
+                }
             }
         }
     }
     failed
 }
 
-/// P packets at 30, 45 and 60 degrees from the vertical.
+/// P packets at 30, 45 and 60 degrees from the vertical. Measured: echo
+/// 0.13-0.53 %, transmitted peaks within 0.2 % of the closed form (the
+/// uniform grid's within 0.5 %).
 #[test]
 fn oblique_p_waves_cross_the_interface() {
     let failed = oblique_failures(false, &[30.0, 45.0, 60.0]);
@@ -304,16 +391,9 @@ fn oblique_p_waves_cross_the_interface() {
 }
 
 /// SV packets at 40, 50 and 60 degrees (at 30 degrees, asin(vs / vp), the
-/// P wave of the same horizontal slowness grazes). The interface meets the
-/// bounds (echo 0.06-0.13 %, transmitted peaks within 0.2 % of the uniform
-/// grid's), but the set-up check does not: at 50 and 60 degrees the
-/// uniform grid's vx peak is 12 and 16 % above the one-way estimate (vz
-/// within 0.3 %). The packet's initial state is a one-way SV wave only at
-/// its central wavenumber; the rest of its spectrum starts P waves, which
-/// move mostly horizontally at these angles and so show in vx. A closed
-/// form of that initial-value problem would replace the estimate.
+/// P wave of the same horizontal slowness grazes). Measured: echo
+/// 0.13-0.27 %, transmitted peaks within 0.2 % of the closed form.
 #[test]
-#[ignore = "open: the set-up check (vx of the uniform grid against the one-way estimate) fails at 50-60 degrees"]
 fn oblique_sv_waves_cross_the_interface() {
     let failed = oblique_failures(true, &[40.0, 50.0, 60.0]);
     assert!(failed.is_empty(), "{failed:#?}");

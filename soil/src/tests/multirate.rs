@@ -140,13 +140,50 @@ fn the_auto_layout_with_its_own_steps_is_stable() {
     assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
 }
 
+/// The validation ground without its pavement on the automatic layout:
+/// no pavement region, only the deeper blocks at their own step (three per
+/// step of the top block) under constant Q and the CPML through the
+/// interface and every corner: 12,000 steps of the top block (3 s) after
+/// the source, never growing, down to below 1e-9 of the start.
+#[test]
+fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable() {
+    let s = bare_validation_ground();
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    assert!(p.lts.is_none(), "{p:#?}");
+    assert_eq!(p.blocks.len(), 2, "{p:#?}");
+    assert!(p.lower_substeps > 1, "{p:#?}");
+    let e = stability_of(&s, 12_000, 500);
+    assert_never_grows(&e);
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+}
+
+/// The long run of [`without_a_pavement_the_auto_layout_with_its_own_steps_is_stable`]:
+/// 40,000 steps of the top block (10 s of ground motion).
+#[test]
+#[ignore = "about 5 minutes on 2 cores"]
+fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable_long() {
+    let e = stability_of(&bare_validation_ground(), 40_000, 2_000);
+    assert_never_grows(&e);
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+}
+
+/// The validation ground of [`validation_ground`] in a box of x 6 m, y
+/// +-5 m, 12 m deep, without its pavement, each block at its own step.
+fn bare_validation_ground() -> SoilSpec {
+    let mut s = validation_ground(6.0, 5.0, 12.0);
+    s.pavement = None;
+    s.grid.time_stepping = Some(TimeStepping::Local);
+    s
+}
+
 /// Plane waves across an interface of both kinds, a spatial factor and a
 /// time-step ratio: the coarse block at a third of the top block's step
 /// (forced: on this homogeneous ground it could take the top block's), with
 /// the bounds of the single-step interface: P and S at normal incidence,
 /// factor 2 and 3, echo below 1 % of the incident peak and the transmitted
-/// peak within 1 % of the closed form; P at 30, 45 and 60 degrees, echo
-/// below 1 % and the transmitted peaks within 1 % of the uniform grid's.
+/// peak within 1 % of the closed form; P at 30, 45 and 60 degrees and SV at
+/// 40, 50 and 60 degrees, echo below 1 % and the transmitted peaks within
+/// 1 % of the closed form and of the uniform grid's.
 #[test]
 fn plane_waves_cross_a_time_step_ratio() {
     crate::model::FORCED_LOWER_SUBSTEPS.set(3);
@@ -156,7 +193,8 @@ fn plane_waves_cross_a_time_step_ratio() {
     assert_eq!(p.lower_substeps, 3);
     assert!((p.blocks[1].dt_s * 3.0 - p.blocks[0].dt_s).abs() < 1e-15);
     super::blocks::plane_wave_bounds();
-    let failed = super::blocks::oblique_failures(false, &[30.0, 45.0, 60.0]);
+    let mut failed = super::blocks::oblique_failures(false, &[30.0, 45.0, 60.0]);
+    failed.extend(super::blocks::oblique_failures(true, &[40.0, 50.0, 60.0]));
     crate::model::FORCED_LOWER_SUBSTEPS.set(0);
     assert!(failed.is_empty(), "{failed:#?}");
 }
