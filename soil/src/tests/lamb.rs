@@ -104,6 +104,8 @@ fn lamb_vz_up(t: f64, r: f64, vs: f64, mu: f64, p0: f64, f0: f64, t0: f64) -> f6
 struct LambRun {
     h: f64,
     misfit: Vec<f64>,
+    /// Steps of the deeper block per step of the top block.
+    lower_substeps: usize,
 }
 
 fn lamb_run(h: f64) -> LambRun {
@@ -140,6 +142,7 @@ fn lamb_run_on(h: f64, block_top_m: Option<f64>) -> LambRun {
         })
         .collect();
     let mut sim = Simulation::build(&spec, &rec, 1e-3, PAR).unwrap();
+    let lower_substeps = sim.plan().lower_substeps;
     let t0 = 1.2 / f0;
     let p0 = 1e6;
     let load = WheelLoad {
@@ -172,7 +175,11 @@ fn lamb_run_on(h: f64, block_top_m: Option<f64>) -> LambRun {
         vs / (f0 * h),
         misfit
     );
-    LambRun { h, misfit }
+    LambRun {
+        h,
+        misfit,
+        lower_substeps,
+    }
 }
 
 #[test]
@@ -195,11 +202,20 @@ fn lamb_pekeris_convergence() {
     // Its misfit against Pekeris is no worse than the uniform grid's (to a
     // tenth of it: the interface's own echo is below 0.5 %).
     let blocks = lamb_run_on(fine.h, Some(10.0));
-    for (b, f) in blocks.misfit.iter().zip(&fine.misfit) {
-        assert!(
-            *b <= 1.1 * f,
-            "a block interface at 10 m: misfit {b} against the uniform grid's {f}"
-        );
+    // The same block at its own step, three per step of the top block
+    // (forced: on this ground it could take the top block's), the
+    // interface of both kinds.
+    crate::model::FORCED_LOWER_SUBSTEPS.set(3);
+    let own = lamb_run_on(fine.h, Some(10.0));
+    crate::model::FORCED_LOWER_SUBSTEPS.set(0);
+    assert_eq!((blocks.lower_substeps, own.lower_substeps), (1, 3));
+    for (run, what) in [(&blocks, "one step"), (&own, "its own step")] {
+        for (b, f) in run.misfit.iter().zip(&fine.misfit) {
+            assert!(
+                *b <= 1.1 * f,
+                "a block interface at 10 m, the block at {what}: misfit {b} against the uniform grid's {f}"
+            );
+        }
     }
 }
 
