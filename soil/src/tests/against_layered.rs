@@ -24,88 +24,20 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, about 25 minutes on 2 cores) and a coarse
+//! scenario's domain; `#[ignore]`, several minutes on 2 cores) and a coarse
 //! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
-//! smaller domain). Same tolerances for both. Measured 2026-12-14 (with the
-//! multiaxial CPML, `soil.pml_multiaxial_ratio` 0.1):
+//! smaller domain). The layered reference is converged in its sublayers
+//! ([`thin_layer_options`], [`layered_vx_against_its_sublayers`]).
 //!
-//! * validation grid: PPV FD/layered 1.056 at 8 m and 1.005 at 16 m,
-//!   relative RMS of the difference 7.5% and 8.0%; peaks at the same
-//!   instants within 2 ms; FD 1442 s, layered 1.0 s.
-//! * coarse grid: PPV FD/layered 1.046 at 8 m and 1.049 at 16 m, relative
-//!   RMS 10.0% and 17.4%; with the Backus average (2026-12-16) 1.041 and
-//!   1.034, 7.2% and 11.2%; on the shorter CI domain of 2026-12-16 (y +-9
-//!   m, the load over +-7 m instead of +-12 and +-10) 1.033 and 1.051,
-//!   6.8% and 11.8%. (The validation grid was not re-run with the Backus
-//!   average.)
-//!
-//! # The horizontal component (vx)
-//!
-//! On the homogeneous half-space (loam 3, PML) PPV vx FD/layered is 1.011
-//! at 8 m and 0.994 at 16 m (coarse grid, 2026-12-14; 1.014 and 0.995 on
-//! the shorter CI domain), checked in CI by
-//! `fd_matches_layered_horizontally_on_a_homogeneous_half_space`; the FD
-//! Rayleigh wave's H/V on a homogeneous half-space is the ellipticity within
-//! 5% (`soil/src/tests/lamb.rs`), and the layered engine's radial static
-//! limit is Boussinesq's (`layered/halfspace.rs`).
-//!
-//! On the validation ground the FD vx was 2.618 and 2.197 times the layered
-//! one (coarse grid, 2026-12-14; the subgrade alone 1.250 and 1.151) while
-//! vz agreed. The cause was the FD engine's effective medium: an isotropic
-//! harmonic mean of mu and lambda + 2 mu in each cell, right across
-//! horizontal layers (C33, C44) but far too soft along them (C11, C66: the
-//! 0.15 m asphalt in a cell over crushed stone had a harmonic mu of about
-//! 400 MPa against an arithmetic 2100 MPa), so the thin stiff asphalt did
-//! not hold the surface's horizontal motion. Since 2026-12-16 cut cells take
-//! Backus' layered average (`crate::medium`), and the coarse grid gives vx
-//! FD/layered 0.853 at 8 m and 0.985 at 16 m (vz 1.041 and 1.034, relative
-//! RMS 7.2% and 11.2%, against 10.0% and 17.4% before; on the shorter CI
-//! domain vx 0.883 and 0.942);
-//! `fd_matches_layered_on_the_coarse_grid` now checks vx within 20% too.
-//! The 8 m vx is 0.004 mm/s, a twentieth of vz there: the grid's 0.5 m
-//! cells hold the 0.15 m asphalt only as an average.
-//!
-//! The multiaxial damping acts on the velocities only: on the stresses too
-//! (an earlier variant) the layer creeps under the static part of the load
-//! like a Maxwell body: the coarse grid's relative RMS rose to 16.1% and
-//! 22.8%, the validation grid's to 14.3% and 16.9%.
-//!
-//! Before the multiaxial damping the validation-grid FD run blew up at
-//! t = 0.645 s in the corner of the x and y PMLs under the stiff asphalt
-//! layer (the classical CPML's growing modes; `soil/src/tests/pml_stability.rs`
-//! reproduces them on a small grid).
-//!
-//! # Status (what these runs found; numbers from `coarse_grid_diagnostics`)
-//!
-//! Before two fixes of the FD engine's CPML (the damped stress update now
-//! sees the whole stretched strain rate; the CFS alpha no longer tapers to
-//! 0 at the outer edge) these tests could not run:
-//!
-//! * With the validation scenario's boundaries (CPML, 12 cells) and constant
-//!   Q the FD run blows up within 0.1-0.2 s (h = 0.25 m: t = 0.098 s; h =
-//!   0.5 m: t = 0.19 s), at a vz node next to x = 0 on the last row of the
-//!   bottom PML (or in the y PML with a rigid base). Independent of the load
-//!   (without its static part: the same time), of the time step (cfl_safety
-//!   0.5: the same physical time), of the pavement (subgrade alone: also),
-//!   of the half domain (full domain: also), of the number of mechanisms
-//!   (1: also), of pml_f0_hz (2 Hz: also) and of the 0.47 Poisson ratios
-//!   (0.33: also). Constant Q with dashpots or rigid faces, and the PML
-//!   without damping over 0.5 s, are stable; the elastic PML run grows
-//!   without bound over 3 s (0.6 mm/s at 8 m at the end, against a 0.08
-//!   mm/s event).
-//! * With dashpots (stable) the FD answer depends on the domain size far
-//!   more than the tolerances allow (h = 0.5 m, 20 Hz; FD/layered PPV at 8
-//!   and 16 m, relative RMS):
-//!   x 24, y +-14, depth 12 m: 0.757, 0.682; 50%, 54%.
-//!   x 36, y +-20, depth 20 m: 1.185, 0.901; 38%, 30%.
-//!   x 48, y +-28, depth 30 m: 1.143, 1.031; 24%, 35% (the peaks now at
-//!   the same instants, 1.430 / 1.430 s and 1.502 / 1.500 s; 95% of the
-//!   energy is in 8-14 Hz, where the amplitude ratio is 1.10 and 1.15).
-//!   The grid is not the cause: on a small dashpot domain h = 0.5 and 0.25
-//!   m (f_max 20 Hz, 10.6 and 21.2 points per wavelength) give 0.0496 and
-//!   0.0483 mm/s at 8 m; nor the pavement's effective-medium averaging: the
-//!   subgrade alone disagrees as much (0.691, 0.619 on the 24 m domain);
-//!   nor the time axes (best cross-correlation lag within +-6 ms).
+//! The horizontal component is checked on a homogeneous half-space, where
+//! the FD grid holds the ground exactly
+//! (`fd_matches_layered_horizontally_on_a_homogeneous_half_space`), and
+//! loosely on the layered ground, where the FD cells hold the 0.15 m
+//! asphalt only as Backus' layered average (`crate::medium`) and vx is a
+//! twentieth of vz at 8 m; `vx_against_the_top_block_spacing` studies its
+//! convergence. The measured numbers of every run, and what earlier runs
+//! found (the CPML defects, the isotropic cell average, the domain-size
+//! dependence with dashpots), are in `soil/PERFORMANCE.md`.
 
 use crate::layered::{LayeredGround, ThinLayerOptions, WheelHistories, WheelHistory};
 use crate::{Parallelism, ReceiverSpec, Simulation, SoilSpec, Trace, WheelLoad};
@@ -287,10 +219,18 @@ density_kg_m3 = 2000.0
 /// at `damping_reference_hz`. With the reference at the same band centre
 /// both engines model the same dispersive ground (the phase speeds there
 /// differ by Re((1 + 2 i xi)^-1/2) - 1, about 1.5 xi^2 = 0.14%; the FD fit's
-/// 1/Q ripple over the band is the remaining difference).
+/// 1/Q ripple over the band is the remaining difference). The sublayers
+/// near the surface are graded ten times finer than the engine's default
+/// (at most 0.03 (z + 0.3 m) thick): with the default grading the 0.15 m
+/// asphalt is one linear sublayer, and PPV vx at 4-16 m comes out 3-7 %
+/// low at 20 Hz and 4-13 % at 40 Hz, vz 3-5 %
+/// ([`layered_vx_against_its_sublayers`]; at 20 Hz a grading three times
+/// finer still moves them by 0.3 % or less).
 fn thin_layer_options(f_max_hz: f64) -> ThinLayerOptions {
     ThinLayerOptions {
         damping_reference_hz: Some((Q_F1 * f_max_hz).sqrt()),
+        near_field_growth: 0.03,
+        near_field_distance_m: 0.3,
         ..ThinLayerOptions::default()
     }
 }
@@ -400,13 +340,8 @@ fn compare(c: &Case) -> Report {
         })
         .collect();
     let y0 = -c.path_half_m;
-    let t_off = 2.0 * c.path_half_m / SPEED;
-    let t_hump = (0.0 - y0) / SPEED - 0.075; // pulse centred where the load passes y = 0
-    let n = ((t_off + TAIL) / DT).round() as usize + 1;
-    let force: Vec<f64> = (0..n)
-        .map(|i| axle_load(i as f64 * DT, t_off, t_hump, c.static_n))
-        .collect();
-    let y: Vec<f64> = (0..n).map(|i| y0 + SPEED * i as f64 * DT).collect();
+    let (y, force) = pass_history(c);
+    let n = y.len();
     let (fx, fy) = (spec.footprint_x_m, spec.footprint_y_m);
     println!(
         "{}: h = {} m, f_max = {} Hz, domain x 0..{} m, y +-{} m, depth {} m, absorbing {}; load from y = {y0} m to {} m at {SPEED:.3} m/s, {n} samples of {DT} s, footprint {fx} x {fy} m, peak force {:.1} kN",
@@ -421,29 +356,14 @@ fn compare(c: &Case) -> Report {
         peak(&force) / 1e3
     );
 
-    // Layered engine: the footprint as 3 x 3 point loads of 1/9 each.
     let t = Instant::now();
-    let ground =
-        LayeredGround::from_layer_specs(&spec.layers, &[c.damping], thin_layer_options(c.f_max_hz))
-            .expect("layered ground");
-    let mut wheels = Vec::new();
-    for a in [-1.0, 0.0, 1.0] {
-        for b in [-1.0, 0.0, 1.0] {
-            wheels.push(WheelHistory {
-                x_m: vec![a * fx / 3.0; n],
-                y_m: y.iter().map(|y| y + b * fy / 3.0).collect(),
-                force_n: force.iter().map(|f| f / 9.0).collect(),
-            });
-        }
-    }
-    let layered = crate::layered::receiver_velocities(
-        &ground,
-        &WheelHistories { wheels },
+    let layered = layered_traces(
+        &spec,
+        c,
+        (&y, &force),
         &receivers,
-        DT,
-        c.f_max_hz,
-    )
-    .expect("layered run");
+        thin_layer_options(c.f_max_hz),
+    );
     let t_layered = t.elapsed();
 
     // FD engine: one coupling window per sample.
@@ -553,6 +473,53 @@ fn compare(c: &Case) -> Report {
     report
 }
 
+/// The pass of case `c`, one sample per [`DT`]: the load's y (m) and its
+/// force (N).
+fn pass_history(c: &Case) -> (Vec<f64>, Vec<f64>) {
+    let y0 = -c.path_half_m;
+    let t_off = 2.0 * c.path_half_m / SPEED;
+    let t_hump = (0.0 - y0) / SPEED - 0.075; // pulse centred where the load passes y = 0
+    let n = ((t_off + TAIL) / DT).round() as usize + 1;
+    let force = (0..n)
+        .map(|i| axle_load(i as f64 * DT, t_off, t_hump, c.static_n))
+        .collect();
+    let y = (0..n).map(|i| y0 + SPEED * i as f64 * DT).collect();
+    (y, force)
+}
+
+/// The layered engine's traces of the pass `(y, force)` (one sample per
+/// [`DT`]) of case `c` on the ground `spec`, the footprint as 3 x 3 point
+/// loads of 1/9 each, with the thin-layer options `options`.
+fn layered_traces(
+    spec: &SoilSpec,
+    c: &Case,
+    (y, force): (&[f64], &[f64]),
+    receivers: &[ReceiverSpec],
+    options: ThinLayerOptions,
+) -> Vec<Trace> {
+    let ground = LayeredGround::from_layer_specs(&spec.layers, &[c.damping], options)
+        .expect("layered ground");
+    let (fx, fy) = (spec.footprint_x_m, spec.footprint_y_m);
+    let mut wheels = Vec::new();
+    for a in [-1.0, 0.0, 1.0] {
+        for b in [-1.0, 0.0, 1.0] {
+            wheels.push(WheelHistory {
+                x_m: vec![a * fx / 3.0; y.len()],
+                y_m: y.iter().map(|y| y + b * fy / 3.0).collect(),
+                force_n: force.iter().map(|f| f / 9.0).collect(),
+            });
+        }
+    }
+    crate::layered::receiver_velocities(
+        &ground,
+        &WheelHistories { wheels },
+        receivers,
+        DT,
+        c.f_max_hz,
+    )
+    .expect("layered run")
+}
+
 fn check(report: &Report) {
     for &(x, pf, pl, rel, _) in report {
         assert!(
@@ -568,24 +535,27 @@ fn check(report: &Report) {
 
 /// CI version: h = 0.5 m at 20 Hz (the validation grid's 0.25 m at 40 Hz
 /// halved in both: the same points per wavelength), a smaller domain with
-/// the validation scenario's boundaries (PML, 12 cells). x to 22 m (was 18
-/// m) keeps the 16 m receiver 6 m (12 cells) from the layer. The load runs
-/// over y +-7 m in y +-9 m (2 m from the layer, as before; +-10 in +-12
-/// until 2026-12-16, cut for the CI budget: 28,500 steps instead of
-/// 37,500 on 16% fewer cells): the hump pulse at 0.84 s and its 0.5 s of
-/// ringing end before the switch-off ramp starts at 1.28 s. Measured
-/// 2026-12-16 (Backus-averaged cut cells, this domain): PPV vz FD/layered
-/// 1.033 and 1.051, relative RMS 6.8% and 11.8%; PPV vx FD/layered 0.883
-/// and 0.942 (on the longer domain 0.853 and 0.985; 2.618 and 2.197 with
-/// the isotropic average the grid used before). On the automatic blocks
-/// (h = 1 m below the top block; 54,310 cells instead of the uniform
-/// grid's 128,649, and 2.4 times faster) since 2026-12-20: vz 1.036 and
-/// 1.055, relative RMS 7.6% and 13.0%; vx 0.875 and 0.949.
+/// the validation scenario's boundaries (PML, 12 cells), on the automatic
+/// blocks. x to 22 m keeps the 16 m receiver 6 m (12 cells) from the
+/// layer. The load runs over y +-7 m in y +-9 m (2 m from the layer): the
+/// hump pulse at 0.84 s and its 0.5 s of ringing end before the
+/// switch-off ramp starts at 1.28 s. Against the converged layered
+/// reference ([`thin_layer_options`]), measured 2026-12-23: PPV vz
+/// FD/layered 1.002 and 1.014, relative RMS of the vz difference 2.7 % and
+/// 4.4 % (asserted within 5 % and below 10 %); PPV vx FD/layered 0.863 and
+/// 0.894 (asserted within 20 %: the horizontal component is not converged
+/// at this spacing, `vx_against_the_top_block_spacing`). The history of
+/// these numbers is in `soil/PERFORMANCE.md`.
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&COARSE);
     check(&report);
-    for &(x, _, _, _, rx) in &report {
+    for &(x, pf, pl, rel, rx) in &report {
+        assert!(
+            (pf / pl - 1.0).abs() < 0.05 && rel < 0.10,
+            "x = {x} m: PPV vz FD/layered {:.4}, relative RMS {rel:.3}: not within 5 % and 10 %",
+            pf / pl
+        );
         assert!(
             (rx - 1.0).abs() < 0.20,
             "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than 20%"
@@ -613,13 +583,9 @@ const COARSE: Case = Case {
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
-/// coarse grid with one block twice as coarse from 4 m (the layered
-/// ground above runs on its automatic blocks). Measured 2026-12-20 on the CI domain: vx
-/// FD/layered 1.014 at 8 m, 0.994 at 16 m; vz 1.016 and 1.008, relative RMS
-/// 8.1% and 13.7%; the uniform grid gives the same to 0.1% (vz 1.017 and
-/// 1.009). The automatic blocks of the layered ground agree as closely
-/// with its uniform grid: vz 1.036 and 1.055, vx 0.875 and 0.949, against
-/// 1.033 and 1.051, 0.883 and 0.942 (soil/PERFORMANCE.md).
+/// coarse grid with one block twice as coarse from 4 m. Measured 2026-12-23
+/// against the converged layered reference: vx FD/layered 1.002 at 8 m,
+/// 0.984 at 16 m; vz 1.014 and 1.005, relative RMS 8.0 % and 13.6 %.
 #[test]
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     let report = compare(&Case {
@@ -640,29 +606,31 @@ fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
     }
 }
 
-/// The check: the FD engine at its validation grid (h = 0.25 m,
-/// order 4, 40 Hz, the domain and boundaries of
-/// scenarios/lombaert2003-plateau.toml). About 25 min on 2 cores.
+/// The FD engine at its validation grid (h = 0.25 m, order 4, 40 Hz, the
+/// domain and boundaries of scenarios/lombaert2003-plateau.toml).
+const VALIDATION_GRID: Case = Case {
+    name: "validation grid",
+    h_m: 0.25,
+    f_max_hz: 40.0,
+    x_extent_m: 26.0,
+    y_half_m: 14.0,
+    depth_m: 15.0,
+    path_half_m: 11.0,
+    absorbing: "pml",
+    ground: Ground::Validation,
+    damping: DAMPING,
+    static_n: 30.0e3,
+    grid: "",
+    pml_cells: 12,
+    receivers_x_m: &RECEIVER_X,
+};
+
+/// PPV vz of [`VALIDATION_GRID`] against the layered engine. About 25 min
+/// on 2 cores.
 #[test]
 #[ignore = "validation grid, about 25 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
-    let report = compare(&Case {
-        name: "validation grid",
-        h_m: 0.25,
-        f_max_hz: 40.0,
-        x_extent_m: 26.0,
-        y_half_m: 14.0,
-        depth_m: 15.0,
-        path_half_m: 11.0,
-        absorbing: "pml",
-        ground: Ground::Validation,
-        damping: DAMPING,
-        static_n: 30.0e3,
-        grid: "",
-        pml_cells: 12,
-        receivers_x_m: &RECEIVER_X,
-    });
-    check(&report);
+    check(&compare(&VALIDATION_GRID));
 }
 
 /// Diagnostics on the coarse grid (printed, not asserted; the module docs
@@ -810,6 +778,66 @@ fn vx_against_the_top_block_spacing() {
                 pf / pl,
                 100.0 * rel
             );
+        }
+    }
+}
+
+/// The layered engine's own convergence, the reference of every test
+/// here: PPV vx and vz at 4, 8 and 16 m on the validation ground (the
+/// pavement as horizontal layers) as its sublayers near the surface are
+/// refined (the near-field grading, which alone sets them in the 0.15 m
+/// asphalt and the pavement's other layers), at 20 Hz ([`COARSE`]) and 40
+/// Hz ([`VALIDATION_GRID`]), against the engine's default grading. A study,
+/// printed and not asserted (its numbers are in `soil/PERFORMANCE.md`).
+#[test]
+#[ignore = "study of the reference: about 5 minutes on 2 cores"]
+fn layered_vx_against_its_sublayers() {
+    let gradings: [&[(f64, f64)]; 2] = [
+        &[(0.3, 1.0), (0.1, 1.0), (0.03, 0.3), (0.01, 0.3)],
+        &[(0.3, 1.0), (0.1, 1.0), (0.03, 0.3)],
+    ];
+    for (case, gradings) in [COARSE, VALIDATION_GRID].into_iter().zip(gradings) {
+        let c = Case {
+            receivers_x_m: &CONVERGENCE_X,
+            ..case
+        };
+        let spec: SoilSpec = toml::from_str(&spec_toml(&c)).expect("spec parses");
+        let receivers: Vec<ReceiverSpec> = c
+            .receivers_x_m
+            .iter()
+            .map(|&x| ReceiverSpec {
+                name: format!("x{x}"),
+                x_m: x,
+                y_m: 0.0,
+                depth_m: 0.0,
+            })
+            .collect();
+        let (y, force) = pass_history(&c);
+        let mut first: Option<Vec<(f64, f64)>> = None;
+        for &(growth, distance_m) in gradings {
+            let options = ThinLayerOptions {
+                near_field_growth: growth,
+                near_field_distance_m: distance_m,
+                ..ThinLayerOptions::default()
+            };
+            let options = ThinLayerOptions {
+                damping_reference_hz: thin_layer_options(c.f_max_hz).damping_reference_hz,
+                ..options
+            };
+            let traces = layered_traces(&spec, &c, (&y, &force), &receivers, options);
+            let peaks: Vec<(f64, f64)> =
+                traces.iter().map(|t| (peak(&t.vx), peak(&t.vz))).collect();
+            let first = first.get_or_insert_with(|| peaks.clone());
+            for ((x, (px, pz)), (fx, fz)) in c.receivers_x_m.iter().zip(&peaks).zip(first.iter()) {
+                println!(
+                    "{} Hz, grading {growth} (z + {distance_m} m): x = {x} m: PPV vx {:.4} mm/s ({:.4} of the default grading's), vz {:.4} mm/s ({:.4})",
+                    c.f_max_hz,
+                    1e3 * px,
+                    px / fx,
+                    1e3 * pz,
+                    pz / fz
+                );
+            }
         }
     }
 }
