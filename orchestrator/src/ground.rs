@@ -151,13 +151,21 @@ pub fn summary(spec: &SoilSpec) -> Value {
     }
 }
 
-/// One line about the soil model for the run's log.
+/// One line about the soil model for the run's log, and a warning line
+/// when the pavement region goes without its own time step.
 pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
     match spec.engine {
-        Engine::Fd => format!(
-            "soil model: {} cells, h = {} m, dt = {} s, {} substeps per window",
-            plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
-        ),
+        Engine::Fd => {
+            let mut d = format!(
+                "soil model: {} cells, h = {} m, dt = {} s, {} substeps per window",
+                plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
+            );
+            if let Some(w) = plan["region_not_carried"].as_str() {
+                d.push_str("\nwarning: ");
+                d.push_str(w);
+            }
+            d
+        }
         Engine::Layered => format!(
             "soil model: layered engine, {} layers (the last a half-space){}, f_max = {} Hz",
             spec.layers.len() + spec.pavement.as_ref().map_or(0, |p| p.layers.len()),
@@ -168,5 +176,32 @@ pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
             },
             spec.f_max_hz
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The FD ground of `scenarios/quick.toml`.
+    fn quick_soil() -> SoilSpec {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/quick.toml");
+        let text = std::fs::read_to_string(path).expect("quick.toml");
+        let t: toml::Table = toml::from_str(&text).expect("toml");
+        t["soil"].clone().try_into().expect("[soil]")
+    }
+
+    /// The run's log line carries the reason the pavement region goes
+    /// without its own step, once, and nothing when it does not.
+    #[test]
+    fn the_log_says_when_the_pavement_region_goes_without_its_own_step() {
+        let spec = quick_soil();
+        let mut plan = serde_json::to_value(soil::plan(&spec, &[], 0.0005).unwrap()).unwrap();
+        assert!(plan["region_not_carried"].is_null());
+        assert!(!describe(&spec, &plan).contains("warning"));
+        plan["region_not_carried"] = json!("the reason");
+        let d = describe(&spec, &plan);
+        assert_eq!(d.matches("warning: the reason").count(), 1, "{d}");
+        assert!(d.starts_with("soil model: "), "{d}");
     }
 }

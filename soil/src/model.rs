@@ -24,9 +24,11 @@ use serde::Serialize;
 
 use crate::BuildError;
 use crate::coarse;
+use crate::fd::local::RegionPlan;
 use crate::medium::{self, Effective};
 use crate::spec::{
-    Absorbing, Bottom, DampingKind, Domain, Lateral, Material, QMemory, SoilSpec, TimeStepping,
+    Absorbing, Bottom, DampingKind, Domain, Lateral, Material, QMemory, SoilSpec, SpecError,
+    TimeStepping,
 };
 
 /// Halo width (cells) around every field array.
@@ -411,9 +413,13 @@ pub struct Plan {
     /// Steps of every block below the top one per step of `dt_s` (odd,
     /// under local time stepping; 1: all blocks share `dt_s`).
     pub lower_substeps: usize,
-    /// The time stepping the model takes ([`SoilSpec::time_stepping`], or
-    /// global where the default's pavement region does not fit).
+    /// The time stepping the model takes ([`SoilSpec::time_stepping`]).
     pub time_stepping: TimeStepping,
+    /// Why the pavement region steps with the rest of the top block although
+    /// it would need its own step: the top block cannot carry it (the
+    /// default time stepping only; an explicit `time_stepping = "local"` is
+    /// then an error). None otherwise.
+    pub region_not_carried: Option<String>,
 }
 
 /// The region of the top block that advances with its own, smaller time
@@ -845,6 +851,7 @@ pub(crate) fn make_block_plan(
         cell_updates_per_step: geo.cells() as f64,
         lower_substeps: 1,
         time_stepping: TimeStepping::Global,
+        region_not_carried: None,
     })
 }
 
@@ -854,7 +861,11 @@ pub(crate) fn make_block_plan(
 /// in [`Plan::blocks`]. The blocks share one time step, the shortest of
 /// their own stable steps; under local time stepping the deeper blocks may
 /// instead take an odd number of steps per step of the top block
-/// ([`Plan::lower_substeps`]), whichever costs fewer cell updates.
+/// ([`Plan::lower_substeps`]), whichever costs fewer cell updates, and the
+/// pavement region its own substeps. Where the top block cannot carry the
+/// pavement's region, an explicit `time_stepping = "local"` is an error;
+/// the default keeps the deeper blocks' own step and says why the region
+/// steps with the top block ([`Plan::region_not_carried`]).
 pub(crate) fn stack_plan(
     spec: &SoilSpec,
     geos: &[Geometry],
@@ -862,27 +873,58 @@ pub(crate) fn stack_plan(
     window_s: f64,
 ) -> Result<(Plan, Vec<Plan>), BuildError> {
     let local = spec.time_stepping() == TimeStepping::Local;
-    match stack_plan_at(spec, geos, ground, window_s, local) {
-        // the default's local steps where the pavement's region fits, else
-        // one step for all
-        Err(_) if local && spec.grid.time_stepping.is_none() => {
-            stack_plan_at(spec, geos, ground, window_s, false)
+    let region = (local || crate::fd::local::forced_substeps() > 0) && !ground.pavement.is_empty();
+    let mut not_carried = None;
+    let stacked = match stack_plan_at(spec, geos, ground, window_s, local, region)? {
+        // the default: the deeper blocks keep their own step, the pavement
+        // goes without its own
+        Stacked::RegionNotCarried(e) if spec.grid.time_stepping.is_none() => {
+            not_carried = Some(e);
+            stack_plan_at(spec, geos, ground, window_s, local, false)?
         }
-        r => r,
+        s => s,
+    };
+    match stacked {
+        Stacked::Planned(whole, plans) => {
+            let mut whole = *whole;
+            whole.region_not_carried = not_carried.map(|e| {
+                format!(
+                    "the pavement region goes without its own time step (the top grid block steps at the \
+                     pavement's): {} ({})",
+                    e.expected, e.key
+                )
+            });
+            whole.time_stepping = if local {
+                TimeStepping::Local
+            } else {
+                TimeStepping::Global
+            };
+            Ok((whole, plans))
+        }
+        Stacked::RegionNotCarried(e) => Err(e.into()),
     }
 }
 
-/// [`stack_plan`] with (`local`) or without the parts' own steps.
+/// What [`stack_plan_at`] made of a stack of blocks.
+enum Stacked {
+    /// The whole model's plan and its blocks'.
+    Planned(Box<Plan>, Vec<Plan>),
+    /// The pavement's region needs its own step and the top block cannot
+    /// carry it.
+    RegionNotCarried(SpecError),
+}
+
+/// [`stack_plan`] with (`local`) or without the deeper blocks' own steps,
+/// and with (`region`) or without the pavement region's.
 fn stack_plan_at(
     spec: &SoilSpec,
     geos: &[Geometry],
     ground: &Ground,
     window_s: f64,
     local: bool,
-) -> Result<(Plan, Vec<Plan>), BuildError> {
+    region: bool,
+) -> Result<Stacked, BuildError> {
     let last = geos.len() - 1;
-    // the pavement strip's own step, inside the top block
-    let region = local && !ground.pavement.is_empty();
     let block_plan = |b: usize, g: &Geometry, cap: Option<f64>| {
         make_block_plan(spec, g, ground, window_s, cap, b == last, region && b == 0)
     };
@@ -910,7 +952,7 @@ fn stack_plan_at(
     } else {
         let lock = own.iter().map(|p| p.dt_max_s).fold(f64::INFINITY, f64::min);
         let (n, q) = if local {
-            rates(&geos[0], ground, &own, fine.as_ref(), window_s)?
+            rates(&geos[0], ground, &own, fine.as_ref(), window_s)
         } else {
             (steps_per_window(window_s, lock), 1)
         };
@@ -921,23 +963,22 @@ fn stack_plan_at(
         };
         stack_of(geos, ground, &own, window_s, (n, q), block_plan)?
     };
-    if let Some(fine) = &fine
-        && let Some(r) = crate::fd::local::plan(&geos[0], ground, &whole, fine)?
-    {
-        // the region's cells are stepped p times, and once more as part
-        // of the top block (then replaced)
-        whole.cell_updates_per_step += (r.cells * r.substeps) as f64;
-        whole.memory_bytes += r.memory_bytes;
-        whole.blocks[0].memory_bytes += r.memory_bytes;
-        plans[0].lts = Some(r.clone());
-        whole.lts = Some(r);
+    if let Some(fine) = &fine {
+        match crate::fd::local::plan(&geos[0], ground, &whole, fine) {
+            RegionPlan::Shared => {}
+            RegionPlan::Own(r) => {
+                // the region's cells are stepped p times, and once more as
+                // part of the top block (then replaced)
+                whole.cell_updates_per_step += (r.cells * r.substeps) as f64;
+                whole.memory_bytes += r.memory_bytes;
+                whole.blocks[0].memory_bytes += r.memory_bytes;
+                plans[0].lts = Some(r.clone());
+                whole.lts = Some(r);
+            }
+            RegionPlan::NotCarried(e) => return Ok(Stacked::RegionNotCarried(e)),
+        }
     }
-    whole.time_stepping = if local {
-        TimeStepping::Local
-    } else {
-        TimeStepping::Global
-    };
-    Ok((whole, plans))
+    Ok(Stacked::Planned(Box::new(whole), plans))
 }
 
 #[cfg(test)]
@@ -971,7 +1012,7 @@ fn rates(
     own: &[Plan],
     fine: Option<&Plan>,
     window_s: f64,
-) -> Result<(usize, usize), BuildError> {
+) -> (usize, usize) {
     let lower_dt = own[1..]
         .iter()
         .map(|p| p.dt_max_s)
@@ -989,10 +1030,11 @@ fn rates(
         };
         let mut at = own[0].clone();
         at.dt_s = dt;
-        let region = match fine {
-            Some(fine) => crate::fd::local::plan(top, ground, &at, fine)?
-                .map_or(0.0, |r| (r.cells * r.substeps) as f64),
-            None => 0.0,
+        // a region the top block cannot carry makes the whole plan go
+        // without it ([`stack_plan`]), whatever the rate
+        let region = match fine.map(|fine| crate::fd::local::plan(top, ground, &at, fine)) {
+            Some(RegionPlan::Own(r)) => (r.cells * r.substeps) as f64,
+            Some(RegionPlan::NotCarried(_) | RegionPlan::Shared) | None => 0.0,
         };
         let cost = n as f64 * (own[0].cells as f64 + region + (q * lower_cells) as f64);
         if best.is_none_or(|b| cost < b.0) {
@@ -1000,7 +1042,7 @@ fn rates(
         }
     }
     let (_, n, q) = best.expect("at least one rate");
-    Ok((n, q))
+    (n, q)
 }
 
 /// The plans of several blocks, the top one at `rates.0` steps per window

@@ -552,8 +552,9 @@ impl SoilSpec {
     /// Rayleigh damping (its terms are tied to one step), no periodic x, and
     /// absorbing (PML) lateral faces, which the pavement's own region needs.
     /// Where the pavement's region does not fit the top block, a model built
-    /// from the default falls back to one step for all (`roadvib check`
-    /// says which it took).
+    /// from the default keeps the deeper blocks' own step and steps the
+    /// pavement with the rest of the top block
+    /// ([`crate::Plan::region_not_carried`], a warning of `roadvib check`).
     pub fn time_stepping(&self) -> TimeStepping {
         match self.grid.time_stepping {
             Some(t) => t,

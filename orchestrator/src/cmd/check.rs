@@ -147,6 +147,9 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             .map(|l| l.vs_m_s)
             .fold(f64::INFINITY, f64::min);
         boundary_warnings(s, p, &f.receivers, vs_min, &mut r.warnings);
+        if let Some(w) = &p.region_not_carried {
+            r.warnings.push(w.clone());
+        }
         let c_slow = RAYLEIGH_OVER_SHEAR_MIN * vs_min;
         // One line for all the (pass, receiver) pairs the waves reach late.
         let mut late = Vec::new();
@@ -226,6 +229,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
                 "substeps": l.substeps, "dt_s": l.dt_s, "dt_max_s": l.dt_max_s,
                 "dt_limiting_layer": l.dt_limiting_layer, "x_range_m": [l.x_range_m.0, l.x_range_m.1],
                 "depth_m": l.depth_m, "cells": l.cells})),
+            "pavement_region_not_carried": p.region_not_carried,
             "uniform_cell_updates": uniform_updates,
             "memory_bytes_per_cell": p.memory_bytes as f64 / p.cells as f64,
             "h_m": p.h_m, "order": p.order, "dt_s": p.dt_s, "dt_limiting_layer": p.dt_limiting_layer,

@@ -46,7 +46,6 @@
 //! long runs is a measured property (`tests::lts`), as is the agreement
 //! with the same grid at the region's step for every cell.
 
-use crate::BuildError;
 use crate::load::PointSource;
 use crate::model::{Geometry, Ground, HALO, LtsReport, Plan};
 use crate::spec::SpecError;
@@ -59,21 +58,55 @@ use super::step::BlowUp;
 /// boundary in the subgrade.
 const MARGIN: usize = 2;
 
+/// What the pavement region gets from [`plan`].
+#[derive(Debug, Clone)]
+pub(crate) enum RegionPlan {
+    /// The region steps with the rest of the top block: there is no
+    /// pavement, or the top block's step suits it.
+    Shared,
+    /// The region at its own step.
+    Own(LtsReport),
+    /// The region would need its own step but the top block cannot carry
+    /// it: the error an explicit `time_stepping = "local"` reports.
+    NotCarried(SpecError),
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: the pavement region's substeps per step of the rest, forced
+    /// on a model built on this thread (0: chosen by [`plan`]), so that the
+    /// region's time-step interface can be run where one step would do
+    /// (also on a laterally periodic column, where the spec allows no local
+    /// steps).
+    pub(crate) static FORCED_REGION_SUBSTEPS: std::cell::Cell<usize> =
+        const { std::cell::Cell::new(0) };
+}
+
+/// Tests: the substeps forced by [`FORCED_REGION_SUBSTEPS`] (0: none).
+#[cfg(test)]
+pub(crate) fn forced_substeps() -> usize {
+    FORCED_REGION_SUBSTEPS.get()
+}
+
+/// The region's substeps are never forced outside the tests.
+#[cfg(not(test))]
+pub(crate) fn forced_substeps() -> usize {
+    0
+}
+
 /// The local time stepping of the top block `geo` when its step `whole.dt_s`
 /// (set by the subgrade) is longer than the pavement allows (`fine`, the
 /// same block's plan with the pavement): the region, its substeps and its
-/// cost. None when there is no pavement or one step suits it.
-pub(crate) fn plan(
-    geo: &Geometry,
-    ground: &Ground,
-    whole: &Plan,
-    fine: &Plan,
-) -> Result<Option<LtsReport>, BuildError> {
+/// cost, or why the top block cannot carry it.
+pub(crate) fn plan(geo: &Geometry, ground: &Ground, whole: &Plan, fine: &Plan) -> RegionPlan {
     let p = (whole.dt_s / fine.dt_max_s - 1e-9).ceil().max(1.0) as usize;
     // odd, so that the region's velocity half steps meet the rest's
-    let p = p | 1;
+    let p = match forced_substeps() {
+        0 => p | 1,
+        f => f,
+    };
     if p <= 1 || ground.pavement.is_empty() {
-        return Ok(None);
+        return RegionPlan::Shared;
     }
     let (h, w, d) = (geo.h, ground.pavement_half_width, ground.pavement_depth);
     // a cell's nodes at x_i and x_i + h/2 average the ground over
@@ -88,7 +121,7 @@ pub(crate) fn plan(
         .take_while(|&k| k as f64 * h - 0.5 * h < d)
         .count();
     let (Some(&first), Some(&last)) = (touched.first(), touched.last()) else {
-        return Ok(None);
+        return RegionPlan::Shared;
     };
     // the first column even, so that a coarse-grained constant-Q pattern
     // (by index parity) is the same in the region as in the top block
@@ -97,11 +130,16 @@ pub(crate) fn plan(
         (last + 1 + MARGIN).min(geo.nx),
     );
     let rows = rows + MARGIN;
+    // a region over every column of a laterally periodic block is periodic
+    // itself: its x halo is its own images
+    let all_around = geo.periodic_x && cols == (0, geo.nx);
     // the region's halo (its stencil's reach) lies in the subgrade, inside
     // the top block and its absorbing layers
-    if cols.1 + HALO > geo.nx - geo.pml_xhi || (cols.0 > 0 && cols.0 < HALO + geo.pml_xlo) {
+    if !all_around
+        && (cols.1 + HALO > geo.nx - geo.pml_xhi || (cols.0 > 0 && cols.0 < HALO + geo.pml_xlo))
+    {
         let need = geo.x_of((cols.1 + HALO) as f64);
-        return Err(SpecError::new(
+        return RegionPlan::NotCarried(SpecError::new(
             "soil.x_extent_m",
             geo.x_of((geo.nx - 1 - geo.pml_xhi) as f64),
             format!(
@@ -109,20 +147,18 @@ pub(crate) fn plan(
                  at least {need:.2} m",
                 geo.x_of(cols.1 as f64)
             ),
-        )
-        .into());
+        ));
     }
     if rows + HALO > geo.nz - geo.pml_z {
         let need = (rows + HALO + geo.pml_z) as f64 * h;
-        return Err(SpecError::new(
+        return RegionPlan::NotCarried(SpecError::new(
             "soil.grid.time_stepping",
             "\"local\"",
             format!(
                 "the pavement's own region ({rows} rows of {h} m) and its two-row halo need the top grid block to reach \
                  {need} m: a first block (soil.grid.block[0].top_m) at least that deep, or a deeper soil.depth_m"
             ),
-        )
-        .into());
+        ));
     }
     let sub = sub_geometry(geo, cols, rows);
     // the top block's bytes per cell (fields, damping memory, absorbing
@@ -130,7 +166,7 @@ pub(crate) fn plan(
     // block's stresses and two of its velocities over its padded box
     let per_cell = whole.blocks[0].memory_bytes as f64 / geo.cells() as f64;
     let memory_bytes = (per_cell * sub.cells() as f64) as usize + 4 * sub.len() * (3 * 6 + 2 * 3);
-    Ok(Some(LtsReport {
+    RegionPlan::Own(LtsReport {
         substeps: p,
         dt_s: whole.dt_s / p as f64,
         dt_max_s: fine.dt_max_s,
@@ -141,19 +177,20 @@ pub(crate) fn plan(
         columns: cols,
         rows,
         memory_bytes,
-    }))
+    })
 }
 
 /// The sub-box's geometry: columns `cols` and rows [0, `rows`) of the top
 /// block `geo`, every y, no absorbing layers or boundaries of its own (its
-/// halo holds the top block's values).
+/// halo holds the top block's values); periodic in x when it holds every
+/// column of a periodic block.
 fn sub_geometry(geo: &Geometry, cols: (usize, usize), rows: usize) -> Geometry {
     let mut g = geo.clone();
     g.nx = cols.1 - cols.0;
     g.nz = rows;
     g.x0 = geo.x_of(cols.0 as f64);
     g.x_sym = geo.x_sym && cols.0 == 0;
-    g.periodic_x = false;
+    g.periodic_x = geo.periodic_x && cols == (0, geo.nx);
     // the absorbing layers along y run through the pavement: the region
     // keeps them, at its own step; it reaches no other layer
     (g.pml_xlo, g.pml_xhi, g.pml_z) = (0, 0, 0);
@@ -435,8 +472,11 @@ fn scatter<const N: usize>(
     off: usize,
 ) {
     let h = HALO as isize;
-    let lo = if sg.x_sym { -h } else { 0 };
-    let n = (sg.nx as isize - lo) as usize;
+    // the symmetry plane's images, and with periodic x both sides' images,
+    // are the region's own ghost columns
+    let lo = if sg.x_sym || sg.periodic_x { -h } else { 0 };
+    let hi = sg.nx as isize + if sg.periodic_x { h } else { 0 };
+    let n = (hi - lo) as usize;
     // with periodic y the region's own ghost planes are its images too
     let js = if sg.periodic_y {
         -h..sg.ny as isize + h
@@ -482,11 +522,14 @@ fn fill_halo<const N: usize>(
                     set(row, px);
                 } else {
                     // the columns beyond the region; on the symmetry plane
-                    // the region's own ghost stages keep its images
-                    if !sg.x_sym {
+                    // and around a periodic region the region's own ghost
+                    // stages keep its images
+                    if !sg.x_sym && !sg.periodic_x {
                         set(row, HALO);
                     }
-                    set(sg.idx(nx, j, k), HALO);
+                    if !sg.periodic_x {
+                        set(sg.idx(nx, j, k), HALO);
+                    }
                 }
             }
         }

@@ -232,3 +232,82 @@ fn local_steps_refuse_what_they_cannot_carry() {
         "{e}"
     );
 }
+
+/// A ground whose deeper block needs a shorter step than the top block even
+/// with the pavement setting the top block's: a soft base course (vp 1000
+/// m/s, 0.5 m deep, 3 m wide) on 400 m/s soil, bedrock (vp 4000 m/s) below
+/// 3 m, a rigid bottom at 6 m, the block interface at 1.5 m, and
+/// `time_stepping` not given. Beside the pavement `x_extent_m` of the
+/// ground: at 2 m the pavement region and its halo reach into the lateral
+/// absorbing layers.
+fn bedrock_ground(x_extent_m: f64) -> crate::spec::SoilSpec {
+    use super::layer_v;
+    let mut s = super::base(0.25, 400.0, 200.0, 2000.0, 40.0);
+    s.x_extent_m = x_extent_m;
+    s.y_min_m = -5.0;
+    s.y_max_m = 5.0;
+    s.depth_m = 6.0;
+    s.bottom = crate::spec::Bottom::Rigid;
+    s.layers = vec![
+        layer_v(3.0, 400.0, 200.0, 2000.0),
+        layer_v(3.0, 4000.0, 2000.0, 2500.0),
+    ];
+    s.pavement = Some(crate::spec::PavementSpec {
+        width_m: 3.0,
+        layers: vec![layer_v(0.5, 1000.0, 500.0, 2000.0)],
+    });
+    s.grid = super::blocks::blocks(&[(1.5, 2)]);
+    s.grid.time_stepping = None;
+    s
+}
+
+/// With the default time stepping, a pavement region the top block cannot
+/// carry goes without its own step while the deeper blocks keep theirs
+/// (three steps per step of the top block here), and the plan says why,
+/// naming what would carry it; `time_stepping = "local"` asked for is then
+/// the error it names. Where the ground is wide enough the region has its
+/// own step and there is nothing to say.
+#[test]
+fn the_default_keeps_the_blocks_own_steps_where_the_region_does_not_fit() {
+    let s = bedrock_ground(2.0);
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    println!(
+        "top block at the pavement's step {:.3e} s, the deeper block {} steps per step; {:?}",
+        p.dt_s, p.lower_substeps, p.region_not_carried
+    );
+    assert!(p.lts.is_none(), "{:?}", p.lts);
+    assert_eq!(p.lower_substeps, 3, "the deeper block's own step");
+    assert!(p.blocks[0].dt_s <= p.blocks[0].dt_max_s);
+    let why = p.region_not_carried.as_deref().expect("the reason");
+    assert!(
+        why.contains("soil.x_extent_m") && why.contains("absorbing layers"),
+        "{why}"
+    );
+    // the model builds so, and steps
+    let mut sim = Simulation::build(&s, &[], 1e-3, PAR).unwrap();
+    assert!(sim.plan().lts.is_none() && sim.plan().lower_substeps == 3);
+    sim.step_with(&[]).unwrap();
+    let mut asked = s.clone();
+    asked.grid.time_stepping = Some(TimeStepping::Local);
+    let e = crate::plan(&asked, &[], 1e-3).unwrap_err().to_string();
+    assert!(e.contains("soil.x_extent_m"), "{e}");
+    let wide = crate::plan(&bedrock_ground(4.0), &[], 1e-3).unwrap();
+    assert!(wide.lts.is_some() && wide.region_not_carried.is_none());
+    assert!(wide.lts.as_ref().unwrap().substeps >= 3 && wide.dt_s > p.dt_s);
+}
+
+/// The same on the validation ground 3.5 m wide, whose pavement region
+/// reaches into the lateral absorbing layers: the top block steps at the
+/// asphalt's step.
+#[test]
+fn the_default_says_when_the_region_reaches_the_absorbing_layers() {
+    let mut s = validation_ground(3.5, 3.0, 9.0);
+    s.grid.time_stepping = None;
+    let p = crate::plan(&s, &[], 1e-3).unwrap();
+    assert!(p.lts.is_none());
+    assert_eq!(p.blocks[0].dt_limiting_layer, "pavement 1");
+    let why = p.region_not_carried.as_deref().expect("the reason");
+    assert!(why.contains("soil.x_extent_m"), "{why}");
+    let e = crate::plan(&local(s), &[], 1e-3).unwrap_err().to_string();
+    assert!(e.contains("soil.x_extent_m"), "{e}");
+}

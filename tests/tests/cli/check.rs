@@ -295,3 +295,42 @@ fn grid_blocks_are_laid_out_without_a_warning() {
         d["soil"]
     );
 }
+
+/// A pavement region that reaches into the lateral absorbing layers goes
+/// without its own time step under the default time stepping: `check`
+/// says so in one warning line, and `--json` carries the reason under
+/// `pavement_region_not_carried` (null when the region is carried).
+#[test]
+fn check_warns_when_the_pavement_region_goes_without_its_own_step() {
+    let d = check_json("scenarios/quick.toml");
+    assert!(
+        d["soil"]["pavement_region_not_carried"].is_null(),
+        "{}",
+        d["soil"]
+    );
+    let path = quick_variant(
+        "check-region-not-carried",
+        &[
+            ("x_extent_m = 10.0", "x_extent_m = 3.5"),
+            ("x_m = 4.0", "x_m = 1.0"),
+            ("x_m = 8.0", "x_m = 2.0"),
+        ],
+    );
+    let d = check_json(&path);
+    let why = d["soil"]["pavement_region_not_carried"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no reason in {}", d["soil"]));
+    assert!(why.contains("soil.x_extent_m"), "{why}");
+    assert!(d["soil"]["pavement_region"].is_null(), "{}", d["soil"]);
+    let w: Vec<&str> = d["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|x| x.as_str())
+        .collect();
+    assert_eq!(w, [why], "{}", d["warnings"]);
+    let o = roadvib(BIN, &["check", &path]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains(&format!("warning: {why}")), "{out}");
+}
