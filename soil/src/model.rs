@@ -413,13 +413,26 @@ pub struct Plan {
     /// Steps of every block below the top one per step of `dt_s` (odd,
     /// under local time stepping; 1: all blocks share `dt_s`).
     pub lower_substeps: usize,
-    /// The time stepping the model takes ([`SoilSpec::time_stepping`]).
-    pub time_stepping: TimeStepping,
     /// Why the pavement region steps with the rest of the top block although
     /// it would need its own step: the top block cannot carry it (the
     /// default time stepping only; an explicit `time_stepping = "local"` is
     /// then an error). None otherwise.
     pub region_not_carried: Option<String>,
+}
+
+impl Plan {
+    /// The time stepping the model takes, from the steps of its parts:
+    /// local exactly when the pavement region has its own substeps
+    /// ([`Plan::lts`]) or the deeper blocks take more than one step per step
+    /// of the top block ([`Plan::lower_substeps`]); global when every cell
+    /// steps at `dt_s`, whatever the spec asked for.
+    pub fn time_stepping(&self) -> TimeStepping {
+        if self.lts.is_some() || self.lower_substeps > 1 {
+            TimeStepping::Local
+        } else {
+            TimeStepping::Global
+        }
+    }
 }
 
 /// The region of the top block that advances with its own, smaller time
@@ -850,7 +863,6 @@ pub(crate) fn make_block_plan(
         lts: None,
         cell_updates_per_step: geo.cells() as f64,
         lower_substeps: 1,
-        time_stepping: TimeStepping::Global,
         region_not_carried: None,
     })
 }
@@ -894,11 +906,6 @@ pub(crate) fn stack_plan(
                     e.expected, e.key
                 )
             });
-            whole.time_stepping = if local {
-                TimeStepping::Local
-            } else {
-                TimeStepping::Global
-            };
             Ok((whole, plans))
         }
         Stacked::RegionNotCarried(e) => Err(e.into()),

@@ -224,7 +224,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
             "grid_nodes": [p.nx, p.ny, p.nz], "cells": p.cells, "memory_bytes": p.memory_bytes,
             "grid": s.grid.kind, "blocks": blocks,
             "cell_updates": total_steps.round() * p.cell_updates_per_step,
-            "time_stepping": p.time_stepping,
+            "time_stepping": p.time_stepping(),
             "pavement_region": p.lts.as_ref().map(|l| json!({
                 "substeps": l.substeps, "dt_s": l.dt_s, "dt_max_s": l.dt_max_s,
                 "dt_limiting_layer": l.dt_limiting_layer, "x_range_m": [l.x_range_m.0, l.x_range_m.1],

@@ -114,7 +114,12 @@ pub fn execute(req: &Request) -> Result<Finished, RunError> {
     let spec = scn.file.soil.as_ref().expect("checked by the caller");
     let inputs = crate::resume::inputs_sha256(scn);
     let (dir, kept) = open::open_output(scn, req.target, req.force, req.resume, &inputs)?;
-    let plan = serde_json::to_value(&scn.soil_plan).map_err(RunError::Plan)?;
+    let mut plan = serde_json::to_value(&scn.soil_plan).map_err(RunError::Plan)?;
+    // the time stepping is derived from the plan's parts, not one of its
+    // fields: summary.json keeps it beside them
+    if let Some(p) = &scn.soil_plan {
+        plan["time_stepping"] = serde_json::json!(p.time_stepping());
+    }
     eprintln!("{}", crate::ground::describe(spec, &plan));
     let (passes, mode) = match compute(req, dir.path(), &kept, &inputs) {
         Ok(v) => v,

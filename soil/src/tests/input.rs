@@ -114,19 +114,19 @@ fn the_default_grid_is_the_automatic_blocks_at_their_own_steps() {
     assert_eq!(q.grid, crate::spec::GridSpec::default());
     assert_eq!(q.grid.kind, crate::spec::GridKind::Auto);
     let p = plan(&q, &[], 0.0005).unwrap();
-    assert_eq!(p.time_stepping, crate::spec::TimeStepping::Local);
+    assert_eq!(p.time_stepping(), crate::spec::TimeStepping::Local);
     assert!(p.blocks.len() >= 2, "{:#?}", p.blocks);
     assert!(p.lts.is_some(), "the pavement's own step");
     let uq: SoilSpec = toml::from_str(&EXAMPLE.replace("\"rayleigh\"", "\"constant-q\"")).unwrap();
     let u = plan(&uq, &[], 0.0005).unwrap();
     assert_eq!(u.blocks.len(), 1);
-    assert_eq!(u.time_stepping, crate::spec::TimeStepping::Global);
+    assert_eq!(u.time_stepping(), crate::spec::TimeStepping::Global);
     assert!(u.lts.is_none() && u.lower_substeps == 1);
     assert!(p.cell_updates_per_step / p.dt_s < 0.2 * (u.cell_updates_per_step / u.dt_s));
     // Rayleigh damping: one step, by default
     let r: SoilSpec = toml::from_str(&no_grid).unwrap();
     let pr = plan(&r, &[], 0.0005).unwrap();
-    assert_eq!(pr.time_stepping, crate::spec::TimeStepping::Global);
+    assert_eq!(pr.time_stepping(), crate::spec::TimeStepping::Global);
     assert!(pr.lts.is_none() && pr.lower_substeps == 1);
     // and asked for, an error naming the key
     let asked = no_grid.replace(

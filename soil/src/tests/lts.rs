@@ -311,3 +311,39 @@ fn the_default_says_when_the_region_reaches_the_absorbing_layers() {
     let e = crate::plan(&local(s), &[], 1e-3).unwrap_err().to_string();
     assert!(e.contains("soil.x_extent_m"), "{e}");
 }
+
+/// The plan's time stepping is what its parts do, not what was asked for:
+/// local exactly when the pavement region has its own substeps or the
+/// deeper blocks step more than once per step of the top block.
+#[test]
+fn the_time_stepping_is_what_the_parts_do() {
+    use crate::spec::GridKind;
+    let plan = |s: &crate::spec::SoilSpec| crate::plan(s, &[], 1e-3).unwrap();
+    // one block and no pavement, local asked for: every cell at one step
+    let mut one = local(validation_ground(6.0, 5.0, 9.0));
+    one.pavement = None;
+    one.grid.kind = GridKind::Uniform;
+    let p = plan(&one);
+    assert!(p.blocks.len() == 1 && p.lts.is_none() && p.lower_substeps == 1);
+    assert_eq!(p.time_stepping(), TimeStepping::Global);
+    // two blocks and no pavement on homogeneous ground, local asked for:
+    // the coarse block could step longer, so both take the top one's
+    let mut two = local(super::base(0.25, 400.0, 200.0, 2000.0, 30.0));
+    two.grid = super::blocks::blocks(&[(5.0, 2)]);
+    two.grid.time_stepping = Some(TimeStepping::Local);
+    let p = plan(&two);
+    assert!(p.blocks.len() == 2 && p.lts.is_none() && p.lower_substeps == 1);
+    assert_eq!(p.time_stepping(), TimeStepping::Global);
+    // the pavement region alone at its own step, on one block
+    let mut region = local(validation_ground(6.0, 5.0, 9.0));
+    region.grid.kind = GridKind::Uniform;
+    let p = plan(&region);
+    assert!(p.blocks.len() == 1 && p.lts.is_some());
+    assert_eq!(p.time_stepping(), TimeStepping::Local);
+    // the deeper blocks alone at their own step
+    let mut deeper = local(validation_ground(6.0, 5.0, 12.0));
+    deeper.pavement = None;
+    let p = plan(&deeper);
+    assert!(p.lts.is_none() && p.lower_substeps > 1);
+    assert_eq!(p.time_stepping(), TimeStepping::Local);
+}

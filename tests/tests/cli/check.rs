@@ -71,6 +71,7 @@ fn check_of_the_validation_scenario_derives_the_right_numbers() {
     );
     let dt = s["dt_s"].as_f64().unwrap();
     assert_eq!(dt, top);
+    assert_eq!(s["time_stepping"], "local", "the parts at their own steps");
     // The time step divides the 0.5 ms coupling window, the region's and
     // the coarse block's divide it.
     let k = s["substeps_per_window"].as_f64().unwrap();
@@ -329,6 +330,12 @@ fn check_warns_when_the_pavement_region_goes_without_its_own_step() {
         .filter_map(|x| x.as_str())
         .collect();
     assert_eq!(w, [why], "{}", d["warnings"]);
+    // local exactly when a part steps at its own rate: here only the
+    // deeper blocks could
+    let b = d["soil"]["blocks"].as_array().unwrap();
+    let own = b.iter().any(|x| x["dt_s"] != b[0]["dt_s"]);
+    let want = if own { "local" } else { "global" };
+    assert_eq!(d["soil"]["time_stepping"], want, "{}", d["soil"]);
     let o = roadvib(BIN, &["check", &path]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
