@@ -189,7 +189,8 @@ impl DampingSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GridKind {
-    /// One grid at `h_m` from the surface to the bottom (the reference).
+    /// One grid at `h_m` from the surface to the bottom, at one time step
+    /// unless `time_stepping = "local"` is asked for (the reference).
     Uniform,
     /// The blocks listed in `[[soil.grid.block]]`.
     Blocks,
@@ -221,11 +222,11 @@ pub enum TimeStepping {
     /// reference).
     Global,
     /// Each part of the grid at its own step (the default where the ground
-    /// allows it, [`SoilSpec::time_stepping`]): the pavement strip with a
-    /// smaller step inside each step of the rest of the ground
-    /// (`soil/src/fd/local.rs`), and the deeper blocks an odd number of
-    /// steps per step of the top block where that costs fewer cell updates
-    /// (`soil/src/fd/multirate.rs`).
+    /// allows it, except on the uniform grid, [`SoilSpec::time_stepping`]):
+    /// the pavement strip with a smaller step inside each step of the rest
+    /// of the ground (`soil/src/fd/local.rs`), and the deeper blocks an odd
+    /// number of steps per step of the top block where that costs fewer
+    /// cell updates (`soil/src/fd/multirate.rs`).
     #[default]
     Local,
 }
@@ -240,8 +241,9 @@ pub struct GridSpec {
     /// The deeper blocks of `kind = "blocks"`, top down.
     #[serde(default, rename = "block", skip_serializing_if = "Vec::is_empty")]
     pub blocks: Vec<BlockSpec>,
-    /// `"local"` or `"global"`; when not given, local wherever the ground
-    /// allows it ([`SoilSpec::time_stepping`]).
+    /// `"local"` or `"global"`; when not given, global on `kind =
+    /// "uniform"` and local elsewhere wherever the ground allows it
+    /// ([`SoilSpec::time_stepping`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_stepping: Option<TimeStepping>,
 }
@@ -249,7 +251,7 @@ pub struct GridSpec {
 impl GridSpec {
     /// The reference grid: one spacing from the surface to the bottom, one
     /// time step for every cell (`kind = "uniform"`, `time_stepping =
-    /// "global"`).
+    /// "global"`, which `kind = "uniform"` also means without it).
     pub fn uniform() -> Self {
         GridSpec {
             kind: GridKind::Uniform,
@@ -264,11 +266,12 @@ impl GridSpec {
         *self == GridSpec::default()
     }
 
-    /// The reference grid of [`GridSpec::uniform`].
+    /// The reference grid of [`GridSpec::uniform`], `time_stepping` given
+    /// as `"global"` or not given.
     pub fn is_uniform(&self) -> bool {
         self.kind == GridKind::Uniform
             && self.blocks.is_empty()
-            && self.time_stepping == Some(TimeStepping::Global)
+            && self.time_stepping != Some(TimeStepping::Local)
     }
 }
 
@@ -548,7 +551,9 @@ impl LayerSpec {
 
 impl SoilSpec {
     /// The time stepping asked for, or, when `[soil.grid] time_stepping` is
-    /// not given, local wherever the rest of the spec allows it: no
+    /// not given, global on `kind = "uniform"` (the reference grid: one grid
+    /// at one step) and otherwise local wherever the rest of the spec allows
+    /// it: no
     /// Rayleigh damping (its terms are tied to one step), no periodic x, and
     /// absorbing (PML) lateral faces, which the pavement's own region needs.
     /// Where the pavement's region does not fit the top block, a model built
@@ -558,6 +563,7 @@ impl SoilSpec {
     pub fn time_stepping(&self) -> TimeStepping {
         match self.grid.time_stepping {
             Some(t) => t,
+            None if self.grid.kind == GridKind::Uniform => TimeStepping::Global,
             None if self.damping.kind != DampingKind::Rayleigh
                 && !self.periodic_x
                 && self.lateral == Lateral::Absorbing

@@ -140,6 +140,41 @@ fn the_default_grid_is_the_automatic_blocks_at_their_own_steps() {
     assert!(e.to_string().contains("soil.grid.time_stepping"), "{e}");
 }
 
+/// `kind = "uniform"` without `time_stepping` is the reference grid: one
+/// grid at one step for every cell, the pavement's asphalt setting it, even
+/// where the spec would allow local steps (constant Q); `time_stepping =
+/// "local"` on it gives the pavement its own step.
+#[test]
+fn the_uniform_grid_without_a_time_stepping_is_one_step() {
+    let uniform = EXAMPLE
+        .replace(
+            "[grid]\nkind = \"uniform\"\ntime_stepping = \"global\"\n",
+            "[grid]\nkind = \"uniform\"\n",
+        )
+        .replace("\"rayleigh\"", "\"constant-q\"");
+    assert_ne!(uniform, EXAMPLE);
+    let s: SoilSpec = toml::from_str(&uniform).unwrap();
+    assert_eq!(s.grid.time_stepping, None);
+    assert_eq!(s.time_stepping(), crate::spec::TimeStepping::Global);
+    assert!(s.grid.is_uniform());
+    let p = plan(&s, &[], 0.0005).unwrap();
+    assert!(p.blocks.len() == 1 && p.lts.is_none() && p.lower_substeps == 1);
+    assert_eq!(p.time_stepping(), crate::spec::TimeStepping::Global);
+    assert_eq!(p.dt_limiting_layer, "asphalt");
+    assert!(p.region_not_carried.is_none());
+    let asked: SoilSpec = toml::from_str(&uniform.replace(
+        "kind = \"uniform\"\n",
+        "kind = \"uniform\"\ntime_stepping = \"local\"\n",
+    ))
+    .unwrap();
+    assert!(!asked.grid.is_uniform());
+    let l = plan(&asked, &[], 0.0005).unwrap();
+    assert!(l.blocks.len() == 1 && l.lts.is_some());
+    assert_eq!(l.time_stepping(), crate::spec::TimeStepping::Local);
+    // the rest at layer 5's step, longer than the asphalt's
+    assert!(l.dt_s > 1.2 * p.dt_s, "{} against {}", l.dt_s, p.dt_s);
+}
+
 #[test]
 fn validation_ground_example_plans() {
     let s = example();
