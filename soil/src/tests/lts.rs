@@ -347,3 +347,131 @@ fn the_time_stepping_is_what_the_parts_do() {
     assert!(p.lts.is_none() && p.lower_substeps > 1);
     assert_eq!(p.time_stepping(), TimeStepping::Local);
 }
+
+/// Traces at `recs` (component c: 0 vx, 2 vz) of a plane pulse started as
+/// the velocity profile exp(-((d - 5 m) / w)^2) in the laterally periodic
+/// column `spec`, until `t_end` (s), with the pavement region's substeps
+/// forced to `substeps` (0: none forced), and the plan.
+fn column_pulse(
+    spec: &crate::spec::SoilSpec,
+    substeps: usize,
+    c: usize,
+    w: f64,
+    recs: &[ReceiverSpec],
+    t_end: f64,
+) -> (Vec<Vec<f64>>, crate::Plan) {
+    crate::fd::local::FORCED_REGION_SUBSTEPS.set(substeps);
+    let built = Simulation::build(spec, recs, 1e-3, PAR);
+    crate::fd::local::FORCED_REGION_SUBSTEPS.set(0);
+    let mut sim = built.unwrap();
+    sim.set_v_profile(c, |d| (-((d - 5.0) / w).powi(2)).exp());
+    let n = (t_end / sim.dt_s()).ceil() as usize;
+    for _ in 0..n {
+        sim.step_with(&[]).unwrap();
+    }
+    let traces = sim
+        .traces()
+        .iter()
+        .map(|t| if c == 0 { t.vx.clone() } else { t.vz.clone() })
+        .collect();
+    (traces, sim.plan().clone())
+}
+
+/// The pavement region's time-step interface alone: a laterally periodic
+/// homogeneous column (vp 400, vs 200 m/s, h = 0.25 m) whose pavement is
+/// the ground itself, 0.5 m deep and as wide as the column, so that the
+/// region (forced to three substeps per step: on this ground one step would
+/// do) spans every column and its bottom at 1 m is a horizontal interface
+/// of the time step only. A P (vz) and an S (vx) pulse started at 5 m
+/// depth: the upgoing half crosses the region's bottom, reflects at the
+/// free surface (velocity reflection coefficient +1 at normal incidence)
+/// and comes back down through it. At a receiver 3 m deep (on a node of
+/// the component) the closed form is the upgoing half-pulse (peak 0.5 of
+/// the initial one) and then the surface-reflected one (0.5); both peaks
+/// within 1 % of it, and the whole trace within 1 % of the incident peak of
+/// the same column at one step (the region's echo and its transmission
+/// error together).
+#[test]
+fn plane_waves_cross_the_pavement_regions_time_step_interface() {
+    let h = 0.25;
+    let mut spec = super::blocks::column(h, 40.0);
+    let width = 2.0 * spec.x_extent_m;
+    spec.pavement = Some(crate::spec::PavementSpec {
+        width_m: width,
+        layers: vec![super::layer_v(0.5, 400.0, 200.0, 2000.0)],
+    });
+    let w = 3.0 * h;
+    let mut failed = vec![];
+    for (c, name, speed, depth) in [(2, "P", 400.0, 3.125), (0, "S", 200.0, 3.0)] {
+        let recs = receivers_at(&[("below", 0.0, depth)]);
+        // the reflected half has passed the receiver by 2.5 widths
+        let t_end = (5.0 + depth + 2.5 * w) / speed;
+        let (one, p1) = column_pulse(&spec, 0, c, w, &recs, t_end);
+        assert!(p1.lts.is_none(), "one step: {:?}", p1.lts);
+        let (own, p3) = column_pulse(&spec, 3, c, w, &recs, t_end);
+        let r = p3.lts.as_ref().expect("the region at its own step");
+        assert_eq!(r.substeps, 3);
+        assert_eq!(r.columns, (0, p3.nx), "the region spans the column");
+        assert!(r.depth_m < depth - 1.0, "the receiver below the region");
+        assert_eq!(p1.dt_s, p3.dt_s, "the same step outside the region");
+        let dt = p3.dt_s;
+        let times: Vec<f64> = (0..own[0].len()).map(|n| (n as f64 + 0.5) * dt).collect();
+        // the two arrivals, at (5 - d) / c and (5 + d) / c, split at 5 / c
+        let split = times.partition_point(|&t| t < 5.0 / speed);
+        // the peak's time (s) and value
+        let peak_at = |v: &[f64], lo: usize, hi: usize| {
+            let i = (lo..hi)
+                .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                .expect("samples");
+            let abs: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+            super::parabolic(&times, &abs, i)
+        };
+        let peak = |v: &[f64], lo: usize, hi: usize| peak_at(v, lo, hi).1;
+        let n = own[0].len();
+        let up = peak(&own[0], 0, split) / 0.5 - 1.0;
+        let back = peak(&own[0], split, n) / 0.5 - 1.0;
+        let (up1, back1) = (
+            peak(&one[0], 0, split) / 0.5 - 1.0,
+            peak(&one[0], split, n) / 0.5 - 1.0,
+        );
+        let diff_in = |lo: usize, hi: usize| {
+            (lo..hi)
+                .map(|i| (own[0][i] - one[0][i]).abs())
+                .fold(0.0, f64::max)
+                / 0.5
+        };
+        // the echo off the region's bottom (from 1 m) reaches the receiver
+        // between the two arrivals, after the direct pulse has passed
+        let echo_from =
+            times.partition_point(|&t| t < (4.0 + depth - 1.0) / speed - 1.5 * w / speed);
+        let echo_to = times.partition_point(|&t| t < (5.0 + depth) / speed - 2.0 * w / speed);
+        println!(
+            "{name}: difference from one step: direct {:.5}, between the arrivals {:.5}, reflected {:.5}",
+            diff_in(0, echo_from.min(split).max(1)),
+            diff_in(echo_from, echo_to),
+            diff_in(echo_to, n)
+        );
+        let diff = diff_in(0, n);
+        // the time between the two peaks against the closed form's 2 d / c
+        let lag = |v: &[f64]| peak_at(v, split, n).0 - peak_at(v, 0, split).0 - 2.0 * depth / speed;
+        println!(
+            "{name}: time between the peaks - 2 d / c: {:+.2e} s, at one step {:+.2e} s (a step: {dt:.2e} s)",
+            lag(&own[0]),
+            lag(&one[0])
+        );
+        println!(
+            "{name}: upgoing peak / closed form - 1 = {up:+.5} (one step {up1:+.5}), reflected \
+             {back:+.5} (one step {back1:+.5}); largest difference from one step {diff:.5} of \
+             the incident peak"
+        );
+        for (what, e) in [("upgoing peak", up), ("reflected peak", back)] {
+            if e.abs() >= 0.01 {
+                failed.push(format!("{name}: {what} off the closed form by {e:+.5}"));
+            }
+        }
+        if diff >= 0.01 {
+            failed.push(format!("{name}: differs from one step by {diff:.5}"));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}
