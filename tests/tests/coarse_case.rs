@@ -22,13 +22,14 @@
 //! dominated by axle hop, the cushion and the trapezoidal plateau are
 //! dominated by body modes (physics.md section 6).
 //!
-//! The ground runs on the automatic grid blocks (h = 1 m below 4.5 m), so
-//! that CI runs them end to end: 1.6e9 cell updates instead of the uniform
-//! grid's 2.9e9 (`roadvib check`). Measured on the blocks (2026-12-20):
-//! PPV z at 30 km/h 1.79, 1.04, 0.73, 0.70, 0.55, 0.38 mm/s, r^2 0.942 and
-//! 0.941; on the uniform grid (2026-12-18) 1.83, 1.02, 0.72, 0.70, 0.56,
-//! 0.37 mm/s, r^2 0.933 at both speeds; the shipped grid's validation run:
-//! 1.94, 0.99, 0.71, 0.65, 0.51, 0.36.
+//! The ground runs on the automatic grid blocks (h = 1 m below 4.5 m) at
+//! the default time stepping (the pavement region at three substeps per
+//! step, the coarse block at the top block's step), so that CI runs them
+//! end to end: 7.9e8 cell updates instead of the uniform grid's 4.1e9 at
+//! one step (`roadvib check`). Measured (2026-12-23): PPV z at 30 km/h 1.81, 1.03, 0.73,
+//! 0.70, 0.56, 0.37 mm/s, r^2 0.938 at both speeds; the shipped grid's
+//! validation run: 1.94, 0.99, 0.71, 0.65, 0.51, 0.36 (earlier
+//! measurements: soil/PERFORMANCE.md).
 
 use roadvib_tests::*;
 use serde_json::Value;

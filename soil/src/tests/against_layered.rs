@@ -579,8 +579,8 @@ fn check(report: &Report) {
 /// and 0.942 (on the longer domain 0.853 and 0.985; 2.618 and 2.197 with
 /// the isotropic average the grid used before). On the automatic blocks
 /// (h = 1 m below the top block; 54,310 cells instead of the uniform
-/// grid's 128,649, and 2.4 times faster) since 2026-12-20: vz 1.036 and
-/// 1.055, relative RMS 7.6% and 13.0%; vx 0.875 and 0.949.
+/// grid's 128,649) at the default time stepping, measured 2026-12-23: vz
+/// 1.036 and 1.057, relative RMS 7.7% and 12.9%; vx 0.890 and 0.944.
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&COARSE);
@@ -614,11 +614,11 @@ const COARSE: Case = Case {
 /// The horizontal component on a homogeneous half-space (loam 3), where the
 /// FD grid holds the ground exactly: PPV vx and vz within 10%, on the
 /// coarse grid with one block twice as coarse from 4 m (the layered
-/// ground above runs on its automatic blocks). Measured 2026-12-20 on the CI domain: vx
+/// ground above runs on its automatic blocks). Measured 2026-12-23 on the CI domain: vx
 /// FD/layered 1.014 at 8 m, 0.994 at 16 m; vz 1.016 and 1.008, relative RMS
 /// 8.1% and 13.7%; the uniform grid gives the same to 0.1% (vz 1.017 and
 /// 1.009). The automatic blocks of the layered ground agree as closely
-/// with its uniform grid: vz 1.036 and 1.055, vx 0.875 and 0.949, against
+/// with its uniform grid: vz 1.036 and 1.057, vx 0.890 and 0.944, against
 /// 1.033 and 1.051, 0.883 and 0.942 (soil/PERFORMANCE.md).
 #[test]
 fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
