@@ -60,6 +60,7 @@ pub mod spec;
 mod tests;
 
 pub use engine::{EngineError, SoilEngine};
+pub use fd::decomp;
 pub use fd::{BlowUp, Simulation};
 pub use load::{PointSource, WheelId, WheelLoad};
 pub use model::{BlockReport, LayerReport, Plan};

@@ -398,6 +398,9 @@ pub struct Plan {
     pub depth_m: f64,
     /// Absorbing cells at x-low, x-high, y-low, y-high, bottom.
     pub pml_cells: [usize; 5],
+    /// The grid wraps around along y (`soil.periodic_y`): node ny - 1
+    /// neighbours node 0, and there are no y faces.
+    pub periodic_y: bool,
     /// The grid blocks, top down (one for the uniform grid). `cells` above
     /// is their sum; `nx`, `ny`, `nz` and `h_m` are the top block's.
     pub blocks: Vec<BlockReport>,
@@ -827,6 +830,7 @@ pub(crate) fn make_block_plan(
             geo.pml_yhi,
             geo.pml_z,
         ],
+        periodic_y: geo.periodic_y,
         blocks: vec![BlockReport {
             top_m: geo.z0,
             bottom_m: geo.z0 + (geo.nz - 1 - geo.pml_z) as f64 * h,

@@ -12,7 +12,9 @@
 //! - [`step`]: one time step as an ordered list of stages over every block
 //!   (the energy check of [`energy`] runs the same stages);
 //! - [`exec`]: the thread pool and the per-plane work items;
-//! - [`simulation`]: the model that owns the blocks, its receivers and clock.
+//! - [`simulation`]: the model that owns the blocks, its receivers and clock;
+//! - [`decomp`]: the split of every block into slabs along y for N
+//!   processes and its communication cost (planning only).
 //!
 //! All blocks share one time step, unless local time stepping gives the
 //! pavement region of the top block substeps of its own inside it
@@ -28,6 +30,7 @@
 pub(crate) mod block;
 pub(crate) mod boundary;
 pub(crate) mod cpml;
+pub mod decomp;
 #[cfg(test)]
 pub(crate) mod energy;
 pub(crate) mod exec;

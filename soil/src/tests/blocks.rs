@@ -670,7 +670,7 @@ fn bad_layouts_name_their_key() {
 }
 
 /// The validation ground of physics.md section 5, constant Q (3 %).
-pub(super) fn validation_ground(x_extent: f64, y_half: f64, depth: f64) -> SoilSpec {
+pub(crate) fn validation_ground(x_extent: f64, y_half: f64, depth: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
     s.x_extent_m = x_extent;
     s.y_min_m = -y_half;

@@ -5,7 +5,7 @@
 // FD engine against the layered one is the longest: its module's name puts
 // it first, beside the other long runs rather than alone at the end.
 mod against_layered;
-mod blocks;
+pub(crate) mod blocks;
 mod boundaries;
 mod coarse;
 mod input;
