@@ -9,14 +9,19 @@ use std::path::PathBuf;
 
 fn valid_scenarios() -> Vec<String> {
     let vehicles = repo_root().join("scenarios/vehicles/");
-    ["quick.toml", "lombaert2003-plateau.toml", "traffic.toml"]
-        .iter()
-        .map(|f| {
-            std::fs::read_to_string(repo_root().join("scenarios").join(f))
-                .unwrap()
-                .replace("\"vehicles/", &format!("\"{}", vehicles.display()))
-        })
-        .collect()
+    [
+        "quick.toml",
+        "lombaert2003-plateau.toml",
+        "traffic.toml",
+        "corridor.toml",
+    ]
+    .iter()
+    .map(|f| {
+        std::fs::read_to_string(repo_root().join("scenarios").join(f))
+            .unwrap()
+            .replace("\"vehicles/", &format!("\"{}", vehicles.display()))
+    })
+    .collect()
 }
 
 fn scratch_file() -> PathBuf {
@@ -128,7 +133,7 @@ proptest! {
     }
 
     #[test]
-    fn mutated_scenarios_never_panic(which in 0usize..3, muts in proptest::collection::vec(mutation(), 1..4)) {
+    fn mutated_scenarios_never_panic(which in 0usize..4, muts in proptest::collection::vec(mutation(), 1..4)) {
         let text = apply(&valid_scenarios()[which], &muts);
         load_and_check(&text);
     }
