@@ -36,6 +36,12 @@ pub enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Also print how the FD grid would be split into N slabs along y
+        /// for N processes (cells, cell updates and halo bytes per step of
+        /// each) and the estimated communication share on a 10 GB/s, 2 us
+        /// network. Check only: nothing runs on N ranks.
+        #[arg(long, value_name = "N")]
+        ranks: Option<usize>,
     },
     /// Rayleigh-mode dispersion curves (phase velocity against frequency,
     /// 1-80 Hz) of the scenario's ground, with a PNG plot.
@@ -252,7 +258,11 @@ pub fn main() -> ExitCode {
 fn dispatch(command: Command) -> Result<(), CliError> {
     match command {
         Command::Modes { vehicle, json } => cmd::modes::run(&vehicle, json),
-        Command::Check { scenario, json } => cmd::check::run(&scenario, json),
+        Command::Check {
+            scenario,
+            json,
+            ranks,
+        } => cmd::check::run(&scenario, json, ranks),
         Command::Dispersion {
             scenario,
             under_road,

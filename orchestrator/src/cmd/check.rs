@@ -1,4 +1,4 @@
-//! `roadvib check <scenario.toml> [--json]`: validates a scenario and every
+//! `roadvib check <scenario.toml> [--json] [--ranks N]`: validates a scenario and every
 //! file it names without running anything heavy, prints the derived numbers
 //! (grid, memory, time step, resolution, cost) and warns about what is legal
 //! but unwise. `roadvib run` runs the same checks first.
@@ -379,10 +379,18 @@ fn layered_derived(
     }
 }
 
-/// Runs `roadvib check`.
-pub fn run(scenario: &Path, json_out: bool) -> Result<(), CliError> {
+/// Runs `roadvib check`; with `ranks`, also the FD grid's split into that
+/// many slabs ([`super::decomposition`]).
+pub fn run(scenario: &Path, json_out: bool, ranks: Option<usize>) -> Result<(), CliError> {
     let scn = Scenario::load(scenario)?;
     let mut report = check(&scn, true);
+    if let Some(n) = ranks {
+        let plan = scn.soil_plan.as_ref();
+        let per_core = plan.map_or(0.0, |p| super::decomposition::calibrate_per_core(p.order));
+        let d = super::decomposition::derive(plan, n, per_core)
+            .map_err(|e| CliError::Usage(e.to_string()))?;
+        report.derived["soil"]["decomposition"] = d;
+    }
     // FMU vehicles are stepped here (not in `check`, which `run` calls
     // before its vehicle processes exist): their static loads come from
     // settling them.
@@ -575,6 +583,9 @@ fn print_report(r: &CheckReport) {
                     .as_f64()
                     .unwrap_or(0.0)
             );
+        }
+        if !s["decomposition"].is_null() {
+            super::decomposition::print(&s["decomposition"]);
         }
     }
     for w in &r.warnings {

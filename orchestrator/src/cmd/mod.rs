@@ -4,6 +4,7 @@ pub mod axle_loads;
 pub mod bench;
 pub mod check;
 pub mod compare;
+pub mod decomposition;
 pub mod dispersion;
 mod exit;
 pub mod modes;

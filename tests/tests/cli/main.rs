@@ -8,6 +8,7 @@
 
 mod bad_inputs;
 mod check;
+mod decomposition;
 mod dispersion;
 mod fuzz_inputs;
 mod fuzz_scenarios;

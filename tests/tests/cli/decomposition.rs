@@ -1,0 +1,110 @@
+//! `roadvib check --ranks N`: the split of the FD grid into slabs along y
+//! for N processes, its cost, and the bad rank counts it refuses.
+
+use roadvib_tests::*;
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
+
+fn check_json(args: &[&str]) -> Value {
+    let o = roadvib(BIN, args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("json")
+}
+
+#[test]
+fn check_ranks_adds_the_decomposition_and_keeps_every_key() {
+    let scn = "scenarios/lombaert2003-plateau.toml";
+    let plain = check_json(&["check", scn, "--json"]);
+    let d = check_json(&["check", scn, "--json", "--ranks", "3"]);
+    for (k, _) in plain["soil"].as_object().unwrap() {
+        assert!(d["soil"].get(k).is_some(), "soil.{k} is gone");
+    }
+    for k in plain.as_object().unwrap().keys() {
+        assert!(d.get(k).is_some(), "{k} is gone");
+    }
+    assert!(plain["soil"].get("decomposition").is_none());
+    let dec = &d["soil"]["decomposition"];
+    assert_eq!(dec["ranks"], 3);
+    assert_eq!(
+        dec["max_ranks"], 34,
+        "69 nodes of the coarse block along y, 2 per slab"
+    );
+    let share = dec["communication_share"].as_f64().unwrap();
+    assert!(share > 0.0 && share < 1.0, "{share}");
+    let ranks = dec["per_rank"].as_array().unwrap();
+    assert_eq!(ranks.len(), 3);
+    // y from the low absorbing layer's edge (-14 m - 12 cells of 0.25 m)
+    // to the high one's, each slab starting where the one before ends
+    let y = |r: &Value, k: &str| r[k].as_f64().unwrap();
+    assert_eq!(y(&ranks[0], "y_min_m"), -17.0);
+    assert_eq!(y(&ranks[2], "y_max_m"), 17.0);
+    for w in ranks.windows(2) {
+        assert_eq!(y(&w[0], "y_max_m"), y(&w[1], "y_min_m"));
+    }
+    // the slabs' updates sum to the grid's per step; the middle rank has
+    // two faces, the end ones one
+    let per_step =
+        d["soil"]["cell_updates"].as_f64().unwrap() / d["soil"]["total_steps"].as_f64().unwrap();
+    let sum: f64 = ranks
+        .iter()
+        .map(|r| r["cell_updates_per_step"].as_f64().unwrap())
+        .sum();
+    assert!(
+        (sum / per_step - 1.0).abs() < 1e-9,
+        "{sum} against {per_step}"
+    );
+    let cells: u64 = ranks.iter().map(|r| r["cells"].as_u64().unwrap()).sum();
+    assert_eq!(cells, d["soil"]["cells"].as_u64().unwrap());
+    let halo = |r: &Value| r["halo_bytes_per_step"].as_u64().unwrap();
+    assert_eq!(halo(&ranks[1]), 2 * halo(&ranks[0]));
+    assert_eq!(halo(&ranks[0]), halo(&ranks[2]));
+    assert!(halo(&ranks[0]) > 0);
+    let one = check_json(&["check", scn, "--json", "--ranks", "1"]);
+    let one = &one["soil"]["decomposition"];
+    assert_eq!(one["per_rank"][0]["halo_bytes_per_step"], 0);
+    assert_eq!(one["communication_share"], 0.0);
+}
+
+#[test]
+fn check_ranks_prints_the_corridor_on_64_ranks() {
+    let o = roadvib(BIN, &["check", "scenarios/corridor.toml", "--ranks", "64"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("decomposition (check only, nothing runs on 64 ranks): 64 slabs along y"),
+        "{out}"
+    );
+    assert!(out.contains("halo bytes/step"), "{out}");
+    let rows = out
+        .lines()
+        .filter(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            f.len() == 6 && f.iter().all(|x| x.parse::<f64>().is_ok())
+        })
+        .count();
+    assert_eq!(rows, 64, "{out}");
+    assert!(out.contains("% communication, efficiency"), "{out}");
+    assert!(out.contains("ok: "), "{out}");
+}
+
+#[test]
+fn bad_rank_counts_exit_2_naming_the_option_and_the_range() {
+    for n in ["0", "35"] {
+        let o = roadvib(
+            BIN,
+            &["check", "scenarios/lombaert2003-plateau.toml", "--ranks", n],
+        );
+        assert_eq!(o.status.code(), Some(2), "--ranks {n}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(&format!("--ranks {n}")), "{err}");
+        assert!(err.contains("1 to 34"), "{err}");
+        assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    }
+    let o = roadvib(BIN, &["check", "--help"]);
+    assert!(
+        stdout(&o).contains("Check only: nothing runs on N ranks"),
+        "{}",
+        stdout(&o)
+    );
+}
