@@ -220,10 +220,9 @@ density_kg_m3 = 2000.0
 /// both engines model the same dispersive ground (the phase speeds there
 /// differ by Re((1 + 2 i xi)^-1/2) - 1, about 1.5 xi^2 = 0.14%; the FD fit's
 /// 1/Q ripple over the band is the remaining difference). The sublayers
-/// near the surface are graded ten times finer than the engine's default
-/// (at most 0.03 (z + 0.3 m) thick): with the default grading the 0.15 m
-/// asphalt is one linear sublayer, and PPV vx at 4-16 m comes out 3-7 %
-/// low at 20 Hz and 4-13 % at 40 Hz, vz 3-5 %
+/// are graded ten times finer than the engine's default (at most
+/// 0.03 (z + 0.3 m) thick): with the default grading PPV vx at 4-16 m
+/// comes out 3-7 % low at 20 Hz and 4-13 % at 40 Hz, vz 3-5 %
 /// ([`layered_vx_against_its_sublayers`]; at 20 Hz a grading three times
 /// finer still moves them by 0.3 % or less).
 fn thin_layer_options(f_max_hz: f64) -> ThinLayerOptions {
@@ -784,11 +783,11 @@ fn vx_against_the_top_block_spacing() {
 
 /// The layered engine's own convergence, the reference of every test
 /// here: PPV vx and vz at 4, 8 and 16 m on the validation ground (the
-/// pavement as horizontal layers) as its sublayers near the surface are
-/// refined (the near-field grading, which alone sets them in the 0.15 m
-/// asphalt and the pavement's other layers), at 20 Hz ([`COARSE`]) and 40
-/// Hz ([`VALIDATION_GRID`]), against the engine's default grading. A study,
-/// printed and not asserted (its numbers are in `soil/PERFORMANCE.md`).
+/// pavement as horizontal layers) as its near-field grading (the sublayers'
+/// largest thickness, growing with depth) is refined, at 20 Hz
+/// ([`COARSE`]) and 40 Hz ([`VALIDATION_GRID`]), against the engine's
+/// default grading. A study, printed and not asserted (its numbers are in
+/// `soil/PERFORMANCE.md`).
 #[test]
 #[ignore = "study of the reference: about 5 minutes on 2 cores"]
 fn layered_vx_against_its_sublayers() {
