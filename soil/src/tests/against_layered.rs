@@ -24,10 +24,12 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, several minutes on 2 cores) and a coarse
-//! one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength, a
-//! smaller domain). The layered reference is converged in its sublayers
-//! ([`thin_layer_options`], [`layered_vx_against_its_sublayers`]).
+//! scenario's domain; `#[ignore]`, about 20 minutes on 2 cores) and a
+//! coarse one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength,
+//! a smaller domain). The layered reference's sublayers are graded ten
+//! times finer than the engine's default ([`thin_layer_options`]): at 20 Hz
+//! converged to 0.3 %; at 40 Hz the last refinement still moved vx at 8 m
+//! by 3 % ([`layered_vx_against_its_sublayers`]).
 //!
 //! The horizontal component is checked on a homogeneous half-space, where
 //! the FD grid holds the ground exactly
@@ -624,16 +626,17 @@ const VALIDATION_GRID: Case = Case {
     receivers_x_m: &RECEIVER_X,
 };
 
-/// PPV vz of [`VALIDATION_GRID`] against the layered engine. About 25 min
-/// on 2 cores.
+/// PPV vz of [`VALIDATION_GRID`] against the layered engine. Measured
+/// 2026-12-23 on the automatic blocks: vz FD/layered 1.014 at 8 m and
+/// 0.963 at 16 m, relative RMS 3.6 % and 5.1 %; vx 1.124 and 0.952.
 #[test]
-#[ignore = "validation grid, about 25 minutes on 2 cores"]
+#[ignore = "validation grid, about 20 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
     check(&compare(&VALIDATION_GRID));
 }
 
-/// Diagnostics on the coarse grid (printed, not asserted; the module docs
-/// give their numbers). `FDCMP_DIAG` selects (default all; a comma list):
+/// Diagnostics on the coarse grid (printed, not asserted; their numbers
+/// are in `soil/PERFORMANCE.md`). `FDCMP_DIAG` selects (default all; a comma list):
 /// `subgrade` (no thin stiff pavement for the FD grid to average; constant
 /// Q, dashpots), `subgrade-pml` (the same on the CI domain with the PML),
 /// `homogeneous` (a homogeneous half-space on the CI domain),
@@ -817,11 +820,8 @@ fn layered_vx_against_its_sublayers() {
             let options = ThinLayerOptions {
                 near_field_growth: growth,
                 near_field_distance_m: distance_m,
-                ..ThinLayerOptions::default()
-            };
-            let options = ThinLayerOptions {
                 damping_reference_hz: thin_layer_options(c.f_max_hz).damping_reference_hz,
-                ..options
+                ..ThinLayerOptions::default()
             };
             let traces = layered_traces(&spec, &c, (&y, &force), &receivers, options);
             let peaks: Vec<(f64, f64)> =

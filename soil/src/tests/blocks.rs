@@ -140,7 +140,7 @@ struct Oblique {
     below_blocks: [f64; 2],
     below_uniform: [f64; 2],
     /// The closed form's peaks of vx and vz at the receivers below
-    /// ([`Packet`]).
+    /// ([`Packet`], m/s).
     exact: [f64; 2],
 }
 
@@ -151,12 +151,15 @@ struct Oblique {
 /// degrees in the x-depth plane for SV), its own frequency c |k| and the
 /// stress that makes it travel down alone. The weights are the Fourier
 /// transform of the envelope exp(-((d - d0) / w)^2) about the central
-/// wavenumber `kz`, tapered smoothly to zero at q = 0 so that every mode
-/// goes down. The sum is the closed form of the initial-value problem at
-/// any time: no part of the packet leaves as the other wave type or
-/// upwards, which a single polarisation under an envelope does.
+/// wavenumber `kz`, kept for q > 0 only (every mode goes down; with w one
+/// vertical wavelength the weight dropped at q <= 0 is below 6e-5 of the
+/// peak). The sum is the closed form of the initial-value problem at any
+/// time: no part of the packet leaves as the other wave type or upwards,
+/// which a single polarisation under an envelope does.
 struct Packet {
+    /// Horizontal wavenumber (1/m).
     kx: f64,
+    /// Depth of the envelope's centre at t = 0 (m).
     d0: f64,
     modes: Vec<Mode>,
 }
@@ -174,9 +177,10 @@ struct Mode {
 }
 
 impl Packet {
-    /// `c` the wave speed (vp or vs), `lam`, `mu` the Lamé constants (Pa);
-    /// the modes are spaced so that the sum repeats only beyond four times
-    /// `depth_m`.
+    /// Wavenumbers `kx`, `kz` (1/m), envelope half-width `w` and centre
+    /// `d0` (m), wave speed `c` (vp or vs, m/s) of an SV (`s_wave`) or P
+    /// packet, Lamé constants `lam`, `mu` (Pa); the modes are spaced so
+    /// that the sum repeats only beyond four times `depth_m` (m).
     #[allow(clippy::too_many_arguments)]
     fn new(
         kx: f64,
@@ -205,8 +209,7 @@ impl Packet {
                     let delta = if i == j { 1.0 } else { 0.0 };
                     -(lam * delta * np + mu * (n[i] * p[j] + n[j] * p[i])) / c
                 });
-                let taper = 1.0 - (-(q / (0.5 * kz)).powi(4)).exp();
-                let a = taper * dq * w / (2.0 * std::f64::consts::PI.sqrt())
+                let a = dq * w / (2.0 * std::f64::consts::PI.sqrt())
                     * (-((q - kz) * w / 2.0).powi(2)).exp();
                 Mode {
                     a,
@@ -221,7 +224,7 @@ impl Packet {
     }
 
     /// Component `comp` (0-2 velocity in m/s, 3-8 stress in Pa, grid axes)
-    /// at (x, depth d) and time t.
+    /// at `x` and depth `d` (m) and time `t` (s).
     fn at(&self, comp: usize, x: f64, d: f64, t: f64) -> f64 {
         self.modes
             .iter()
@@ -245,10 +248,11 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
     let c = if s_wave { vs } else { vp };
     let k = std::f64::consts::TAU / lambda;
     let (kx, kz) = (k * th.sin(), k * th.cos());
-    // the envelope in depth, 1/e half-width 0.6 vertical wavelengths;
-    // it is below 1e-4 of its peak at the interface
+    // the envelope in depth, 1/e half-width one vertical wavelength;
+    // it is below 1e-4 of its peak at the interface and the free surface
+    // (checked below)
     let lz = lambda / th.cos();
-    let w = 0.6 * lz;
+    let w = lz;
     let d0 = 3.2 * w;
     let iface = d0 + 3.2 * w;
     let iface = (iface / 0.5).ceil() * 0.5;
@@ -279,6 +283,26 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
     ];
     let (lam, mu) = (rho * (vp * vp - 2.0 * vs * vs), rho * vs * vs);
     let packet = Packet::new(kx, kz, w, d0, c, s_wave, lam, mu, depth);
+    // the packet is where it should be: its tail at the free surface and
+    // at the interface below 1e-4 of its peak
+    // (the largest speed over a horizontal period, at depth d)
+    let speed = |d: f64| {
+        (0..8)
+            .map(|i| {
+                let x = lx * i as f64 / 8.0;
+                (0..3)
+                    .map(|m| packet.at(m, x, d, 0.0).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    let tail = [speed(0.0), speed(iface)];
+    let top = speed(d0);
+    assert!(
+        tail.iter().all(|&t| t < 1e-4 * top),
+        "packet tail {tail:?} of peak {top}"
+    );
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
         let dt = sim.dt_s();
@@ -382,8 +406,8 @@ pub(super) fn oblique_failures(s_wave: bool, angles: &[f64]) -> Vec<String> {
 }
 
 /// P packets at 30, 45 and 60 degrees from the vertical. Measured: echo
-/// 0.13-0.53 %, transmitted peaks within 0.2 % of the closed form (the
-/// uniform grid's within 0.5 %).
+/// 0.14-0.30 %, transmitted peaks within 0.25 % of the closed form (the
+/// uniform grid's within 0.3 %).
 #[test]
 fn oblique_p_waves_cross_the_interface() {
     let failed = oblique_failures(false, &[30.0, 45.0, 60.0]);
@@ -392,7 +416,7 @@ fn oblique_p_waves_cross_the_interface() {
 
 /// SV packets at 40, 50 and 60 degrees (at 30 degrees, asin(vs / vp), the
 /// P wave of the same horizontal slowness grazes). Measured: echo
-/// 0.13-0.27 %, transmitted peaks within 0.2 % of the closed form.
+/// 0.10-0.17 %, transmitted peaks within 0.2 % of the closed form.
 #[test]
 fn oblique_sv_waves_cross_the_interface() {
     let failed = oblique_failures(true, &[40.0, 50.0, 60.0]);

@@ -144,14 +144,15 @@ fn the_auto_layout_with_its_own_steps_is_stable() {
 /// no pavement region, only the deeper blocks at their own step (three per
 /// step of the top block) under constant Q and the CPML through the
 /// interface and every corner: 12,000 steps of the top block (3 s) after
-/// the source, never growing, down to below 1e-9 of the start.
+/// the source, never growing, down to below 1e-9 of the start (measured:
+/// 3.3e-11).
 #[test]
 fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable() {
     let s = bare_validation_ground();
     let p = crate::plan(&s, &[], 1e-3).unwrap();
     assert!(p.lts.is_none(), "{p:#?}");
     assert_eq!(p.blocks.len(), 2, "{p:#?}");
-    assert!(p.lower_substeps > 1, "{p:#?}");
+    assert_eq!(p.lower_substeps, 3, "{p:#?}");
     let e = stability_of(&s, 12_000, 500);
     assert_never_grows(&e);
     assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");

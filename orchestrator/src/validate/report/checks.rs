@@ -103,8 +103,8 @@ pub(super) fn engines(
              the layered model, which the 6.2 m strip does not do beside the road. On identical \
              layered ground (the pavement spread in both engines) the two engines agree in vx \
              within 20% and in vz within 10% on the coarse grid, and on a homogeneous half-space \
-             within 10% in both (`soil/src/tests/against_layered.rs`: its CI tests and the figures in \
-             its module docs); the FD grid holds the thin asphalt by Backus' layered average of \
+             within 10% in both (`soil/src/tests/against_layered.rs`: its CI tests; the figures in \
+             `soil/PERFORMANCE.md`); the FD grid holds the thin asphalt by Backus' layered average of \
              the cells it cuts (`soil/src/medium.rs`). So the difference here is the ground \
              model, and the FD engine's horizontal PPV is the strip's."
         );
