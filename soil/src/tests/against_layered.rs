@@ -330,16 +330,7 @@ type Report = Vec<(f64, f64, f64, f64, f64)>;
 
 fn compare(c: &Case) -> Report {
     let spec: SoilSpec = toml::from_str(&spec_toml(c)).expect("spec parses");
-    let receivers: Vec<ReceiverSpec> = c
-        .receivers_x_m
-        .iter()
-        .map(|&x| ReceiverSpec {
-            name: format!("x{x}"),
-            x_m: x,
-            y_m: 0.0,
-            depth_m: 0.0,
-        })
-        .collect();
+    let receivers = surface_receivers(c);
     let y0 = -c.path_half_m;
     let (y, force) = pass_history(c);
     let n = y.len();
@@ -472,6 +463,20 @@ fn compare(c: &Case) -> Report {
         report.push((x, pf, pl, rel, pfx / plx));
     }
     report
+}
+
+/// The receivers of case `c`: on the surface at its distances from the
+/// road centre line (m), at y = 0.
+fn surface_receivers(c: &Case) -> Vec<ReceiverSpec> {
+    c.receivers_x_m
+        .iter()
+        .map(|&x| ReceiverSpec {
+            name: format!("x{x}"),
+            x_m: x,
+            y_m: 0.0,
+            depth_m: 0.0,
+        })
+        .collect()
 }
 
 /// The pass of case `c`, one sample per [`DT`]: the load's y (m) and its
@@ -804,16 +809,7 @@ fn layered_vx_against_its_sublayers() {
             ..case
         };
         let spec: SoilSpec = toml::from_str(&spec_toml(&c)).expect("spec parses");
-        let receivers: Vec<ReceiverSpec> = c
-            .receivers_x_m
-            .iter()
-            .map(|&x| ReceiverSpec {
-                name: format!("x{x}"),
-                x_m: x,
-                y_m: 0.0,
-                depth_m: 0.0,
-            })
-            .collect();
+        let receivers = surface_receivers(&c);
         let (y, force) = pass_history(&c);
         let mut first: Option<Vec<(f64, f64)>> = None;
         for &(growth, distance_m) in gradings {

@@ -791,6 +791,14 @@ pub(super) fn assert_never_grows(e: &[f64]) {
     );
 }
 
+/// [`assert_never_grows`], and the energy at the end below 1e-9 of the
+/// first sample: the floor a run that loses its waves through the
+/// absorbing layers reaches.
+pub(super) fn assert_decays(e: &[f64]) {
+    assert_never_grows(e);
+    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+}
+
 /// 20,000 steps (0.77 s of ground motion) in a box of x 4 m, y +-3 m
 /// (the pavement, 3.1 m from the centre, inside it; 6 m and +-5 m until
 /// 2026-12-19, cut for the CI budget: 0.6 times the cells; the CPMLs
@@ -819,8 +827,7 @@ fn blocks_stable_with_a_contrast_below_the_interface() {
         factor: 2,
     }];
     let e = stability_of(&s, 16_000, 500);
-    assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+    assert_decays(&e);
 }
 
 /// The long run: 200,000 steps (7.7 s of ground motion) in the larger box

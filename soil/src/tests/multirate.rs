@@ -4,7 +4,7 @@
 //! step for all blocks (the second method), long-run stability after the
 //! source with the CPML and constant Q, and the plan.
 
-use super::blocks::{assert_never_grows, stability_of, validation_ground};
+use super::blocks::{assert_decays, assert_never_grows, stability_of, validation_ground};
 use super::layer_e;
 use super::lts::{differences, receivers_at, traces_with};
 use crate::spec::{BlockSpec, GridKind, SoilSpec, TimeStepping};
@@ -136,8 +136,7 @@ fn the_auto_layout_with_its_own_steps_is_stable() {
     assert!((p.blocks[1].top_m - 2.0).abs() < 1e-9, "{:?}", p.blocks[1]);
     assert_eq!(p.lower_substeps, 3);
     let e = stability_of(&s, 12_000, 500);
-    assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+    assert_decays(&e);
 }
 
 /// The validation ground without its pavement on the automatic layout:
@@ -154,8 +153,7 @@ fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable() {
     assert_eq!(p.blocks.len(), 2, "{p:#?}");
     assert_eq!(p.lower_substeps, 3, "{p:#?}");
     let e = stability_of(&s, 12_000, 500);
-    assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+    assert_decays(&e);
 }
 
 /// The long run of [`without_a_pavement_the_auto_layout_with_its_own_steps_is_stable`]:
@@ -164,8 +162,7 @@ fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable() {
 #[ignore = "about 5 minutes on 2 cores"]
 fn without_a_pavement_the_auto_layout_with_its_own_steps_is_stable_long() {
     let e = stability_of(&bare_validation_ground(), 40_000, 2_000);
-    assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+    assert_decays(&e);
 }
 
 /// The validation ground of [`validation_ground`] in a box of x 6 m, y
@@ -210,6 +207,5 @@ fn the_auto_layout_with_its_own_steps_is_stable_long() {
     let mut s = super::blocks::validation_ground(6.0, 5.0, 12.0);
     s.grid.time_stepping = Some(TimeStepping::Local);
     let e = stability_of(&s, 40_000, 2_000);
-    assert_never_grows(&e);
-    assert!(e[e.len() - 1] < 1e-9 * e[0], "{e:?}");
+    assert_decays(&e);
 }
