@@ -33,6 +33,7 @@ fn main() {
         steps: g(3, 100),
         threads: g(4, 2),
         order: g(5, 4) as u32,
+        tuning: soil::Tuning::default(),
     };
     let r = soil::bench::run_with_damping(&cfg, damping);
     println!(

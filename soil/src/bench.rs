@@ -24,6 +24,8 @@ pub struct BenchConfig {
     pub threads: usize,
     /// Spatial order (2 or 4).
     pub order: u32,
+    /// The kernels' tuning.
+    pub tuning: crate::Tuning,
 }
 
 /// Benchmark result.
@@ -40,6 +42,8 @@ pub struct BenchReport {
     pub cpu_s: Option<f64>,
     /// Whether the AVX2 + FMA kernels ran.
     pub simd: bool,
+    /// Depth rows per cache block.
+    pub k_block_rows: usize,
     /// Grid points.
     pub cells: usize,
     /// Steps.
@@ -58,13 +62,14 @@ impl fmt::Display for BenchReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "soil bench {}x{}x{} order {} threads {}{}: {} steps in {:.3} s = {:.1} Mcell/s ({:.0} MB)",
+            "soil bench {}x{}x{} order {} threads {}{} k-block {}: {} steps in {:.3} s = {:.1} Mcell/s ({:.0} MB)",
             self.dims[0],
             self.dims[1],
             self.dims[2],
             self.order,
             self.threads,
             if self.simd { " avx2" } else { "" },
+            self.k_block_rows,
             self.steps,
             self.wall_s,
             self.mcells_per_s,
@@ -147,6 +152,7 @@ pub fn run_with_damping(cfg: &BenchConfig, damping: crate::DampingSpec) -> Bench
         Parallelism::Rayon(cfg.threads)
     };
     let mut sim = Simulation::from_geometry(&spec, geo, &[], 0.01, par).expect("bench model");
+    sim.set_tuning(cfg.tuning);
     let load = crate::WheelLoad {
         wheel: crate::WheelId::default(),
         x_m: 0.0,
@@ -171,6 +177,7 @@ pub fn run_with_damping(cfg: &BenchConfig, damping: crate::DampingSpec) -> Bench
         wall_s: wall,
         cpu_s: cpu,
         simd: sim.simd(),
+        k_block_rows: cfg.tuning.k_block_rows.get(),
         cells,
         steps: cfg.steps,
         threads: cfg.threads,
@@ -247,6 +254,7 @@ mod tests {
             steps: 1,
             threads: 1,
             order: 4,
+            tuning: crate::Tuning::default(),
         };
         let r = run(&cfg);
         assert_eq!(memory_bytes(&cfg), Some(r.memory_bytes));

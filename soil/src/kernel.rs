@@ -4,8 +4,9 @@
 //! depth k, contiguous along x) the interior update of all components and,
 //! if the row crosses a CPML layer, the memory-variable update and its
 //! correction, while the row's neighbours are still in L1. Rows are visited
-//! in depth blocks of [`K_BLOCK`] rows over a run of consecutive y planes
-//! (the y-stencil planes stay in L2 between their four uses).
+//! in depth blocks of [`Tuning::k_block_rows`] rows over a run of
+//! consecutive y planes (the y-stencil planes stay in L2 between their four
+//! uses).
 //!
 //! Every kernel is compiled twice: with AVX2 + FMA (chosen at run time when
 //! the CPU has them, [`simd_available`]) and for the baseline target, where
@@ -22,24 +23,43 @@ use crate::fd::block::Coefs;
 use crate::fd::cpml::{Axis, PmlInfo};
 use crate::model::HALO;
 
-/// Depth rows per cache block.
-pub(crate) const K_BLOCK: usize = 16;
+/// How the two big stages walk the grid: speed only, never the physics
+/// (the two builds differ in rounding only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Tuning {
+    /// Depth rows per cache block: rows k0..k0 + n of every plane of a work
+    /// item are done before the next n (16 fits the y-stencil planes of the
+    /// validation grid in a 1 MB L2).
+    pub k_block_rows: std::num::NonZeroUsize,
+    /// Run the AVX2 + FMA build where the CPU has it ([`simd_available`]);
+    /// false forces the baseline build.
+    pub simd: bool,
+}
 
-fn k_block() -> usize {
-    static KB: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    *KB.get_or_init(|| {
-        std::env::var("ROADVIB_SOIL_KBLOCK")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(K_BLOCK)
-    })
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            k_block_rows: std::num::NonZeroUsize::new(16).expect("16 > 0"),
+            simd: true,
+        }
+    }
+}
+
+/// The stress stage's row scratch: six stress increments and their sum,
+/// `nx` long each (empty without damping); one per work item, allocated
+/// with the block.
+pub(crate) type Scratch = [Vec<f32>; 7];
+
+/// A work item's scratch for a row of `nx` nodes.
+pub(crate) fn scratch(nx: usize) -> Scratch {
+    std::array::from_fn(|_| vec![0.0; nx])
 }
 
 /// Per-plane CPML memory-variable rows: (region, its three arrays in plane j).
 pub(crate) type Regs<'a> = Vec<(&'a PmlInfo, [&'a mut [f32]; 3])>;
 
 /// Whether the AVX2 + FMA kernels can run on this CPU.
-pub(crate) fn simd_available() -> bool {
+pub fn simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -108,8 +128,10 @@ pub(crate) struct Grid {
     /// Row k = 0 is the free surface (plane-stress normal stresses, szz
     /// not updated); false in the deeper grid blocks.
     pub fs: bool,
-    /// Use the AVX2 + FMA build.
+    /// Use the AVX2 + FMA build (only ever set where the CPU has it).
     pub simd: bool,
+    /// Depth rows per cache block ([`Tuning::k_block_rows`]).
+    pub kb: usize,
 }
 
 /// Where row k of plane j lies in the padded field arrays.
@@ -545,7 +567,7 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
     s: &mut [&mut [f32]; 6],
     prev: &mut Option<[&mut [f32]; 6]>,
     mem: &mut [[&mut [f32]; 6]],
-    tmp: &mut [Vec<f32>; 7],
+    tmp: &mut Scratch,
     regs: &mut Regs<'_>,
 ) {
     let Row {
@@ -792,7 +814,7 @@ fn vel_chunk_impl<const F: bool, const O4: bool>(
     a1: f32,
     items: &mut [VelItem<'_>],
 ) {
-    let kbl = k_block();
+    let kbl = g.kb;
     for k0 in (0..g.nz).step_by(kbl) {
         for it in items.iter_mut() {
             for k in k0..(k0 + kbl).min(g.nz) {
@@ -809,9 +831,10 @@ fn stress_chunk_impl<const F: bool, const O4: bool, const D: u8>(
     v: &[&[f32]; 3],
     dm: &Damp,
     items: &mut [StressItem<'_>],
+    tmp: &mut Scratch,
 ) {
-    let mut tmp: [Vec<f32>; 7] = std::array::from_fn(|_| vec![0.0; if D > 0 { g.nx } else { 0 }]);
-    let kbl = k_block();
+    debug_assert!(D == DAMP_NONE || tmp.iter().all(|t| t.len() >= g.nx));
+    let kbl = g.kb;
     for k0 in (0..g.nz).step_by(kbl) {
         for it in items.iter_mut() {
             for k in k0..(k0 + kbl).min(g.nz) {
@@ -825,7 +848,7 @@ fn stress_chunk_impl<const F: bool, const O4: bool, const D: u8>(
                     &mut it.s,
                     &mut it.prev,
                     &mut it.mem,
-                    &mut tmp,
+                    tmp,
                     &mut it.regs,
                 );
             }
@@ -853,8 +876,9 @@ fn stress_chunk_avx2<const O4: bool, const D: u8>(
     v: &[&[f32]; 3],
     dm: &Damp,
     items: &mut [StressItem<'_>],
+    tmp: &mut Scratch,
 ) {
-    stress_chunk_impl::<true, O4, D>(g, c, v, dm, items);
+    stress_chunk_impl::<true, O4, D>(g, c, v, dm, items, tmp);
 }
 
 /// Velocity stage over a run of consecutive planes.
@@ -886,6 +910,7 @@ pub(crate) fn stress_chunk(
     v: &[&[f32]; 3],
     dm: &Damp,
     items: &mut [StressItem<'_>],
+    tmp: &mut Scratch,
 ) {
     let _ftz = FlushDenormals::new();
     let damp = match items.first() {
@@ -896,12 +921,12 @@ pub(crate) fn stress_chunk(
     macro_rules! run {
         ($f:ident $(, $t:tt)*) => {
             match (g.o4, damp) {
-                (true, DAMP_RAYLEIGH) => $f::<$($t,)* true, DAMP_RAYLEIGH>(g, c, v, dm, items),
-                (true, DAMP_Q) => $f::<$($t,)* true, DAMP_Q>(g, c, v, dm, items),
-                (true, _) => $f::<$($t,)* true, DAMP_NONE>(g, c, v, dm, items),
-                (false, DAMP_RAYLEIGH) => $f::<$($t,)* false, DAMP_RAYLEIGH>(g, c, v, dm, items),
-                (false, DAMP_Q) => $f::<$($t,)* false, DAMP_Q>(g, c, v, dm, items),
-                (false, _) => $f::<$($t,)* false, DAMP_NONE>(g, c, v, dm, items),
+                (true, DAMP_RAYLEIGH) => $f::<$($t,)* true, DAMP_RAYLEIGH>(g, c, v, dm, items, tmp),
+                (true, DAMP_Q) => $f::<$($t,)* true, DAMP_Q>(g, c, v, dm, items, tmp),
+                (true, _) => $f::<$($t,)* true, DAMP_NONE>(g, c, v, dm, items, tmp),
+                (false, DAMP_RAYLEIGH) => $f::<$($t,)* false, DAMP_RAYLEIGH>(g, c, v, dm, items, tmp),
+                (false, DAMP_Q) => $f::<$($t,)* false, DAMP_Q>(g, c, v, dm, items, tmp),
+                (false, _) => $f::<$($t,)* false, DAMP_NONE>(g, c, v, dm, items, tmp),
             }
         };
     }

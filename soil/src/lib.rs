@@ -62,6 +62,7 @@ mod tests;
 pub use engine::{EngineError, SoilEngine};
 pub use fd::decomp;
 pub use fd::{BlowUp, Simulation};
+pub use kernel::{Tuning, simd_available};
 pub use load::{PointSource, WheelId, WheelLoad};
 pub use model::{BlockReport, LayerReport, Plan};
 pub use output::{SurfaceField, SurfaceMotion, SurfacePeaks, Trace, VolumeField};

@@ -18,6 +18,12 @@ pub struct SoilBenchArgs {
     /// Spatial order of the scheme.
     #[arg(long, default_value_t = 4)]
     pub order: u32,
+    /// Depth rows per cache block of the two big stages (speed only).
+    #[arg(long, default_value_t = soil::Tuning::default().k_block_rows)]
+    pub k_block_rows: std::num::NonZeroUsize,
+    /// Run the baseline kernels even where the CPU has AVX2 and FMA.
+    #[arg(long)]
+    pub no_simd: bool,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -50,6 +56,10 @@ pub fn soil(args: &SoilBenchArgs) -> Result<(), CliError> {
         steps: args.steps,
         threads: args.threads,
         order: args.order,
+        tuning: soil::Tuning {
+            k_block_rows: args.k_block_rows,
+            simd: !args.no_simd,
+        },
     };
     let grid = match args.cells.as_slice() {
         [n] => format!(

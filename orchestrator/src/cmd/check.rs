@@ -198,6 +198,7 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
                         .unwrap_or(1)
                 }),
                 order: p.order,
+                tuning: soil::Tuning::default(),
             });
             let wall = total_steps * p.cell_updates_per_step / (b.mcells_per_s * 1e6);
             estimate =

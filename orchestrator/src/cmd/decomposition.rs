@@ -46,6 +46,7 @@ pub fn calibrate_per_core(order: u32) -> f64 {
         steps: 20,
         threads: 1,
         order,
+        tuning: soil::Tuning::default(),
     })
     .mcells_per_s
 }

@@ -186,8 +186,10 @@ impl Simulation {
             c2,
             o4: spec.order != 2,
             fs: geo.free_surface,
-            simd: kernel::simd_available() && std::env::var_os("ROADVIB_SOIL_NO_SIMD").is_none(),
+            simd: kernel::simd_available(),
+            kb: kernel::Tuning::default().k_block_rows.get(),
         };
+        let scratch = (0..chunks).map(|_| kernel::scratch(geo.nx)).collect();
         Simulation {
             chunks,
             lower: vec![],
@@ -195,6 +197,7 @@ impl Simulation {
             lts: None,
             rate: None,
             kg,
+            scratch,
             receivers: vec![],
             traces: vec![],
             uz: vec![0.0; geo.nx * geo.ny],

@@ -258,6 +258,11 @@ impl LocalStep {
         })
     }
 
+    /// The region's own block.
+    pub(crate) fn sub_mut(&mut self) -> &mut Simulation {
+        &mut self.sub
+    }
+
     /// Back to rest.
     pub(crate) fn reset(&mut self) {
         self.sub.reset();

@@ -8,6 +8,7 @@
 //! - [`interface`]: the ghost rows coupling two blocks;
 //! - [`cpml`]: the absorbing layers;
 //! - [`boundary`]: dashpot and rigid faces, free-surface and symmetry ghosts;
+//! - [`sources`]: the wheel loads on the grid, discretised once per window;
 //! - [`record`]: receivers, surface motion, peaks and snapshots;
 //! - [`step`]: one time step as an ordered list of stages over every block
 //!   (the energy check of [`energy`] runs the same stages);
@@ -40,6 +41,7 @@ pub(crate) mod local;
 pub(crate) mod multirate;
 pub(crate) mod record;
 pub(crate) mod simulation;
+pub(crate) mod sources;
 pub(crate) mod step;
 
 pub use simulation::Simulation;

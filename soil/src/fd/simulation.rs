@@ -13,7 +13,7 @@ use super::multirate::LowerRate;
 use super::record::{Receiver, interp_taps};
 #[cfg(test)]
 use super::step::pair;
-use crate::kernel;
+use crate::kernel::{self, Tuning};
 use crate::model::{Geometry, Ground, Plan, stack_plan};
 use crate::output::Trace;
 use crate::spec::{ReceiverSpec, SoilSpec, validate_receivers};
@@ -39,6 +39,8 @@ pub struct Simulation {
     /// Work items (runs of consecutive y planes) per big stage.
     pub(super) chunks: usize,
     pub(crate) kg: kernel::Grid,
+    /// The stress stage's row scratch, one per work item.
+    pub(super) scratch: Vec<kernel::Scratch>,
     pub(super) receivers: Vec<Receiver>,
     pub(super) traces: Vec<Trace>,
     pub(super) uz: Vec<f64>,
@@ -171,10 +173,31 @@ impl Simulation {
         }
     }
 
-    /// Whether the AVX2 + FMA kernels run (detected at build; the
-    /// environment variable `ROADVIB_SOIL_NO_SIMD` forces the baseline ones).
+    /// Whether the AVX2 + FMA kernels run.
     pub fn simd(&self) -> bool {
         self.kg.simd
+    }
+
+    /// Sets the kernels' tuning in every block and the pavement region
+    /// (default [`Tuning::default`]); `simd` takes effect only where the CPU
+    /// has AVX2 and FMA.
+    pub fn set_tuning(&mut self, t: Tuning) {
+        self.kg.simd = t.simd && kernel::simd_available();
+        self.kg.kb = t.k_block_rows.get();
+        for b in &mut self.lower {
+            b.set_tuning(t);
+        }
+        if let Some(l) = self.lts.as_deref_mut() {
+            l.sub_mut().set_tuning(t);
+        }
+    }
+
+    /// The kernels' tuning.
+    pub fn tuning(&self) -> Tuning {
+        Tuning {
+            k_block_rows: std::num::NonZeroUsize::new(self.kg.kb).expect("set from a NonZeroUsize"),
+            simd: self.kg.simd,
+        }
     }
 
     /// The plan.

@@ -3,7 +3,7 @@
 //! 1. velocity update: interior scheme and, inside the CPML layers, the
 //!    memory variables and their correction, fused per row (module `kernel`),
 //!    over runs of y planes in parallel,
-//! 2. loads (point sources on the top vz row),
+//! 2. loads (point sources on the top vz row, [`super::sources`]),
 //! 3. velocity boundaries (dashpots / rigid),
 //! 4. velocity ghosts (free-surface images, symmetry plane, periodic), then
 //!    the velocity ghost rows across the block interfaces,
@@ -29,7 +29,7 @@ use super::exec::{planes, transpose};
 use super::local::LocalStep;
 use super::multirate::LowerRate;
 use crate::kernel::{self, StressItem, VelItem};
-use crate::load::{PointSource, WheelLoad, weights_1d};
+use crate::load::{PointSource, WheelLoad};
 use crate::model::{Geometry, HALO};
 
 /// Blow-up of the time stepping.
@@ -55,36 +55,10 @@ pub struct BlowUp {
 }
 
 impl Simulation {
-    /// Discretise wheel loads into point sources on the top vz row
-    /// (weight = force share in N).
-    pub fn discretise(&self, loads: &[WheelLoad]) -> Vec<PointSource> {
-        let g = &self.geo;
-        let mut out = vec![];
-        for l in loads {
-            let wx = weights_1d(l.x_m, l.footprint_x_m, g.x0, 0.5, g.h);
-            let wy = weights_1d(l.y_m, l.footprint_y_m, g.y0, 0.0, g.h);
-            for &(i, a) in &wx {
-                let Some(i) = self.wrap(i, g.nx, g.periodic_x) else {
-                    continue;
-                };
-                for &(j, b) in &wy {
-                    let Some(j) = self.wrap(j, g.ny, g.periodic_y) else {
-                        continue;
-                    };
-                    out.push(PointSource {
-                        index: g.idx(i as isize, j as isize, 0),
-                        i,
-                        weight: a * b * l.force_n,
-                    });
-                }
-            }
-        }
-        out
-    }
-
     /// Advance one coupling window of `n_substeps` steps, loads linearly
     /// interpolated (force and position) from `start` to `end`; the load
-    /// applied in substep s is the one at t0 + s dt.
+    /// applied in substep s is the one at t0 + s dt, discretised once per
+    /// window ([`super::sources`]).
     pub fn advance_window(
         &mut self,
         start: &[WheelLoad],
@@ -96,22 +70,18 @@ impl Simulation {
             end.len(),
             "start and end load lists must correspond index by index"
         );
-        let at = |sim: &Self, s: usize| {
-            let f = s as f64 / n_substeps as f64;
-            let loads: Vec<WheelLoad> = start.iter().zip(end).map(|(a, b)| a.lerp(b, f)).collect();
-            sim.discretise(&loads)
-        };
-        let mut now = at(self, 0);
+        let src = self.window_sources(start, end, n_substeps);
+        let mut now = src.at(0, n_substeps);
         for s in 0..n_substeps {
             if self.lts.is_some() {
                 // the pavement's substeps see the load move inside the step
-                let next = at(self, s + 1);
+                let next = src.at(s + 1, n_substeps);
                 self.step_between(&now, &next)?;
                 now = next;
             } else {
                 self.step_with(&now)?;
                 if s + 1 < n_substeps {
-                    now = at(self, s + 1);
+                    now = src.at(s + 1, n_substeps);
                 }
             }
         }
@@ -352,9 +322,11 @@ impl Simulation {
             .collect();
         let (kg, c, dm) = (&self.kg, &self.c, &self.damp);
         let per = ny.div_ceil(self.chunks).max(1);
-        let work: Vec<&mut [StressItem]> = items.chunks_mut(per).collect();
-        self.exec
-            .for_each(work, |ch| kernel::stress_chunk(kg, c, &v, dm, ch));
+        let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
+            items.chunks_mut(per).zip(self.scratch.iter_mut()).collect();
+        self.exec.for_each(work, |(ch, tmp)| {
+            kernel::stress_chunk(kg, c, &v, dm, ch, tmp)
+        });
     }
 
     pub(super) fn stage_loads(&mut self, src: &[PointSource]) {

@@ -2,7 +2,7 @@
 
 use super::{PAR, base, layer_e, ricker};
 use crate::spec::{DampingKind, DampingSpec, Domain};
-use crate::{Parallelism, ReceiverSpec, Simulation, WheelLoad};
+use crate::{Parallelism, ReceiverSpec, Simulation, SoilSpec, Tuning, WheelLoad};
 
 /// `steps` windows of one step each under a 20 Hz Ricker wheel load of
 /// 10 kN peak at (0.2, -0.1) m.
@@ -66,7 +66,11 @@ fn simd_and_baseline_kernels_agree() {
         }];
         let run = |simd: bool| {
             let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
-            sim.kg.simd = simd;
+            sim.set_tuning(Tuning {
+                simd,
+                ..Tuning::default()
+            });
+            assert_eq!(sim.simd(), simd);
             drive(&mut sim, 400);
             sim.traces()[0].vz.clone()
         };
@@ -84,13 +88,9 @@ fn simd_and_baseline_kernels_agree() {
     }
 }
 
-/// A rayon pool gives the same bits as one thread: every stage (the slab
-/// kernels, the CPML, the free surface, the ghost rows and the block
-/// interface fills) writes each value from the same inputs in the same
-/// order whatever the split. Two blocks with a CPML around both, constant
-/// Q and a surface layer, so every stage runs.
-#[test]
-fn rayon_equals_sequential() {
+/// Two blocks with a CPML around both, constant Q and a surface layer, so
+/// every stage runs; receivers at the surface and in the deeper block.
+fn two_block_model() -> (SoilSpec, [ReceiverSpec; 2]) {
     use crate::spec::{BlockSpec, GridKind, GridSpec};
     let mut s = base(0.25, 200.0, 100.0, 1900.0, 20.0);
     s.domain = Domain::Full;
@@ -135,20 +135,61 @@ fn rayon_equals_sequential() {
             depth_m: 2.6,
         },
     ];
+    (s, rec)
+}
+
+/// The four traces of [`two_block_model`] after 300 steps.
+fn two_block_traces(sim: &mut Simulation) -> [Vec<f64>; 4] {
+    drive(sim, 300);
+    let t = sim.traces();
+    [
+        t[0].vx.clone(),
+        t[0].vz.clone(),
+        t[1].vx.clone(),
+        t[1].vz.clone(),
+    ]
+}
+
+/// A rayon pool gives the same bits as one thread: every stage (the slab
+/// kernels, the CPML, the free surface, the ghost rows and the block
+/// interface fills) writes each value from the same inputs in the same
+/// order whatever the split.
+#[test]
+fn rayon_equals_sequential() {
+    let (s, rec) = two_block_model();
     let run = |par: Parallelism| {
         let mut sim = Simulation::build(&s, &rec, 1e-3, par).unwrap();
-        drive(&mut sim, 300);
-        let t = sim.traces();
-        [
-            t[0].vx.clone(),
-            t[0].vz.clone(),
-            t[1].vx.clone(),
-            t[1].vz.clone(),
-        ]
+        two_block_traces(&mut sim)
     };
     let (seq, par) = (run(Parallelism::Sequential), run(Parallelism::Rayon(2)));
     for (a, b) in seq.iter().zip(&par) {
         assert!(a.iter().any(|x| *x != 0.0), "a trace stayed at zero");
         assert_eq!(a, b, "the rayon pool changed a trace");
+    }
+}
+
+/// The cache blocking only reorders independent rows: any number of depth
+/// rows per block (one, an odd count, more than the grid's depth) gives
+/// the same bits as the default.
+#[test]
+fn the_depth_blocking_changes_no_bit() {
+    let (s, rec) = two_block_model();
+    let run = |rows: usize| {
+        let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
+        sim.set_tuning(Tuning {
+            k_block_rows: std::num::NonZeroUsize::new(rows).unwrap(),
+            ..Tuning::default()
+        });
+        assert_eq!(sim.tuning().k_block_rows.get(), rows);
+        two_block_traces(&mut sim)
+    };
+    let reference = run(Tuning::default().k_block_rows.get());
+    assert!(reference.iter().all(|t| t.iter().any(|x| *x != 0.0)));
+    for rows in [1, 5, 1000] {
+        assert_eq!(
+            run(rows),
+            reference,
+            "{rows} rows per block changed a trace"
+        );
     }
 }

@@ -16,6 +16,7 @@ mod medium;
 mod multirate;
 mod plane;
 mod pml_stability;
+mod sources;
 
 use crate::Parallelism;
 use crate::spec::{Absorbing, Bottom, DampingSpec, Domain, Lateral, LayerSpec, SoilSpec};
