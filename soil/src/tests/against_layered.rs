@@ -222,8 +222,8 @@ density_kg_m3 = 2000.0
 /// both engines model the same dispersive ground (the phase speeds there
 /// differ by Re((1 + 2 i xi)^-1/2) - 1, about 1.5 xi^2 = 0.14%; the FD fit's
 /// 1/Q ripple over the band is the remaining difference). The sublayers
-/// are graded ten times finer than the engine's default (at most
-/// 0.03 (z + 0.3 m) thick): with the default grading PPV vx at 4-16 m
+/// are graded three times finer than the engine's default, at most
+/// 0.03 (z + 0.3 m) thick: with the grading 0.3 (z + 1 m) PPV vx at 4-16 m
 /// comes out 3-7 % low at 20 Hz and 4-13 % at 40 Hz, vz 3-5 %
 /// ([`layered_vx_against_its_sublayers`]; at 20 Hz a grading three times
 /// finer still moves them by 0.3 % or less).
@@ -793,9 +793,9 @@ fn vx_against_the_top_block_spacing() {
 /// here: PPV vx and vz at 4, 8 and 16 m on the validation ground (the
 /// pavement as horizontal layers) as its near-field grading (the sublayers'
 /// largest thickness, growing with depth) is refined, at 20 Hz
-/// ([`COARSE`]) and 40 Hz ([`VALIDATION_GRID`]), against the engine's
-/// default grading. A study, printed and not asserted (its numbers are in
-/// `soil/PERFORMANCE.md`).
+/// ([`COARSE`]) and 40 Hz ([`VALIDATION_GRID`]), against the grading
+/// 0.3 (z + 1 m), three times coarser than the engine's default. A study,
+/// printed and not asserted (its numbers are in `soil/PERFORMANCE.md`).
 #[test]
 #[ignore = "study of the reference: about 5 minutes on 2 cores"]
 fn layered_vx_against_its_sublayers() {
@@ -825,7 +825,7 @@ fn layered_vx_against_its_sublayers() {
             let first = first.get_or_insert_with(|| peaks.clone());
             for ((x, (px, pz)), (fx, fz)) in c.receivers_x_m.iter().zip(&peaks).zip(first.iter()) {
                 println!(
-                    "{} Hz, grading {growth} (z + {distance_m} m): x = {x} m: PPV vx {:.4} mm/s ({:.4} of the default grading's), vz {:.4} mm/s ({:.4})",
+                    "{} Hz, grading {growth} (z + {distance_m} m): x = {x} m: PPV vx {:.4} mm/s ({:.4} of grading 0.3's), vz {:.4} mm/s ({:.4})",
                     c.f_max_hz,
                     1e3 * px,
                     px / fx,
