@@ -6,6 +6,9 @@
 //! Asked of git, in the working directory's repository. The validate code
 //! itself (plan, report) is left out: it derives the scenario, whose text
 //! the stamp holds, and reads the results, which it does afresh every time.
+//! So are the benchmarks, which no run calls, and a Rust file whose code
+//! is the same once its comments are left out ([`rust_code`]): comments
+//! and doc comments compile to nothing a run does.
 
 use std::process::Command;
 
@@ -29,6 +32,10 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)protocol/tests",
     ":(exclude)orchestrator/tests",
     ":(exclude,glob)**/*.md",
+    // benchmarks: no run calls them
+    ":(exclude)soil/src/bench.rs",
+    ":(exclude)soil/examples",
+    ":(exclude)orchestrator/src/cmd/bench.rs",
 ];
 
 /// What git says about a run's commit against this build's.
@@ -61,19 +68,27 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
     }
     cmd.arg("--").args(RUN_CODE);
     // run from the repository's top level, where the pathspecs are rooted
-    let top = Command::new("git")
+    let top = match Command::new("git")
         .args(["rev-parse", "--show-toplevel"])
-        .output();
-    match top {
-        Ok(o) if o.status.success() => {
-            cmd.current_dir(String::from_utf8_lossy(&o.stdout).trim());
-        }
+        .output()
+    {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
         _ => return Freshness::Unknown("not in a git repository".into()),
-    }
+    };
+    cmd.current_dir(&top);
     match cmd.output() {
         Ok(o) if o.status.success() => {
             let files: Vec<String> = String::from_utf8_lossy(&o.stdout)
                 .lines()
+                .filter(|f| {
+                    !same_rust_code(
+                        &top,
+                        f,
+                        ran,
+                        build_clean.unwrap_or(build),
+                        build_clean.is_some(),
+                    )
+                })
                 .map(str::to_string)
                 .collect();
             if files.is_empty() {
@@ -90,9 +105,186 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
     }
 }
 
+/// Whether Rust file `path` (from the repository's top level `top`) has
+/// the same code, comments left out, at commit `ran` and at `build` (in
+/// the working tree if `dirty`). Anything else, or a file missing on one
+/// side, is not the same.
+fn same_rust_code(top: &str, path: &str, ran: &str, build: &str, dirty: bool) -> bool {
+    if !path.ends_with(".rs") {
+        return false;
+    }
+    let show = |commit: &str| {
+        let o = Command::new("git")
+            .current_dir(top)
+            .args(["show", &format!("{commit}:{path}")])
+            .output()
+            .ok()?;
+        o.status
+            .success()
+            .then(|| String::from_utf8_lossy(&o.stdout).into_owned())
+    };
+    let now = if dirty {
+        std::fs::read_to_string(std::path::Path::new(top).join(path)).ok()
+    } else {
+        show(build)
+    };
+    match (show(ran), now) {
+        (Some(a), Some(b)) => rust_code(&a) == rust_code(&b),
+        _ => false,
+    }
+}
+
+/// The code of Rust source `text`: its tokens without comments (line,
+/// doc and nested block comments), whitespace left only where it
+/// separates two word characters (where it could join two tokens).
+/// String, raw string and character literals are kept verbatim;
+/// a lifetime is not a character literal.
+pub fn rust_code(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let word = |ch: char| ch.is_alphanumeric() || ch == '_';
+    let mut out = String::with_capacity(text.len());
+    // whitespace (or a comment) since the last character kept
+    let mut gap = false;
+    let mut i = 0;
+    let keep = |out: &mut String, gap: &mut bool, ch: char| {
+        if *gap && out.chars().next_back().is_some_and(word) && word(ch) {
+            out.push(' ');
+        }
+        *gap = false;
+        out.push(ch);
+    };
+    while i < c.len() {
+        let ch = c[i];
+        let next = c.get(i + 1).copied();
+        if ch.is_whitespace() {
+            gap = true;
+            i += 1;
+        } else if ch == '/' && next == Some('/') {
+            while i < c.len() && c[i] != '\n' {
+                i += 1;
+            }
+            gap = true;
+        } else if ch == '/' && next == Some('*') {
+            let mut depth = 0usize;
+            while i < c.len() {
+                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    i += 2;
+                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            gap = true;
+        } else if let Some(end) = raw_string_end(&c, i) {
+            for &k in &c[i..end] {
+                keep(&mut out, &mut gap, k);
+            }
+            i = end;
+        } else if ch == '"' {
+            let mut j = i + 1;
+            while j < c.len() && c[j] != '"' {
+                j += if c[j] == '\\' { 2 } else { 1 };
+            }
+            let end = (j + 1).min(c.len());
+            for &k in &c[i..end] {
+                keep(&mut out, &mut gap, k);
+            }
+            i = end;
+        } else if ch == '\'' && (next == Some('\\') || c.get(i + 2) == Some(&'\'')) {
+            // a character literal ('x', '\n', '\'', '\u{..}'); else a
+            // lifetime
+            let mut j = if next == Some('\\') { i + 3 } else { i + 2 };
+            while j < c.len() && c[j] != '\'' {
+                j += 1;
+            }
+            let end = (j + 1).min(c.len());
+            for &k in &c[i..end] {
+                keep(&mut out, &mut gap, k);
+            }
+            i = end;
+        } else {
+            keep(&mut out, &mut gap, ch);
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Where the raw string literal (`r"…"`, `r#"…"#`, `br"…"`) starting at
+/// `i` ends (one past its last character), if one starts there.
+fn raw_string_end(c: &[char], i: usize) -> Option<usize> {
+    if i > 0 && (c[i - 1].is_alphanumeric() || c[i - 1] == '_') {
+        return None;
+    }
+    let mut j = i;
+    if c.get(j) == Some(&'b') {
+        j += 1;
+    }
+    if c.get(j) != Some(&'r') {
+        return None;
+    }
+    j += 1;
+    let hashes = c[j..].iter().take_while(|&&h| h == '#').count();
+    j += hashes;
+    if c.get(j) != Some(&'"') {
+        return None;
+    }
+    j += 1;
+    while j < c.len() {
+        if c[j] == '"'
+            && c[j + 1..]
+                .iter()
+                .take(hashes)
+                .filter(|&&h| h == '#')
+                .count()
+                == hashes
+        {
+            return Some(j + 1 + hashes);
+        }
+        j += 1;
+    }
+    Some(c.len())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn comments_and_layout_are_not_code() {
+        let a = "/// Doc.\n//! Inner.\nfn f(x: u32) -> u32 { // why\n    x + 1 /* a /* nested */ one */\n}\n";
+        let b = "fn f(x: u32) -> u32 {\n    x + 1\n}";
+        assert_eq!(rust_code(a), rust_code(b));
+        assert_eq!(rust_code(b), "fn f(x:u32)->u32{x+1}");
+        // words stay apart, and a changed token is a change
+        assert_eq!(rust_code("pub  fn\n g"), "pub fn g");
+        assert_ne!(rust_code(b), rust_code(&b.replace("+ 1", "+ 2")));
+    }
+
+    #[test]
+    fn literals_are_kept_verbatim() {
+        // comment markers and spaces inside literals are code
+        let s = r##"let u = "http://a  b"; let r = r#"/* "x" */"#; let c = '/'; let q = '\'';"##;
+        assert_eq!(
+            rust_code(s),
+            r##"let u="http://a  b";let r=r#"/* "x" */"#;let c='/';let q='\'';"##
+        );
+        assert_ne!(rust_code(r#"f("a b")"#), rust_code(r#"f("a  b")"#));
+        // an escaped quote does not end a string
+        assert_eq!(rust_code(r#"f("a\" // b")"#), r#"f("a\" // b")"#);
+        // a lifetime is not a character literal
+        assert_eq!(
+            rust_code("fn f<'a>(x: &'a str) -> &'a str { x } // c"),
+            "fn f<'a>(x:&'a str)->&'a str{x}"
+        );
+        assert_eq!(rust_code("let b = br\"x  y\"; // c"), "let b=br\"x  y\";");
+    }
 
     fn git(args: &[&str]) -> Option<String> {
         let o = Command::new("git").args(args).output().ok()?;
