@@ -46,7 +46,7 @@ impl Default for Tuning {
 }
 
 /// The stress stage's row scratch: six stress increments and their sum,
-/// `nx` long each (empty without damping); one per work item, allocated
+/// `nx` long each (used with damping only); one per work item, allocated
 /// with the block.
 pub(crate) type Scratch = [Vec<f32>; 7];
 

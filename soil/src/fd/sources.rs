@@ -4,9 +4,9 @@
 //! A window's loads go linearly (force, position, footprint) from the
 //! window's start to its end. They are discretised ([`crate::load`]) at
 //! knots evenly spaced in the window, as few as keep every wheel's travel
-//! between two knots within [`KNOT_TRAVEL`] of the grid spacing: at
-//! vehicle speeds and coupling windows of a millisecond or less, the two
-//! ends only. A substep's sources between two knots are the blend of the
+//! between two knots within [`KNOT_TRAVEL`] of the grid spacing: the two
+//! ends only while every wheel travels less than h / 32 in a window (with
+//! 0.5 ms windows over a 0.25 m grid, up to 56 km/h). A substep's sources between two knots are the blend of the
 //! knots' sources, linear in time. That conserves the force exactly (each
 //! knot's weights sum to its force) and keeps the load's centroid within
 //! one knot travel of the load. It is the interpolated load's own

@@ -105,13 +105,11 @@ pub struct ThinLayerOptions {
     /// resolved (default 1.0): sublayers at depth z are at most
     /// `near_field_growth * (z + near_field_distance_m)` thick.
     pub near_field_distance_m: f64,
-    /// Growth factor of the near-field grading (default 0.1). On the
-    /// validation ground at 20-40 Hz, PPV vz at 4-24 m is within 0.3 % and
-    /// vx within 3 % of the grading 0.03 (z + 0.3 m), which is converged
-    /// to 0.3 % at 20 Hz; 0.3 left vz 1-3 % and vx 3-9 % lower. The finer
-    /// grading is not the default: it costs six times as long, and at
-    /// 0.01 Hz its few hundred sublayers miss the static limit by 2 %
-    /// (`soil/PERFORMANCE.md`).
+    /// Growth factor of the near-field grading (default 0.1): the
+    /// sublayers are thinnest at the surface, where the loads' near field
+    /// varies fastest in depth. Finer gradings converge PPV at the
+    /// validation ground's receivers but cost more and, at very low
+    /// frequencies, lose accuracy (`soil/PERFORMANCE.md`).
     pub near_field_growth: f64,
     /// Depth of the elastic part of the half-space modelled below the last
     /// interface, in half-space shear wavelengths (default 0.5).

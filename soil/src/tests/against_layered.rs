@@ -222,11 +222,10 @@ density_kg_m3 = 2000.0
 /// both engines model the same dispersive ground (the phase speeds there
 /// differ by Re((1 + 2 i xi)^-1/2) - 1, about 1.5 xi^2 = 0.14%; the FD fit's
 /// 1/Q ripple over the band is the remaining difference). The sublayers
-/// are graded three times finer than the engine's default, at most
-/// 0.03 (z + 0.3 m) thick: with the grading 0.3 (z + 1 m) PPV vx at 4-16 m
-/// comes out 3-7 % low at 20 Hz and 4-13 % at 40 Hz, vz 3-5 %
-/// ([`layered_vx_against_its_sublayers`]; at 20 Hz a grading three times
-/// finer still moves them by 0.3 % or less).
+/// are at most 0.03 (z + 0.3 m) thick, finer than the engine's default
+/// 0.1 (z + 1 m) (eleven times at the surface, about three times at
+/// depth), where PPV at 4-16 m is converged ([`layered_vx_against_its_sublayers`];
+/// the numbers are in `soil/PERFORMANCE.md`).
 fn thin_layer_options(f_max_hz: f64) -> ThinLayerOptions {
     ThinLayerOptions {
         damping_reference_hz: Some((Q_F1 * f_max_hz).sqrt()),
@@ -794,7 +793,7 @@ fn vx_against_the_top_block_spacing() {
 /// pavement as horizontal layers) as its near-field grading (the sublayers'
 /// largest thickness, growing with depth) is refined, at 20 Hz
 /// ([`COARSE`]) and 40 Hz ([`VALIDATION_GRID`]), against the grading
-/// 0.3 (z + 1 m), three times coarser than the engine's default. A study,
+/// 0.3 (z + 1 m), coarser than the engine's default. A study,
 /// printed and not asserted (its numbers are in `soil/PERFORMANCE.md`).
 #[test]
 #[ignore = "study of the reference: about 5 minutes on 2 cores"]
