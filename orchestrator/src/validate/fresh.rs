@@ -286,6 +286,41 @@ mod tests {
         assert_eq!(rust_code("let b = br\"x  y\"; // c"), "let b=br\"x  y\";");
     }
 
+    #[test]
+    fn comment_only_changes_of_this_history_keep_a_run_fresh() {
+        // f2e0ed9 changed the layered engine's default grading (code);
+        // 2158123 only doc comments in soil/src (and tests, documents), and
+        // f87b66e this module (fixed commits of main's history)
+        if git(&["rev-parse", "--verify", "-q", "e501a6d^{commit}"]).is_none()
+            || git(&["rev-parse", "--verify", "-q", "2158123^{commit}"]).is_none()
+        {
+            return; // a shallow clone or a packaged source tree
+        }
+        assert_eq!(
+            freshness("e501a6d", "f2e0ed9"),
+            Freshness::Changed(vec!["soil/src/layered/mod.rs".into()])
+        );
+        assert_eq!(freshness("f2e0ed9", "2158123"), Freshness::Fresh);
+        // the diff really held Rust files of the run code
+        let files = git(&[
+            "diff",
+            "--name-only",
+            "f2e0ed9",
+            "2158123",
+            "--",
+            ":/soil/src",
+        ])
+        .unwrap();
+        assert!(
+            files.lines().any(|f| f == "soil/src/layered/mod.rs"),
+            "{files}"
+        );
+        assert!(matches!(
+            freshness("e501a6d", "2158123"),
+            Freshness::Changed(_)
+        ));
+    }
+
     fn git(args: &[&str]) -> Option<String> {
         let o = Command::new("git").args(args).output().ok()?;
         o.status
