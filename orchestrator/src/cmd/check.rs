@@ -391,8 +391,7 @@ pub fn run(scenario: &Path, json_out: bool, ranks: Option<usize>) -> Result<(), 
     let mut report = check(&scn, true);
     if let Some(n) = ranks {
         let plan = scn.soil_plan.as_ref();
-        let per_core = plan.map_or(0.0, |p| super::decomposition::calibrate_per_core(p.order));
-        let d = super::decomposition::derive(plan, n, per_core)
+        let d = super::decomposition::derive(plan, n, super::decomposition::calibrate_per_core)
             .map_err(|e| CliError::Usage(e.to_string()))?;
         report.derived["soil"]["decomposition"] = d;
     }

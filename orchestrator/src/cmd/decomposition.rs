@@ -51,16 +51,19 @@ pub fn calibrate_per_core(order: u32) -> f64 {
     .mcells_per_s
 }
 
-/// The `soil.decomposition` value of `plan` on `ranks` ranks at
-/// `mcells_per_s` per rank on [`Network::TYPICAL`].
+/// The `soil.decomposition` value of `plan` on `ranks` ranks on
+/// [`Network::TYPICAL`], each rank at `per_core(order)` million cell
+/// updates per second (asked only once the split is known to exist, so a
+/// bad rank count fails before any benchmark).
 pub fn derive(
     plan: Option<&soil::Plan>,
     ranks: usize,
-    mcells_per_s: f64,
+    per_core: impl FnOnce(u32) -> f64,
 ) -> Result<Value, DecompositionError> {
     let plan = plan.ok_or(DecompositionError::NoGrid { ranks })?;
     let d = decomp::decompose(plan, ranks)
         .map_err(|source| DecompositionError::Split { ranks, source })?;
+    let mcells_per_s = per_core(plan.order);
     let net = Network::TYPICAL;
     let e = decomp::estimate(&d, &net, mcells_per_s)
         .map_err(|source| DecompositionError::Cost { ranks, source })?;

@@ -85,7 +85,13 @@ thread_local! {
 /// Tests: the substeps forced by [`FORCED_REGION_SUBSTEPS`] (0: none).
 #[cfg(test)]
 pub(crate) fn forced_substeps() -> usize {
-    FORCED_REGION_SUBSTEPS.get()
+    let f = FORCED_REGION_SUBSTEPS.get();
+    // the region's half steps meet the rest's only at odd counts
+    assert!(
+        f == 0 || f % 2 == 1,
+        "forced region substeps {f}: must be odd"
+    );
+    f
 }
 
 /// The region's substeps are never forced outside the tests.
@@ -256,6 +262,12 @@ impl LocalStep {
             v_now: zeros3(),
             src: (vec![], vec![]),
         })
+    }
+
+    /// The region's own block.
+    #[cfg(test)]
+    pub(crate) fn sub(&self) -> &Simulation {
+        &self.sub
     }
 
     /// The region's own block.

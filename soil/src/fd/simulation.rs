@@ -360,6 +360,19 @@ impl Simulation {
 
     /// Grid block `b`, 0 the top one (this).
     #[cfg(test)]
+    /// Every grid the kernels run on: the blocks, top first, then the
+    /// pavement region's own block (if it has one).
+    #[cfg(test)]
+    pub(crate) fn kernel_grids(&self) -> Vec<&kernel::Grid> {
+        let mut g: Vec<&kernel::Grid> = std::iter::once(&self.kg)
+            .chain(self.lower.iter().map(|b| &b.kg))
+            .collect();
+        if let Some(l) = self.lts.as_deref() {
+            g.push(&l.sub().kg);
+        }
+        g
+    }
+
     pub(super) fn nth_block(&self, b: usize) -> &Simulation {
         if b == 0 { self } else { &self.lower[b - 1] }
     }

@@ -37,6 +37,7 @@ impl WindowSources {
     /// The sources at substep boundary `s` of `n` in the window (s = 0 its
     /// start, s = n its end).
     pub(crate) fn at(&self, s: usize, n: usize) -> Vec<PointSource> {
+        debug_assert!(n > 0 && s <= n, "substep boundary {s} of {n}");
         let k = self.knots.len() - 1;
         // integer arithmetic: a substep boundary on a knot takes the knot's
         // sources exactly

@@ -70,6 +70,9 @@ impl Simulation {
             end.len(),
             "start and end load lists must correspond index by index"
         );
+        if n_substeps == 0 {
+            return Ok(());
+        }
         let src = self.window_sources(start, end, n_substeps);
         let mut now = src.at(0, n_substeps);
         for s in 0..n_substeps {
@@ -322,6 +325,11 @@ impl Simulation {
             .collect();
         let (kg, c, dm) = (&self.kg, &self.c, &self.damp);
         let per = ny.div_ceil(self.chunks).max(1);
+        // one scratch per work item: a missing one would skip planes
+        assert!(
+            ny.div_ceil(per) <= self.scratch.len(),
+            "a work item without scratch"
+        );
         let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
             items.chunks_mut(per).zip(self.scratch.iter_mut()).collect();
         self.exec.for_each(work, |(ch, tmp)| {

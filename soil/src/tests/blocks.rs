@@ -129,7 +129,8 @@ pub(super) fn plane_wave_bounds() {
 /// through a factor-2 interface in a homogeneous medium (vp 400, vs 200
 /// m/s), laterally periodic so that the packet is a plane wave in x: the
 /// traces at a receiver above the interface (left by the incident packet
-/// before any echo returns) and at one in the coarse block, for the
+/// before any echo returns, and kept until every echo, converted ones
+/// included, has passed it) and at one in the coarse block, for the
 /// uniform fine grid and for the blocks.
 struct Oblique {
     /// Above the interface: the largest difference of vx and vz, blocks
@@ -303,6 +304,24 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
         tail.iter().all(|&t| t < 1e-4 * top),
         "packet tail {tail:?} of peak {top}"
     );
+    // The run lasts until the packet has passed the receivers below and
+    // every echo the interface could send up has passed the one above: of
+    // the same type, and of the other type where it propagates (the P of
+    // an SV packet beyond asin(vs / vp) is evanescent). An echo's envelope
+    // moves up at its vertical group speed c_e cos(theta_e) (Snell:
+    // sin(theta_e) = c_e sin(theta) / c) and lasts as long as the
+    // incident's, 2.5 w / (c cos(theta)) to its 1e-3 tail.
+    let down = 1.0 / (c * th.cos());
+    let last = 2.5 * w * down;
+    let echo_end = [c, if s_wave { vp } else { vs }]
+        .into_iter()
+        .filter_map(|ce| {
+            let sin_e = ce / c * th.sin();
+            (sin_e < 1.0).then(|| (iface - d0) * (down + 1.0 / (ce * (1.0 - sin_e * sin_e).sqrt())))
+        })
+        .fold(0.0f64, f64::max)
+        + last;
+    let t_end = ((below_d - d0) * down + last).max(echo_end);
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
         let dt = sim.dt_s();
@@ -311,7 +330,6 @@ fn oblique_packet(theta_deg: f64, s_wave: bool) -> Oblique {
             let t = if comp < 3 { -0.5 * dt } else { 0.0 };
             packet.at(comp, x, d, t)
         });
-        let t_end = (below_d - d0 + 2.5 * w) / (c * th.cos());
         for _ in 0..(t_end / dt).ceil() as usize {
             sim.step_with(&[]).unwrap();
         }
@@ -455,6 +473,24 @@ fn point_source_through_the_interface() {
             depth_m: 12.0,
         });
     }
+    // The run lasts until the packet has passed the receivers below and
+    // every echo the interface could send up has passed the one above: of
+    // the same type, and of the other type where it propagates (the P of
+    // an SV packet beyond asin(vs / vp) is evanescent). An echo's envelope
+    // moves up at its vertical group speed c_e cos(theta_e) (Snell:
+    // sin(theta_e) = c_e sin(theta) / c) and lasts as long as the
+    // incident's, 2.5 w / (c cos(theta)) to its 1e-3 tail.
+    let down = 1.0 / (c * th.cos());
+    let last = 2.5 * w * down;
+    let echo_end = [c, if s_wave { vp } else { vs }]
+        .into_iter()
+        .filter_map(|ce| {
+            let sin_e = ce / c * th.sin();
+            (sin_e < 1.0).then(|| (iface - d0) * (down + 1.0 / (ce * (1.0 - sin_e * sin_e).sqrt())))
+        })
+        .fold(0.0f64, f64::max)
+        + last;
+    let t_end = ((below_d - d0) * down + last).max(echo_end);
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
         let load = WheelLoad {

@@ -193,3 +193,27 @@ fn the_depth_blocking_changes_no_bit() {
         );
     }
 }
+
+/// The tuning reaches every grid the kernels run on: each block of the
+/// validation ground's automatic layout and the pavement region's own
+/// block.
+#[test]
+fn the_tuning_reaches_every_block_and_the_pavement_region() {
+    let mut s = super::blocks::validation_ground(6.0, 4.0, 12.0);
+    s.grid.time_stepping = Some(crate::spec::TimeStepping::Local);
+    let mut sim = Simulation::build(&s, &[], 1e-3, PAR).unwrap();
+    let grids = sim.kernel_grids().len();
+    assert!(
+        grids >= 3,
+        "{grids} grids: the ground should have blocks and a region"
+    );
+    assert!(sim.plan().lts.is_some(), "no pavement region of its own");
+    let t = Tuning {
+        k_block_rows: std::num::NonZeroUsize::new(7).unwrap(),
+        simd: false,
+    };
+    sim.set_tuning(t);
+    for (b, g) in sim.kernel_grids().into_iter().enumerate() {
+        assert_eq!((g.kb, g.simd), (7, false), "grid {b}");
+    }
+}
