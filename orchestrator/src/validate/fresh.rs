@@ -6,9 +6,12 @@
 //! Asked of git, in the working directory's repository. The validate code
 //! itself (plan, report) is left out: it derives the scenario, whose text
 //! the stamp holds, and reads the results, which it does afresh every time.
-//! So are the benchmarks, which no run calls, and a Rust file whose code
-//! is the same once its comments are left out ([`rust_code`]): comments
-//! and doc comments compile to nothing a run does.
+//! So are the benchmarks, which no run calls; the products a run derives
+//! from its files after writing them, which the archive does not keep
+//! (it keeps `summary.json` and the axle loads, [`super::archive`]); and a
+//! Rust file whose code is the same once its comments are left out
+//! ([`rust_code`]): comments and doc comments compile to nothing a run
+//! does.
 
 use std::process::Command;
 
@@ -36,6 +39,19 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)soil/src/bench.rs",
     ":(exclude)soil/examples",
     ":(exclude)orchestrator/src/cmd/bench.rs",
+    // what a run derives from its own files once they are written (ppv.csv,
+    // the plots, report.md), and the commands that only read runs: the
+    // archive keeps none of it (the report derives it afresh), so it
+    // cannot change an archived run; `summary.json`'s own types stay
+    ":(exclude)orchestrator/src/results/mod.rs",
+    ":(exclude)orchestrator/src/results/pass.rs",
+    ":(exclude)orchestrator/src/results/markdown.rs",
+    ":(exclude)orchestrator/src/results/compare.rs",
+    ":(exclude)orchestrator/src/plot",
+    ":(exclude)orchestrator/src/analysis",
+    ":(exclude)orchestrator/src/cmd/report.rs",
+    ":(exclude)orchestrator/src/cmd/compare.rs",
+    ":(exclude)orchestrator/src/cmd/dispersion.rs",
 ];
 
 /// What git says about a run's commit against this build's.
