@@ -74,7 +74,9 @@ fn f(v: f64) -> String {
     format!("{}", v + 0.0)
 }
 
-/// Builds the files of pass `p` in `dir/<pass>/`.
+/// Builds the files of pass `p` in `dir/<pass>/`: its peaks, attenuation
+/// fits, spectra, one-third-octave levels, assessment and plots, in that
+/// order.
 pub(crate) fn process(
     dir: &Path,
     summary: &RunSummary,
@@ -85,21 +87,84 @@ pub(crate) fn process(
     let name = p.name.clone();
     let pdir = dir.join(&name);
     let rpath = pdir.join("receivers.csv");
-    let rec = Table::read(&rpath)?;
-    let dt_r = rec.dt(&rpath)?;
-    let time_r = rec.cols[0].clone();
+    let rec = Receivers::read(rpath)?;
+    let receivers = receiver_peaks(&rec, p)?;
+    write_text(pdir.join("ppv.csv"), &ppv_csv(&receivers), written)?;
+    let att = Attenuation::of(&receivers);
+    write_text(pdir.join("attenuation.json"), &att.json()?, written)?;
+    let axles = Axles::read(&pdir, p)?;
+    write_text(
+        pdir.join("spectra.csv"),
+        &spectra_csv(&axles, &receivers, &rec),
+        written,
+    )?;
+    let (octaves, vz_levels) = third_octaves(&receivers, &rec)?;
+    write_text(pdir.join("third_octaves.csv"), &octaves, written)?;
+    let assessed = Assessed::of(config, &receivers);
+    write_text(pdir.join("assessment.json"), &assessed.json()?, written)?;
+    let plots = PassPlots {
+        pdir: &pdir,
+        name: &name,
+        config,
+        p,
+        rec: &rec,
+        axles: &axles,
+        surface: &att.surface(&receivers),
+        vz_levels: &vz_levels,
+        class: assessed.class,
+        line: assessed.line,
+    }
+    .draw(written);
+    Ok(PassResult {
+        name,
+        receivers,
+        surface_x_m: att.surface_x_m,
+        surface_ppv: att.surface_ppv,
+        fits: att.fits,
+        class: assessed.class,
+        user_limit_mm_s: assessed.user_limit_mm_s,
+        assessment_note: assessed.note,
+        assessments: assessed.receivers,
+        plots,
+    })
+}
 
-    // Peaks.
+/// A pass's `receivers.csv`: its columns and their time step.
+struct Receivers {
+    path: PathBuf,
+    table: Table,
+    dt_s: f64,
+}
+
+impl Receivers {
+    fn read(path: PathBuf) -> Result<Self, ResultsError> {
+        let table = Table::read(&path)?;
+        let dt_s = table.dt(&path)?;
+        Ok(Receivers { path, table, dt_s })
+    }
+
+    /// The time column (s).
+    fn time_s(&self) -> &[f64] {
+        &self.table.cols[0]
+    }
+
+    /// Receiver `name`'s velocity component `c` (mm/s), if present.
+    fn component(&self, name: &str, c: &str) -> Option<&[f64]> {
+        self.table.col(&format!("{name}_v{c}_mm_s"))
+    }
+}
+
+/// Peaks, their times and the dominant frequencies of every receiver.
+fn receiver_peaks(rec: &Receivers, p: &PassSummary) -> Result<Vec<ReceiverPpv>, ResultsError> {
+    let (rpath, dt_r, time_r) = (&rec.path, rec.dt_s, rec.time_s());
     let mut receivers = Vec::new();
     for r in &p.receivers {
         let rname = r.name.clone();
         let mut cols: Vec<&[f64]> = Vec::new();
         for c in COMPONENTS {
-            let key = format!("{rname}_v{c}_mm_s");
-            cols.push(
-                rec.col(&key)
-                    .ok_or_else(|| ResultsError::table(&rpath, TableProblem::NoColumn(key)))?,
-            );
+            cols.push(rec.component(&rname, c).ok_or_else(|| {
+                ResultsError::table(rpath, TableProblem::NoColumn(format!("{rname}_v{c}_mm_s")))
+            })?);
         }
         let ms: Vec<Vec<f64>> = cols
             .iter()
@@ -110,14 +175,14 @@ pub(crate) fn process(
         let mut fd = [f64::NAN; 3];
         for k in 0..3 {
             let pk = analysis::peak(&ms[k], dt_r).map_err(|e| {
-                ResultsError::analysis(&rpath, format!("{rname} v{}", COMPONENTS[k]), e)
+                ResultsError::analysis(rpath, format!("{rname} v{}", COMPONENTS[k]), e)
             })?;
             ppv[k] = cols[k][pk.index].abs();
             tp[k] = time_r[pk.index];
             fd[k] = analysis::dominant_frequency_hz(cols[k], dt_r).unwrap_or(f64::NAN);
         }
         let pv = analysis::peak_vector_sum(&ms[0], &ms[1], &ms[2], dt_r)
-            .map_err(|e| ResultsError::analysis(&rpath, rname.clone(), e))?;
+            .map_err(|e| ResultsError::analysis(rpath, rname.clone(), e))?;
         receivers.push(ReceiverPpv {
             name: rname,
             x_m: r.x_m,
@@ -130,11 +195,16 @@ pub(crate) fn process(
             f_dom_hz: fd,
         });
     }
+    Ok(receivers)
+}
+
+/// `ppv.csv`: one row per receiver.
+fn ppv_csv(receivers: &[ReceiverPpv]) -> String {
     let mut csv = String::from(
         "name,x_m,y_m,ppv_x_mm_s,ppv_y_mm_s,ppv_z_mm_s,ppv_vector_mm_s,t_peak_x_s,t_peak_y_s,\
          t_peak_z_s,t_peak_vector_s,f_dom_x_hz,f_dom_y_hz,f_dom_z_hz\n",
     );
-    for r in &receivers {
+    for r in receivers {
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -154,157 +224,205 @@ pub(crate) fn process(
             f(r.f_dom_hz[2]),
         );
     }
-    write_text(pdir.join("ppv.csv"), &csv, written)?;
+    csv
+}
 
-    // Attenuation against x_m over the surface receivers.
-    let mut surface: Vec<&ReceiverPpv> = receivers
-        .iter()
-        .filter(|r| r.depth_m.abs() < 1e-9 && r.x_m.is_finite())
-        .collect();
-    surface.sort_by(|a, b| a.x_m.total_cmp(&b.x_m));
-    let surface_x_m: Vec<f64> = surface.iter().map(|r| r.x_m).collect();
-    let surface_ppv: [Vec<f64>; 3] =
-        std::array::from_fn(|k| surface.iter().map(|r| r.ppv_mm_s[k]).collect());
-    let mut distinct = surface_x_m.clone();
-    distinct.dedup();
-    let fits: [CompFit; 3] = std::array::from_fn(|k| {
-        if distinct.len() < MIN_FIT_DISTANCES {
-            CompFit::Skipped(format!(
-                "{} distinct surface receiver distance(s); an attenuation fit needs at least {MIN_FIT_DISTANCES} (two points fit either law exactly, r² = 1 says nothing)",
-                distinct.len()
-            ))
-        } else {
-            CompFit::Fitted {
-                exp: analysis::fit_exponential(&surface_x_m, &surface_ppv[k]),
-                pow: analysis::fit_power(&surface_x_m, &surface_ppv[k]),
+/// PPV against x_m over the surface receivers and its two fits per
+/// component.
+struct Attenuation {
+    /// The surface receivers (indices into the pass's receivers), by x_m.
+    surface: Vec<usize>,
+    surface_x_m: Vec<f64>,
+    surface_ppv: [Vec<f64>; 3],
+    names: Vec<String>,
+    fits: [CompFit; 3],
+}
+
+impl Attenuation {
+    fn of(receivers: &[ReceiverPpv]) -> Self {
+        let mut surface: Vec<usize> = (0..receivers.len())
+            .filter(|&i| receivers[i].depth_m.abs() < 1e-9 && receivers[i].x_m.is_finite())
+            .collect();
+        // stable, as the sort of the receivers themselves was
+        surface.sort_by(|&a, &b| receivers[a].x_m.total_cmp(&receivers[b].x_m));
+        let surface_x_m: Vec<f64> = surface.iter().map(|&i| receivers[i].x_m).collect();
+        let surface_ppv: [Vec<f64>; 3] =
+            std::array::from_fn(|k| surface.iter().map(|&i| receivers[i].ppv_mm_s[k]).collect());
+        let mut distinct = surface_x_m.clone();
+        distinct.dedup();
+        let fits: [CompFit; 3] = std::array::from_fn(|k| {
+            if distinct.len() < MIN_FIT_DISTANCES {
+                CompFit::Skipped(format!(
+                    "{} distinct surface receiver distance(s); an attenuation fit needs at least {MIN_FIT_DISTANCES} (two points fit either law exactly, r² = 1 says nothing)",
+                    distinct.len()
+                ))
+            } else {
+                CompFit::Fitted {
+                    exp: analysis::fit_exponential(&surface_x_m, &surface_ppv[k]),
+                    pow: analysis::fit_power(&surface_x_m, &surface_ppv[k]),
+                }
             }
+        });
+        let names = surface.iter().map(|&i| receivers[i].name.clone()).collect();
+        Attenuation {
+            surface,
+            surface_x_m,
+            surface_ppv,
+            names,
+            fits,
         }
-    });
-    let mut att = serde_json::Map::new();
-    att.insert(
-        "description".into(),
-        json!("PPV (mm/s) of the surface receivers against X = x_m (m): exponential ln(PPV) = a X + b, power PPV = a_coef X^-n; least squares in log space"),
-    );
-    att.insert("x_m".into(), json!(surface_x_m));
-    att.insert(
-        "receivers".into(),
-        json!(surface.iter().map(|r| r.name.clone()).collect::<Vec<_>>()),
-    );
-    for (k, c) in COMPONENTS.iter().enumerate() {
-        let v = match &fits[k] {
-            CompFit::Skipped(why) => json!({
-                "ppv_mm_s": surface_ppv[k],
-                "skipped": why,
-                "exponential": {"skipped": why},
-                "power": {"skipped": why},
-            }),
-            CompFit::Fitted { exp, pow } => json!({
-                "ppv_mm_s": surface_ppv[k],
-                "exponential": match exp {
-                    Ok(e) => json!({"a": e.a, "b": e.b, "r2": e.r2}),
-                    Err(why) => json!({"skipped": why.to_string()}),
-                },
-                "power": match pow {
-                    Ok(p) => json!({"a_coef": p.a_coef, "n": p.n, "r2": p.r2}),
-                    Err(why) => json!({"skipped": why.to_string()}),
-                },
-            }),
-        };
-        att.insert((*c).into(), v);
     }
-    let att_text = serde_json::to_string_pretty(&Value::Object(att))?;
-    write_text(pdir.join("attenuation.json"), &(att_text + "\n"), written)?;
 
-    // Spectra of the dynamic axle loads and the receiver components.
-    // A pass whose only vehicles are external programs that did not report
-    // their axle loads has no axle_loads.csv: no axle spectra, no axle plots.
-    let apath = pdir.join("axle_loads.csv");
-    let axles = if apath.exists() {
-        Some(Table::read(&apath)?)
-    } else {
-        None
-    };
-    let dt_a = match &axles {
-        Some(t) => t.dt(&apath)?,
-        None => 0.0,
-    };
-    let vehicles = &p.vehicles;
+    /// The surface receivers, by x_m.
+    fn surface<'r>(&self, receivers: &'r [ReceiverPpv]) -> Vec<&'r ReceiverPpv> {
+        self.surface.iter().map(|&i| &receivers[i]).collect()
+    }
+
+    /// `attenuation.json`.
+    fn json(&self) -> Result<String, ResultsError> {
+        let mut att = serde_json::Map::new();
+        att.insert(
+            "description".into(),
+            json!("PPV (mm/s) of the surface receivers against X = x_m (m): exponential ln(PPV) = a X + b, power PPV = a_coef X^-n; least squares in log space"),
+        );
+        att.insert("x_m".into(), json!(self.surface_x_m));
+        att.insert("receivers".into(), json!(self.names));
+        for (k, c) in COMPONENTS.iter().enumerate() {
+            let ppv = &self.surface_ppv[k];
+            let v = match &self.fits[k] {
+                CompFit::Skipped(why) => json!({
+                    "ppv_mm_s": ppv,
+                    "skipped": why,
+                    "exponential": {"skipped": why},
+                    "power": {"skipped": why},
+                }),
+                CompFit::Fitted { exp, pow } => json!({
+                    "ppv_mm_s": ppv,
+                    "exponential": match exp {
+                        Ok(e) => json!({"a": e.a, "b": e.b, "r2": e.r2}),
+                        Err(why) => json!({"skipped": why.to_string()}),
+                    },
+                    "power": match pow {
+                        Ok(p) => json!({"a_coef": p.a_coef, "n": p.n, "r2": p.r2}),
+                        Err(why) => json!({"skipped": why.to_string()}),
+                    },
+                }),
+            };
+            att.insert((*c).into(), v);
+        }
+        Ok(serde_json::to_string_pretty(&Value::Object(att))? + "\n")
+    }
+}
+
+/// One axle's load history (kN), its static load and the spectrum of its
+/// dynamic part.
+struct Axle {
+    label: String,
+    load_kn: Vec<f64>,
+    static_kn: f64,
+    spectrum: Option<analysis::Spectrum>,
+}
+
+/// A pass's `axle_loads.csv`, if it has one: a pass whose only vehicles
+/// are external programs that did not report their axle loads has none
+/// (no axle spectra, no axle plots).
+struct Axles {
+    time_s: Vec<f64>,
+    list: Vec<Axle>,
+}
+
+impl Axles {
+    fn read(pdir: &Path, p: &PassSummary) -> Result<Self, ResultsError> {
+        let apath = pdir.join("axle_loads.csv");
+        if !apath.exists() {
+            return Ok(Axles {
+                time_s: vec![],
+                list: vec![],
+            });
+        }
+        let t = Table::read(&apath)?;
+        let dt_s = t.dt(&apath)?;
+        let mut list = Vec::new();
+        for (c, h) in t.header.iter().enumerate().skip(1) {
+            let stem = h.strip_suffix("_n").unwrap_or(h);
+            let static_n = stem
+                .rsplit_once("_axle")
+                .and_then(|(veh, k)| {
+                    let k: usize = k.parse().ok()?;
+                    let v = p.vehicles.iter().find(|v| v.name == veh)?;
+                    v.static_axle_loads_n
+                        .as_ref()?
+                        .get(k.checked_sub(1)?)
+                        .copied()
+                })
+                .or_else(|| t.cols[c].first().copied())
+                .unwrap_or(0.0);
+            let dynamic: Vec<f64> = t.cols[c].iter().map(|v| (v - static_n) / 1000.0).collect();
+            list.push(Axle {
+                label: stem.to_string(),
+                load_kn: t.cols[c].iter().map(|v| v / 1000.0).collect(),
+                static_kn: static_n / 1000.0,
+                spectrum: analysis::amplitude_spectrum(&dynamic, dt_s, Window::Hann).ok(),
+            });
+        }
+        Ok(Axles {
+            time_s: t.cols.first().cloned().unwrap_or_default(),
+            list,
+        })
+    }
+}
+
+/// `spectra.csv`: the amplitude spectra of each axle's dynamic load and of
+/// each receiver component.
+fn spectra_csv(axles: &Axles, receivers: &[ReceiverPpv], rec: &Receivers) -> String {
     let mut comments = String::new();
     let mut body = String::from("series,freq_hz,amplitude\n");
-    let mut add = |series: &str, sig: &[f64], dt: f64| -> Option<analysis::Spectrum> {
-        let s = analysis::amplitude_spectrum(sig, dt, Window::Hann).ok()?;
+    let mut add = |series: &str, s: &analysis::Spectrum| {
         let _ = writeln!(comments, "# {series}: {}", s.description());
         for (fr, a) in s.freq_hz.iter().zip(&s.amplitude) {
             let _ = writeln!(body, "{series},{},{}", f(*fr), f(*a));
         }
-        Some(s)
     };
-    struct Axle {
-        label: String,
-        load_kn: Vec<f64>,
-        static_kn: f64,
-        spectrum: Option<analysis::Spectrum>,
+    for a in &axles.list {
+        if let Some(s) = &a.spectrum {
+            add(&format!("{}_kn", a.label), s);
+        }
     }
-    let mut axle_list = Vec::new();
-    let no_axles = Table {
-        header: Vec::new(),
-        cols: Vec::new(),
-    };
-    let axles_t = axles.as_ref().unwrap_or(&no_axles);
-    for (c, h) in axles_t.header.iter().enumerate().skip(1) {
-        let stem = h.strip_suffix("_n").unwrap_or(h);
-        let static_n = stem
-            .rsplit_once("_axle")
-            .and_then(|(veh, k)| {
-                let k: usize = k.parse().ok()?;
-                let v = vehicles.iter().find(|v| v.name == veh)?;
-                v.static_axle_loads_n
-                    .as_ref()?
-                    .get(k.checked_sub(1)?)
-                    .copied()
-            })
-            .or_else(|| axles_t.cols[c].first().copied())
-            .unwrap_or(0.0);
-        let load_kn: Vec<f64> = axles_t.cols[c].iter().map(|v| v / 1000.0).collect();
-        let dynamic: Vec<f64> = axles_t.cols[c]
-            .iter()
-            .map(|v| (v - static_n) / 1000.0)
-            .collect();
-        let spectrum = add(&format!("{stem}_kn"), &dynamic, dt_a);
-        axle_list.push(Axle {
-            label: stem.to_string(),
-            load_kn,
-            static_kn: static_n / 1000.0,
-            spectrum,
-        });
-    }
-    for r in &receivers {
+    for r in receivers {
         for c in COMPONENTS {
-            let key = format!("{}_v{c}_mm_s", r.name);
-            if let Some(col) = rec.col(&key) {
-                add(&key, col, dt_r);
+            if let Some(col) = rec.component(&r.name, c)
+                && let Ok(s) = analysis::amplitude_spectrum(col, rec.dt_s, Window::Hann)
+            {
+                add(&format!("{}_v{c}_mm_s", r.name), &s);
             }
         }
     }
-    let spectra = format!(
+    format!(
         "# amplitude spectra (window hann) of each axle load minus its static load (kN) and each receiver velocity component (mm/s)\n{comments}{body}"
-    );
-    write_text(pdir.join("spectra.csv"), &spectra, written)?;
+    )
+}
 
-    // One-third-octave bands.
-    let bands = analysis::third_octave_bands_1_to_80_hz();
-    let centres: Vec<f64> = bands.iter().map(|b| b.centre_hz).collect();
+/// Each receiver's vz levels (dB) per band, labelled for the plot.
+type VzLevels = Vec<(String, Vec<f64>)>;
+
+/// `third_octaves.csv`, and the vz levels for the plot.
+fn third_octaves(
+    receivers: &[ReceiverPpv],
+    rec: &Receivers,
+) -> Result<(String, VzLevels), ResultsError> {
     let mut oct = format!(
         "# {BAND_DESCRIPTION}; band_hz = exact centre frequency\nreceiver,component,band_hz,rms_mm_s,level_db_re_1e-9_m_s\n"
     );
-    let mut vz_levels: Vec<(String, Vec<f64>)> = Vec::new();
-    for r in &receivers {
+    let mut vz_levels: VzLevels = Vec::new();
+    for r in receivers {
         for c in COMPONENTS {
-            let key = format!("{}_v{c}_mm_s", r.name);
-            let Some(col) = rec.col(&key) else { continue };
+            let Some(col) = rec.component(&r.name, c) else {
+                continue;
+            };
             let ms: Vec<f64> = col.iter().map(|v| v / MM_PER_M).collect();
-            let levels = analysis::third_octave_levels(&ms, dt_r)
-                .map_err(|e| ResultsError::analysis(&rpath, key.clone(), e))?;
+            let levels = analysis::third_octave_levels(&ms, rec.dt_s).map_err(|e| {
+                ResultsError::analysis(&rec.path, format!("{}_v{c}_mm_s", r.name), e)
+            })?;
             for l in &levels {
                 let _ = writeln!(
                     oct,
@@ -323,232 +441,270 @@ pub(crate) fn process(
             }
         }
     }
-    write_text(pdir.join("third_octaves.csv"), &oct, written)?;
+    Ok((oct, vz_levels))
+}
 
-    // Assessment.
-    let assessment_cfg = config
-        .pointer("/scenario/assessment")
-        .cloned()
-        .unwrap_or(Value::Null);
-    let line = assessment_cfg.get("din4150_class").and_then(Value::as_u64);
-    let class = line
-        .and_then(|l| u8::try_from(l).ok())
-        .and_then(BuildingClass::from_line);
-    let user_limit_mm_s = assessment_cfg
-        .get("user_limit_mm_s")
-        .and_then(Value::as_f64);
-    let assessment_note = match (class, user_limit_mm_s) {
-        (None, None) => Some(format!(
-            "no DIN 4150-3 class (din4150_class = {:?}) and no user limit in the configuration",
-            line
-        )),
-        _ => None,
-    };
-    let mut assessments = Vec::new();
-    if assessment_note.is_none() {
-        for r in &receivers {
-            let k = (0..3)
-                .max_by(|&a, &b| r.ppv_mm_s[a].total_cmp(&r.ppv_mm_s[b]))
-                .unwrap_or(2);
-            let result = analysis::assess(
-                r.ppv_mm_s[k],
-                r.f_dom_hz[k],
-                class.unwrap_or(BuildingClass::Dwelling),
-                user_limit_mm_s,
+/// The assessment of every receiver against the configuration's DIN 4150-3
+/// class or user limit.
+struct Assessed {
+    /// The configured DIN 4150-3 line.
+    line: Option<u64>,
+    class: Option<BuildingClass>,
+    user_limit_mm_s: Option<f64>,
+    /// Why nothing was assessed.
+    note: Option<String>,
+    receivers: Vec<ReceiverAssessment>,
+}
+
+impl Assessed {
+    fn of(config: &Value, receivers: &[ReceiverPpv]) -> Self {
+        let cfg = config
+            .pointer("/scenario/assessment")
+            .cloned()
+            .unwrap_or(Value::Null);
+        let line = cfg.get("din4150_class").and_then(Value::as_u64);
+        let class = line
+            .and_then(|l| u8::try_from(l).ok())
+            .and_then(BuildingClass::from_line);
+        let user_limit_mm_s = cfg.get("user_limit_mm_s").and_then(Value::as_f64);
+        let note = match (class, user_limit_mm_s) {
+            (None, None) => Some(format!(
+                "no DIN 4150-3 class (din4150_class = {:?}) and no user limit in the configuration",
+                line
+            )),
+            _ => None,
+        };
+        let mut assessed = Vec::new();
+        if note.is_none() {
+            for r in receivers {
+                let k = (0..3)
+                    .max_by(|&a, &b| r.ppv_mm_s[a].total_cmp(&r.ppv_mm_s[b]))
+                    .unwrap_or(2);
+                assessed.push(ReceiverAssessment {
+                    receiver: r.name.clone(),
+                    component: COMPONENTS[k],
+                    result: analysis::assess(
+                        r.ppv_mm_s[k],
+                        r.f_dom_hz[k],
+                        class.unwrap_or(BuildingClass::Dwelling),
+                        user_limit_mm_s,
+                    ),
+                });
+            }
+        }
+        Assessed {
+            line,
+            class,
+            user_limit_mm_s,
+            note,
+            receivers: assessed,
+        }
+    }
+
+    /// `assessment.json`.
+    fn json(&self) -> Result<String, ResultsError> {
+        let aj = json!({
+            "description": "per receiver: the component with the largest PPV, its dominant frequency, the DIN 4150-3 guideline value of the building class at that frequency (or the user limit when set)",
+            "din4150_class": self.line,
+            "building_class": self.class,
+            "user_limit_mm_s": self.user_limit_mm_s,
+            "note": self.note,
+            "receivers": self.receivers.iter().map(|a| match &a.result {
+                Ok(s) => json!({
+                    "name": a.receiver, "component": a.component, "ppv_mm_s": s.ppv_mm_s,
+                    "f_hz": s.f_hz, "limit_mm_s": s.limit_mm_s, "user_limit": s.user_limit,
+                    "margin_mm_s": s.margin_mm_s, "ratio": s.ratio, "pass": s.pass,
+                }),
+                Err(why) => json!({"name": a.receiver, "component": a.component, "error": why.to_string()}),
+            }).collect::<Vec<_>>(),
+        });
+        Ok(serde_json::to_string_pretty(&aj)? + "\n")
+    }
+}
+
+/// What the plots of one pass are drawn from.
+struct PassPlots<'a> {
+    pdir: &'a Path,
+    name: &'a str,
+    config: &'a Value,
+    p: &'a PassSummary,
+    rec: &'a Receivers,
+    axles: &'a Axles,
+    surface: &'a [&'a ReceiverPpv],
+    vz_levels: &'a [(String, Vec<f64>)],
+    class: Option<BuildingClass>,
+    line: Option<u64>,
+}
+
+/// The plots drawn: (file name, Ok or why it was not drawn).
+type Drawn = Vec<(String, Result<(), plot::PlotError>)>;
+
+impl PassPlots<'_> {
+    /// Draws every plot of the pass; one that fails is a warning.
+    fn draw(&self, written: &mut Vec<PathBuf>) -> Drawn {
+        let pdir = self.pdir;
+        let mut plots: Drawn = Vec::new();
+        let mut draw = |file: &str, r: Result<(), plot::PlotError>| match r {
+            Ok(()) => {
+                written.push(pdir.join(file));
+                plots.push((file.to_string(), Ok(())));
+            }
+            Err(e) => {
+                eprintln!("warning: {}: {e}", pdir.join(file).display());
+                plots.push((file.to_string(), Err(e)));
+            }
+        };
+        if !self.axles.list.is_empty() {
+            draw("axle_loads.png", self.axle_loads());
+            draw("axle_load_spectrum.png", self.axle_spectra());
+        }
+        draw("velocities.png", self.velocities());
+        draw("third_octaves.png", self.third_octaves());
+        // The layered engine writes no surface_peaks.csv.
+        if pdir.join("surface_peaks.csv").exists() {
+            draw(
+                "surface_peaks.png",
+                surface_peaks_plot(pdir, self.name, self.config),
             );
-            assessments.push(ReceiverAssessment {
-                receiver: r.name.clone(),
-                component: COMPONENTS[k],
-                result,
-            });
         }
+        // Snapshots are optional (`[output] snapshots = 0`, the layered
+        // engine, or a run made before they existed): no file, no plots.
+        if pdir.join("surface_snapshots.csv").exists() {
+            match snapshot_plots(pdir, self.name, self.config) {
+                Ok(list) => {
+                    for (file, r) in list {
+                        draw(&file, r);
+                    }
+                }
+                Err(e) => draw("surface_vz_snapshots", Err(e)),
+            }
+        }
+        plots
     }
-    let aj = json!({
-        "description": "per receiver: the component with the largest PPV, its dominant frequency, the DIN 4150-3 guideline value of the building class at that frequency (or the user limit when set)",
-        "din4150_class": line,
-        "building_class": class,
-        "user_limit_mm_s": user_limit_mm_s,
-        "note": assessment_note,
-        "receivers": assessments.iter().map(|a| match &a.result {
-            Ok(s) => json!({
-                "name": a.receiver, "component": a.component, "ppv_mm_s": s.ppv_mm_s,
-                "f_hz": s.f_hz, "limit_mm_s": s.limit_mm_s, "user_limit": s.user_limit,
-                "margin_mm_s": s.margin_mm_s, "ratio": s.ratio, "pass": s.pass,
-            }),
-            Err(why) => json!({"name": a.receiver, "component": a.component, "error": why.to_string()}),
-        }).collect::<Vec<_>>(),
-    });
-    let aj = serde_json::to_string_pretty(&aj)?;
-    write_text(pdir.join("assessment.json"), &(aj + "\n"), written)?;
 
-    // Plots.
-    let mut plots: Vec<(String, Result<(), plot::PlotError>)> = Vec::new();
-    let mut draw = |file: &str, r: Result<(), plot::PlotError>, written: &mut Vec<PathBuf>| match r
-    {
-        Ok(()) => {
-            written.push(pdir.join(file));
-            plots.push((file.to_string(), Ok(())));
-        }
-        Err(e) => {
-            eprintln!("warning: {}: {e}", pdir.join(file).display());
-            plots.push((file.to_string(), Err(e)));
-        }
-    };
-    let time_a = axles_t.cols.first().cloned().unwrap_or_default();
-    let loads: Vec<plot::AxleLoad<'_>> = axle_list
-        .iter()
-        .map(|a| plot::AxleLoad {
-            label: &a.label,
-            load_kn: &a.load_kn,
-            static_kn: a.static_kn,
-        })
-        .collect();
-    let has_axles = !axle_list.is_empty();
-    if has_axles {
-        draw(
-            "axle_loads.png",
-            plot::axle_load_history(
-                &pdir.join("axle_loads.png"),
-                &format!("{name}: axle loads"),
-                &time_a,
-                &loads,
-            ),
-            written,
-        );
-    }
-    let f_max_soil = config
-        .pointer("/scenario/soil/f_max_hz")
-        .and_then(Value::as_f64)
-        .unwrap_or(25.0);
-    let mut marker_labels = Vec::new();
-    for v in vehicles {
-        for (i, &fz) in v.undamped_hz.iter().flatten().enumerate() {
-            marker_labels.push((format!("{} f{}", v.name, i + 1), fz));
-        }
-    }
-    let f_plot = marker_labels
-        .iter()
-        .map(|m| 1.5 * m.1)
-        .fold(2.0 * f_max_soil, f64::max);
-    let cut: Vec<(usize, &Axle)> = axle_list
-        .iter()
-        .filter_map(|a| {
-            let s = a.spectrum.as_ref()?;
-            Some((s.freq_hz.iter().take_while(|&&x| x <= f_plot).count(), a))
-        })
-        .collect();
-    let specs: Vec<plot::AxleSpectrum<'_>> = cut
-        .iter()
-        .filter_map(|(n, a)| {
-            let s = a.spectrum.as_ref()?;
-            Some(plot::AxleSpectrum {
+    fn axle_loads(&self) -> Result<(), plot::PlotError> {
+        let loads: Vec<plot::AxleLoad<'_>> = self
+            .axles
+            .list
+            .iter()
+            .map(|a| plot::AxleLoad {
                 label: &a.label,
-                freq_hz: &s.freq_hz[..*n],
-                amplitude_kn: &s.amplitude[..*n],
+                load_kn: &a.load_kn,
+                static_kn: a.static_kn,
             })
-        })
-        .collect();
-    let markers: Vec<plot::Marker<'_>> = marker_labels
-        .iter()
-        .map(|(l, fz)| plot::Marker {
-            label: l,
-            f_hz: *fz,
-        })
-        .collect();
-    if has_axles {
-        draw(
-            "axle_load_spectrum.png",
-            plot::axle_load_spectrum(
-                &pdir.join("axle_load_spectrum.png"),
-                &format!("{name}: spectrum of the dynamic axle loads (Hann)"),
-                &specs,
-                &markers,
-            ),
-            written,
-        );
+            .collect();
+        plot::axle_load_history(
+            &self.pdir.join("axle_loads.png"),
+            &format!("{}: axle loads", self.name),
+            &self.axles.time_s,
+            &loads,
+        )
     }
-    let traces: Vec<plot::ReceiverTrace<'_>> = surface
-        .iter()
-        .filter_map(|r| {
-            Some(plot::ReceiverTrace {
-                distance_m: r.x_m,
-                vz_mm_s: rec.col(&format!("{}_vz_mm_s", r.name))?,
-                vx_mm_s: rec.col(&format!("{}_vx_mm_s", r.name))?,
+
+    /// The dynamic axle loads' spectra up to 1.5 times the highest
+    /// vehicle mode or twice the soil's f_max, with the modes marked.
+    fn axle_spectra(&self) -> Result<(), plot::PlotError> {
+        let f_max_soil = self
+            .config
+            .pointer("/scenario/soil/f_max_hz")
+            .and_then(Value::as_f64)
+            .unwrap_or(25.0);
+        let mut marker_labels = Vec::new();
+        for v in &self.p.vehicles {
+            for (i, &fz) in v.undamped_hz.iter().flatten().enumerate() {
+                marker_labels.push((format!("{} f{}", v.name, i + 1), fz));
+            }
+        }
+        let f_plot = marker_labels
+            .iter()
+            .map(|m| 1.5 * m.1)
+            .fold(2.0 * f_max_soil, f64::max);
+        let specs: Vec<plot::AxleSpectrum<'_>> = self
+            .axles
+            .list
+            .iter()
+            .filter_map(|a| {
+                let s = a.spectrum.as_ref()?;
+                let n = s.freq_hz.iter().take_while(|&&x| x <= f_plot).count();
+                Some(plot::AxleSpectrum {
+                    label: &a.label,
+                    freq_hz: &s.freq_hz[..n],
+                    amplitude_kn: &s.amplitude[..n],
+                })
             })
-        })
-        .collect();
-    draw(
-        "velocities.png",
+            .collect();
+        let markers: Vec<plot::Marker<'_>> = marker_labels
+            .iter()
+            .map(|(l, fz)| plot::Marker {
+                label: l,
+                f_hz: *fz,
+            })
+            .collect();
+        plot::axle_load_spectrum(
+            &self.pdir.join("axle_load_spectrum.png"),
+            &format!("{}: spectrum of the dynamic axle loads (Hann)", self.name),
+            &specs,
+            &markers,
+        )
+    }
+
+    fn velocities(&self) -> Result<(), plot::PlotError> {
+        let traces: Vec<plot::ReceiverTrace<'_>> = self
+            .surface
+            .iter()
+            .filter_map(|r| {
+                Some(plot::ReceiverTrace {
+                    distance_m: r.x_m,
+                    vz_mm_s: self.rec.component(&r.name, "z")?,
+                    vx_mm_s: self.rec.component(&r.name, "x")?,
+                })
+            })
+            .collect();
         plot::velocity_histories(
-            &pdir.join("velocities.png"),
-            &format!("{name}: surface velocities"),
-            &time_r,
+            &self.pdir.join("velocities.png"),
+            &format!("{}: surface velocities", self.name),
+            self.rec.time_s(),
             &traces,
-        ),
-        written,
-    );
-    let curves: Vec<plot::LevelCurve<'_>> = vz_levels
-        .iter()
-        .map(|(l, v)| plot::LevelCurve {
+        )
+    }
+
+    /// The vz levels of every receiver, with the DIN 4150-3 line of the
+    /// class (as a level) when one is configured.
+    fn third_octaves(&self) -> Result<(), plot::PlotError> {
+        let centres: Vec<f64> = analysis::third_octave_bands_1_to_80_hz()
+            .iter()
+            .map(|b| b.centre_hz)
+            .collect();
+        let curves: Vec<plot::LevelCurve<'_>> = self
+            .vz_levels
+            .iter()
+            .map(|(l, v)| plot::LevelCurve {
+                label: l,
+                values: v,
+            })
+            .collect();
+        let din_db: Option<(String, Vec<f64>)> = self.class.map(|c| {
+            (
+                format!("DIN 4150-3 line {} (as level)", self.line.unwrap_or(0)),
+                analysis::din4150_3_curve_mm_s(c, &centres)
+                    .iter()
+                    .map(|v| 20.0 * (v / MM_PER_M / V_REF_M_S).log10())
+                    .collect(),
+            )
+        });
+        let din_curve = din_db.as_ref().map(|(l, v)| plot::LevelCurve {
             label: l,
             values: v,
-        })
-        .collect();
-    let din_db: Option<(String, Vec<f64>)> = class.map(|c| {
-        (
-            format!("DIN 4150-3 line {} (as level)", line.unwrap_or(0)),
-            analysis::din4150_3_curve_mm_s(c, &centres)
-                .iter()
-                .map(|v| 20.0 * (v / MM_PER_M / V_REF_M_S).log10())
-                .collect(),
-        )
-    });
-    let din_curve = din_db.as_ref().map(|(l, v)| plot::LevelCurve {
-        label: l,
-        values: v,
-    });
-    draw(
-        "third_octaves.png",
+        });
         plot::third_octave_plot(
-            &pdir.join("third_octaves.png"),
-            &format!("{name}: one-third-octave levels of vz"),
+            &self.pdir.join("third_octaves.png"),
+            &format!("{}: one-third-octave levels of vz", self.name),
             &centres,
             "velocity level L_v (dB re 1e-9 m/s)",
             &curves,
             din_curve.as_ref(),
-        ),
-        written,
-    );
-    // The layered engine writes no surface_peaks.csv.
-    if pdir.join("surface_peaks.csv").exists() {
-        let surface_plot = surface_peaks_plot(&pdir, &name, config);
-        draw("surface_peaks.png", surface_plot, written);
+        )
     }
-    // Snapshots are optional (`[output] snapshots = 0`, the layered
-    // engine, or a run made before they existed): no file, no plots.
-    if pdir.join("surface_snapshots.csv").exists() {
-        match snapshot_plots(&pdir, &name, config) {
-            Ok(list) => {
-                for (file, r) in list {
-                    draw(&file, r, written);
-                }
-            }
-            Err(e) => draw("surface_vz_snapshots", Err(e), written),
-        }
-    }
-
-    Ok(PassResult {
-        name,
-        receivers,
-        surface_x_m,
-        surface_ppv,
-        fits,
-        class,
-        user_limit_mm_s,
-        assessment_note,
-        assessments,
-        plots,
-    })
 }
 
 /// Sorted distinct values.
