@@ -335,6 +335,10 @@ mod tests {
             freshness("e501a6d", "2158123"),
             Freshness::Changed(_)
         ));
+        // 915fd30 rewrote results/pass.rs, which only derives products
+        if git(&["rev-parse", "--verify", "-q", "915fd30^{commit}"]).is_some() {
+            assert_eq!(freshness("f2e0ed9", "915fd30"), Freshness::Fresh);
+        }
     }
 
     fn git(args: &[&str]) -> Option<String> {
