@@ -102,11 +102,15 @@ fn stopped_sections(stop: &IncompleteRun) -> String {
 /// The head of the report of a finished run: status, scenario, vehicles,
 /// solver and wall times.
 fn run_sections(summary: &RunSummary) -> String {
+    let mut s = run_status(summary);
+    scenario_section(&mut s, summary);
+    solver_section(&mut s, summary);
+    s
+}
+
+/// The title and whether the run is complete, with each failed pass.
+fn run_status(summary: &RunSummary) -> String {
     let mut s = String::new();
-    let scn = summary
-        .configuration
-        .pointer("/scenario")
-        .unwrap_or(&Value::Null);
     let _ = writeln!(s, "# roadvib report: {}\n", summary.scenario);
     let complete = summary.complete;
     let failed = summary.failed_passes;
@@ -134,6 +138,15 @@ fn run_sections(summary: &RunSummary) -> String {
     if failed > 0 {
         s.push('\n');
     }
+    s
+}
+
+/// The scenario: its identity and each pass's vehicles.
+fn scenario_section(s: &mut String, summary: &RunSummary) {
+    let scn = summary
+        .configuration
+        .pointer("/scenario")
+        .unwrap_or(&Value::Null);
     let _ = writeln!(s, "## Scenario\n");
     let _ = writeln!(s, "- name: {}", summary.scenario);
     if !text(scn, "description").is_empty() {
@@ -177,7 +190,10 @@ fn run_sections(summary: &RunSummary) -> String {
             );
         }
     }
+}
 
+/// The solver: engine, grid, time step, layers and wall times.
+fn solver_section(s: &mut String, summary: &RunSummary) {
     let solver = &summary.solver;
     let plan = &solver.plan;
     // Counts print as the numbers they are, NaN where the engine has none.
@@ -251,7 +267,6 @@ fn run_sections(summary: &RunSummary) -> String {
     for p in summary.ok_passes() {
         let _ = writeln!(s, "  - {}: {} s", p.name, one_decimal(p.wall_s));
     }
-    s
 }
 
 /// The PPV-against-distance plot of the run, or why it is not drawn.

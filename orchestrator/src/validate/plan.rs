@@ -134,196 +134,223 @@ pub const SWEEP_FD_PASSES: [(&str, &str, &str); 3] = [
 /// The pass of `speed-reducers.toml` that is the short hump (case 2).
 pub const HUMP_PASS: &str = "case2-short-hump";
 
+/// A study of `scenario` (a shipped file) with `edit`.
+fn study(
+    id: &str,
+    scenario: &'static str,
+    what: &'static str,
+    role: Role,
+    engine: Engine,
+    edit: Edit,
+) -> Study {
+    Study {
+        id: id.into(),
+        scenario,
+        what,
+        role,
+        engine,
+        edit,
+    }
+}
+
+/// The validation scenario and the speed reducers' (shipped files).
+const VALIDATION: &str = "lombaert2003-plateau.toml";
+const REDUCERS: &str = "speed-reducers.toml";
+
+/// `edit` on the short hump only.
+fn hump(edit: Edit) -> Edit {
+    Edit {
+        only_pass: Some(HUMP_PASS),
+        ..edit
+    }
+}
+
+/// The uniform reference grid.
+fn uniform() -> Edit {
+    Edit {
+        uniform_grid: true,
+        ..Edit::default()
+    }
+}
+
+/// The studies both plans run (the contact variants, reducers and
+/// suspensions on `sweep`'s engine), in their order before the sort.
+fn common_studies(sweep: Engine) -> Vec<Study> {
+    use Role::*;
+    let (v, reducers) = (VALIDATION, REDUCERS);
+    let e = Edit::default;
+    let unilateral = || Edit {
+        contact: Some("unilateral"),
+        ..e()
+    };
+    let footprint = || Edit {
+        footprint_m: Some(FOOTPRINT_M),
+        ..e()
+    };
+    vec![
+        study(
+            "validation-layered",
+            v,
+            "validation pass, layered engine",
+            OtherEngine,
+            Engine::Layered,
+            e(),
+        ),
+        study(
+            "speed-reducers",
+            reducers,
+            "cases 1-3 at 36 km/h",
+            Reducers,
+            sweep,
+            e(),
+        ),
+        study(
+            "suspensions",
+            "suspensions.toml",
+            "air against leaf suspension over case 2 at 36 km/h",
+            Suspensions,
+            sweep,
+            e(),
+        ),
+        study(
+            "validation-unilateral",
+            v,
+            "validation pass, unilateral (lift-off) contact",
+            ValidationContact,
+            sweep,
+            unilateral(),
+        ),
+        study(
+            "validation-footprint",
+            v,
+            "validation pass, footprint-filtered tyre",
+            ValidationContact,
+            sweep,
+            footprint(),
+        ),
+        study(
+            "hump-unilateral",
+            reducers,
+            "short hump, unilateral (lift-off) contact",
+            HumpContact,
+            sweep,
+            hump(unilateral()),
+        ),
+        study(
+            "hump-footprint",
+            reducers,
+            "short hump, footprint-filtered tyre",
+            HumpContact,
+            sweep,
+            hump(footprint()),
+        ),
+        study(
+            "validation",
+            v,
+            "validation pass: Volvo FL6, 30 km/h, plateau, FD",
+            Validation,
+            Engine::Fd,
+            e(),
+        ),
+        study(
+            "validation-two-way",
+            v,
+            "validation pass, two-way coupling",
+            TwoWay,
+            Engine::Fd,
+            Edit {
+                coupling: Some("two-way"),
+                ..e()
+            },
+        ),
+        study(
+            "validation-fine",
+            v,
+            "validation pass on the finer grid",
+            FineGrid,
+            Engine::Fd,
+            Edit {
+                h_factor: Some(FINE_GRID_FACTOR),
+                ..e()
+            },
+        ),
+        study(
+            "validation-uniform",
+            v,
+            "validation pass on the uniform reference grid",
+            UniformGrid,
+            Engine::Fd,
+            uniform(),
+        ),
+    ]
+}
+
 /// The studies of `plan`, in the order they run: the fast ones first, so a
 /// mistake shows before hours of FD work.
 pub fn studies(plan: Plan) -> Vec<Study> {
+    use Role::*;
     let sweep = match plan {
         Plan::Full => Engine::Fd,
         Plan::Fast => Engine::Layered,
     };
-    let v = "lombaert2003-plateau.toml";
     let e = Edit::default;
-    let mut list: Vec<Study> = vec![
-        Study {
-            id: "validation-layered".into(),
-            scenario: v,
-            what: "validation pass, layered engine",
-            role: Role::OtherEngine,
-            engine: Engine::Layered,
-            edit: e(),
-        },
-        Study {
-            id: "speed-reducers".into(),
-            scenario: "speed-reducers.toml",
-            what: "cases 1-3 at 36 km/h",
-            role: Role::Reducers,
-            engine: sweep,
-            edit: e(),
-        },
-        Study {
-            id: "suspensions".into(),
-            scenario: "suspensions.toml",
-            what: "air against leaf suspension over case 2 at 36 km/h",
-            role: Role::Suspensions,
-            engine: sweep,
-            edit: e(),
-        },
-        Study {
-            id: "validation-unilateral".into(),
-            scenario: v,
-            what: "validation pass, unilateral (lift-off) contact",
-            role: Role::ValidationContact,
-            engine: sweep,
-            edit: Edit {
-                contact: Some("unilateral"),
-                ..e()
-            },
-        },
-        Study {
-            id: "validation-footprint".into(),
-            scenario: v,
-            what: "validation pass, footprint-filtered tyre",
-            role: Role::ValidationContact,
-            engine: sweep,
-            edit: Edit {
-                footprint_m: Some(FOOTPRINT_M),
-                ..e()
-            },
-        },
-        Study {
-            id: "hump-unilateral".into(),
-            scenario: "speed-reducers.toml",
-            what: "short hump, unilateral (lift-off) contact",
-            role: Role::HumpContact,
-            engine: sweep,
-            edit: Edit {
-                only_pass: Some(HUMP_PASS),
-                contact: Some("unilateral"),
-                ..e()
-            },
-        },
-        Study {
-            id: "hump-footprint".into(),
-            scenario: "speed-reducers.toml",
-            what: "short hump, footprint-filtered tyre",
-            role: Role::HumpContact,
-            engine: sweep,
-            edit: Edit {
-                only_pass: Some(HUMP_PASS),
-                footprint_m: Some(FOOTPRINT_M),
-                ..e()
-            },
-        },
-        Study {
-            id: "validation".into(),
-            scenario: v,
-            what: "validation pass: Volvo FL6, 30 km/h, plateau, FD",
-            role: Role::Validation,
-            engine: Engine::Fd,
-            edit: e(),
-        },
-        Study {
-            id: "validation-two-way".into(),
-            scenario: v,
-            what: "validation pass, two-way coupling",
-            role: Role::TwoWay,
-            engine: Engine::Fd,
-            edit: Edit {
-                coupling: Some("two-way"),
-                ..e()
-            },
-        },
-        Study {
-            id: "validation-fine".into(),
-            scenario: v,
-            what: "validation pass on the finer grid",
-            role: Role::FineGrid,
-            engine: Engine::Fd,
-            edit: Edit {
-                h_factor: Some(FINE_GRID_FACTOR),
-                ..e()
-            },
-        },
-        Study {
-            id: "validation-uniform".into(),
-            scenario: v,
-            what: "validation pass on the uniform reference grid",
-            role: Role::UniformGrid,
-            engine: Engine::Fd,
-            edit: Edit {
-                uniform_grid: true,
-                ..e()
-            },
-        },
-    ];
-    if plan == Plan::Full {
-        // the short hump's default grid is the speed-reducers study's, on
-        // FD in the full plan only
-        list.push(Study {
-            id: "hump-uniform".into(),
-            scenario: "speed-reducers.toml",
-            what: "short hump on the uniform reference grid",
-            role: Role::HumpUniformGrid,
-            engine: Engine::Fd,
-            edit: Edit {
-                only_pass: Some(HUMP_PASS),
-                uniform_grid: true,
-                ..e()
-            },
-        });
-    }
+    let mut list = common_studies(sweep);
     match plan {
         // seconds on the layered engine: the shipped sweep as it is, one
         // soil process for the four passes
         Plan::Fast => list.insert(
             1,
-            Study {
-                id: "speed-sweep".into(),
-                scenario: "speed-sweep.toml",
-                what: "15, 30, 45, 60 km/h over the plateau (Table 4)",
-                role: Role::SpeedSweep,
-                engine: sweep,
-                edit: e(),
-            },
+            study(
+                "speed-sweep",
+                "speed-sweep.toml",
+                "15, 30, 45, 60 km/h over the plateau (Table 4)",
+                SpeedSweep,
+                sweep,
+                e(),
+            ),
         ),
         // Hours on the FD grid: one study per speed, so that each finished
         // speed is kept (and archived) on its own, and the 30 km/h column is
         // the validation pass, which is the same run (a test checks that the
         // shipped files agree).
         Plan::Full => {
+            // the short hump's default grid is the speed-reducers study's, on
+            // FD in the full plan only
+            list.push(study(
+                "hump-uniform",
+                REDUCERS,
+                "short hump on the uniform reference grid",
+                HumpUniformGrid,
+                Engine::Fd,
+                hump(uniform()),
+            ));
             // seconds: the whole sweep on the layered engine, beside the FD one
             list.insert(
                 1,
-                Study {
-                    id: "speed-sweep".into(),
-                    scenario: "speed-sweep.toml",
-                    what: "15, 30, 45, 60 km/h over the plateau, layered engine (a check of Table 4)",
-                    role: Role::SweepOtherEngine,
-                    engine: Engine::Layered,
-                    edit: e(),
-                },
+                study(
+                    "speed-sweep",
+                    "speed-sweep.toml",
+                    "15, 30, 45, 60 km/h over the plateau, layered engine (a check of Table 4)",
+                    SweepOtherEngine,
+                    Engine::Layered,
+                    e(),
+                ),
             );
             for (k, &(pass, id, what)) in SWEEP_FD_PASSES.iter().enumerate() {
+                let edit = Edit {
+                    only_pass: Some(pass),
+                    ..e()
+                };
                 list.insert(
                     1 + k,
-                    Study {
-                        id: id.into(),
-                        scenario: "speed-sweep.toml",
-                        what,
-                        role: Role::SpeedSweep,
-                        engine: sweep,
-                        edit: Edit {
-                            only_pass: Some(pass),
-                            ..e()
-                        },
-                    },
+                    study(id, "speed-sweep.toml", what, SpeedSweep, sweep, edit),
                 );
             }
         }
     }
     for s in &mut list {
         // the fast plan's sweep and the full plan's check are one study
-        if s.engine == Engine::Layered && s.role != Role::OtherEngine {
+        if s.engine == Engine::Layered && s.role != OtherEngine {
             s.id.push_str("-layered");
         }
     }
@@ -332,9 +359,9 @@ pub fn studies(plan: Plan) -> Vec<Study> {
     // grid's checks against the uniform grid come next.
     if plan == Plan::Full {
         list.sort_by_key(|s| match s.role {
-            Role::OtherEngine | Role::SweepOtherEngine => 0,
-            Role::Validation => 1,
-            Role::UniformGrid | Role::Reducers | Role::HumpUniformGrid => 2,
+            OtherEngine | SweepOtherEngine => 0,
+            Validation => 1,
+            UniformGrid | Reducers | HumpUniformGrid => 2,
             _ => 3,
         });
     }
