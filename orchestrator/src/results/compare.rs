@@ -98,8 +98,56 @@ pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, Resul
         .iter()
         .map(|d| Summary::read(d).map(|s| passes_of(&s)))
         .collect::<Result<_, _>>()?;
-    let labels: Vec<String> = dirs
+    let mut t = Tables::new(dirs);
+    for pa in &runs[0] {
+        let matched: Vec<Option<&Pass>> = runs
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .find(|p| p.name == pa.name)
+                    .or_else(|| (r.len() == 1 && runs[0].len() == 1).then(|| &r[0]))
+            })
+            .collect();
+        t.pass(pa, &matched);
+    }
+    t.md.push_str("![PPV vz against distance, one series per run](compare_ppv.png)\n");
+    let Tables {
+        table, csv, mut md, ..
+    } = t;
+    let mut written = Vec::new();
+    let Some(out) = out else {
+        return Ok(Comparison { table, written });
+    };
+    std::fs::create_dir_all(out).map_err(|source| ResultsError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let data = overlay(&runs, &run_labels(dirs));
+    let series: Vec<plot::PpvSeries<'_>> = data
         .iter()
+        .map(|s| plot::PpvSeries {
+            label: &s.label,
+            x_m: &s.x_m,
+            ppv_mm_s: &s.ppv_mm_s,
+            fit: s.fit,
+        })
+        .collect();
+    let png = out.join("compare_ppv.png");
+    match plot::ppv_vs_distance(&png, "PPV vz against distance", &series) {
+        Ok(()) => written.push(png),
+        Err(e) => {
+            eprintln!("warning: {}: {e}", png.display());
+            let _ = writeln!(md, "\n(plot not drawn: {e})");
+        }
+    }
+    write_text(out.join("compare.csv"), &csv, &mut written)?;
+    write_text(out.join("compare.md"), &md, &mut written)?;
+    Ok(Comparison { table, written })
+}
+
+/// "run1 (folder name)", ... for the plot's legend.
+fn run_labels(dirs: &[PathBuf]) -> Vec<String> {
+    dirs.iter()
         .enumerate()
         .map(|(i, d)| {
             format!(
@@ -111,56 +159,62 @@ pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, Resul
                 )
             )
         })
-        .collect();
-    let n = runs.len();
-    let mut written = Vec::new();
-    let mut table = String::new();
-    for (i, d) in dirs.iter().enumerate() {
-        let _ = writeln!(table, "run{} = {}", i + 1, d.display());
+        .collect()
+}
+
+/// The three forms of the comparison, built pass by pass: the terminal
+/// table, `compare.csv` and `compare.md`.
+struct Tables {
+    /// Runs compared.
+    n: usize,
+    table: String,
+    csv: String,
+    md: String,
+}
+
+impl Tables {
+    /// The heads naming each run's folder.
+    fn new(dirs: &[PathBuf]) -> Self {
+        let n = dirs.len();
+        let mut table = String::new();
+        let mut csv = String::new();
+        let mut md = String::from("# roadvib compare\n\n");
+        for (i, d) in dirs.iter().enumerate() {
+            let _ = writeln!(table, "run{} = {}", i + 1, d.display());
+            let _ = writeln!(csv, "# run{} = {}", i + 1, d.display());
+            let _ = writeln!(md, "- run{} = `{}`", i + 1, d.display());
+        }
+        csv.push_str("pass,receiver,x_m,component");
+        for i in 1..=n {
+            let _ = write!(csv, ",run{i}_ppv_mm_s");
+        }
+        for i in 2..=n {
+            let _ = write!(csv, ",ratio_run{i}_over_run1");
+        }
+        csv.push('\n');
+        let _ = writeln!(
+            md,
+            "\nRatios are relative to run1. Passes matched by name (or by position when each run has one pass); receivers by name.\n"
+        );
+        Tables { n, table, csv, md }
     }
 
-    let mut csv = String::new();
-    for (i, d) in dirs.iter().enumerate() {
-        let _ = writeln!(csv, "# run{} = {}", i + 1, d.display());
-    }
-    csv.push_str("pass,receiver,x_m,component");
-    for i in 1..=n {
-        let _ = write!(csv, ",run{i}_ppv_mm_s");
-    }
-    for i in 2..=n {
-        let _ = write!(csv, ",ratio_run{i}_over_run1");
-    }
-    csv.push('\n');
-    let mut md = String::from("# roadvib compare\n\n");
-    for (i, d) in dirs.iter().enumerate() {
-        let _ = writeln!(md, "- run{} = `{}`", i + 1, d.display());
-    }
-    let _ = writeln!(
-        md,
-        "\nRatios are relative to run1. Passes matched by name (or by position when each run has one pass); receivers by name.\n"
-    );
-
-    for pa in &runs[0] {
-        let matched: Vec<Option<&Pass>> = runs
-            .iter()
-            .map(|r| {
-                r.iter()
-                    .find(|p| p.name == pa.name)
-                    .or_else(|| (r.len() == 1 && runs[0].len() == 1).then(|| &r[0]))
-            })
-            .collect();
+    /// Run1's pass `pa` against its match in each run (`matched[0]` is
+    /// `pa`): PPV per receiver and component, and the ratios to run1.
+    fn pass(&mut self, pa: &Pass, matched: &[Option<&Pass>]) {
+        let n = self.n;
         let names: Vec<&str> = matched
             .iter()
             .map(|m| m.map_or("–", |p| p.name.as_str()))
             .collect();
-        let _ = writeln!(md, "## Pass {}\n", names.join(" / "));
+        let _ = writeln!(self.md, "## Pass {}\n", names.join(" / "));
         let mut head: Vec<String> = vec!["receiver".into(), "x (m)".into(), "component".into()];
         head.extend((1..=n).map(|i| format!("run{i} PPV (mm/s)")));
         head.extend((2..=n).map(|i| format!("run{i}/run1")));
-        let _ = writeln!(md, "| {} |", head.join(" | "));
-        md.push_str("|---|---|---|");
-        md.push_str(&"---|".repeat(2 * n - 1));
-        md.push('\n');
+        let _ = writeln!(self.md, "| {} |", head.join(" | "));
+        self.md.push_str("|---|---|---|");
+        self.md.push_str(&"---|".repeat(2 * n - 1));
+        self.md.push('\n');
         let mut rows: Vec<Vec<String>> = Vec::new();
         for ra in &pa.receivers {
             for (k, c) in ["x", "y", "z"].iter().enumerate() {
@@ -178,34 +232,38 @@ pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, Resul
                         _ => None,
                     })
                     .collect();
-                let _ = write!(csv, "{},{},{},{c}", pa.name, ra.name, ra.x_m);
+                let _ = write!(self.csv, "{},{},{},{c}", pa.name, ra.name, ra.x_m);
                 let mut row = vec![ra.name.clone(), format!("{}", ra.x_m), (*c).to_string()];
                 for v in &vals {
-                    let _ = write!(csv, ",{}", cell(*v));
+                    let _ = write!(self.csv, ",{}", cell(*v));
                     row.push(v.map_or("–".into(), super::markdown::sig3));
                 }
                 for r in &ratios {
-                    let _ = write!(csv, ",{}", cell(*r));
+                    let _ = write!(self.csv, ",{}", cell(*r));
                     row.push(r.map_or("–".into(), |v| format!("{v:.3}")));
                 }
-                csv.push('\n');
-                let _ = writeln!(md, "| {} |", row.join(" | "));
+                self.csv.push('\n');
+                let _ = writeln!(self.md, "| {} |", row.join(" | "));
                 rows.push(row);
             }
         }
-        md.push('\n');
-        let _ = writeln!(table, "\npass {}", names.join(" / "));
-        table.push_str(&aligned(&head, &rows));
+        self.md.push('\n');
+        let _ = writeln!(self.table, "\npass {}", names.join(" / "));
+        self.table.push_str(&aligned(&head, &rows));
     }
-    md.push_str("![PPV vz against distance, one series per run](compare_ppv.png)\n");
+}
 
-    // Overlay: vz of the surface receivers, one series per run (and pass).
-    struct Series {
-        label: String,
-        x_m: Vec<f64>,
-        ppv_mm_s: Vec<f64>,
-        fit: Option<plot::ExpCurve>,
-    }
+/// One series of the overlay: PPV vz of a pass's surface receivers
+/// against distance, and its exponential fit.
+struct Series {
+    label: String,
+    x_m: Vec<f64>,
+    ppv_mm_s: Vec<f64>,
+    fit: Option<plot::ExpCurve>,
+}
+
+/// The overlay's series, one per run (and pass).
+fn overlay(runs: &[Vec<Pass>], labels: &[String]) -> Vec<Series> {
     let mut data: Vec<Series> = Vec::new();
     for (i, r) in runs.iter().enumerate() {
         for p in r {
@@ -242,31 +300,5 @@ pub fn compare(dirs: &[PathBuf], out: Option<&Path>) -> Result<Comparison, Resul
             });
         }
     }
-    let series: Vec<plot::PpvSeries<'_>> = data
-        .iter()
-        .map(|s| plot::PpvSeries {
-            label: &s.label,
-            x_m: &s.x_m,
-            ppv_mm_s: &s.ppv_mm_s,
-            fit: s.fit,
-        })
-        .collect();
-    let Some(out) = out else {
-        return Ok(Comparison { table, written });
-    };
-    std::fs::create_dir_all(out).map_err(|source| ResultsError::Write {
-        path: out.to_path_buf(),
-        source,
-    })?;
-    let png = out.join("compare_ppv.png");
-    match plot::ppv_vs_distance(&png, "PPV vz against distance", &series) {
-        Ok(()) => written.push(png),
-        Err(e) => {
-            eprintln!("warning: {}: {e}", png.display());
-            let _ = writeln!(md, "\n(plot not drawn: {e})");
-        }
-    }
-    write_text(out.join("compare.csv"), &csv, &mut written)?;
-    write_text(out.join("compare.md"), &md, &mut written)?;
-    Ok(Comparison { table, written })
+    data
 }
