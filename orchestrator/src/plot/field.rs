@@ -67,25 +67,7 @@ pub fn field_map(
 ) -> Result<(), PlotError> {
     ensure_font()?;
     let (nx, ny) = (field.x_m.len(), field.y_m.len());
-    if nx == 0 || ny == 0 {
-        return Err(PlotError::NoData(title.into()));
-    }
-    super::common::same_len("grid size and values", nx * ny, field.values.len())?;
-    let increasing =
-        |c: &[f64]| c.iter().all(|v| v.is_finite()) && c.windows(2).all(|w| w[1] > w[0]);
-    if !increasing(field.x_m) || !increasing(field.y_m) {
-        return Err(PlotError::Draw(
-            "grid coordinates must be finite and increasing".into(),
-        ));
-    }
-    let (vmin, vmax) =
-        finite_range(field.values, false).ok_or_else(|| PlotError::NoData(title.into()))?;
-    let (vmin, vmax) = if field.signed {
-        let m = vmin.abs().max(vmax.abs());
-        (-m, m)
-    } else {
-        (vmin, vmax)
-    };
+    let (vmin, vmax) = value_range(title, field)?;
     let palette = if field.signed {
         colormap_diverging
     } else {
@@ -162,13 +144,51 @@ pub fn field_map(
             .map_err(draw_err)?;
     }
 
-    // Colour bar.
+    colour_bar(&bar, field.value_label, (vmin, vmax), palette)?;
+    root.present().map_err(draw_err)?;
+    Ok(())
+}
+
+/// The plotted value range of `field`, checked: a grid of at least one
+/// node, as many values as nodes, finite increasing coordinates, a finite
+/// value; symmetric about zero for a signed field.
+fn value_range(title: &str, field: &FieldMap<'_>) -> Result<(f64, f64), PlotError> {
+    let (nx, ny) = (field.x_m.len(), field.y_m.len());
+    if nx == 0 || ny == 0 {
+        return Err(PlotError::NoData(title.into()));
+    }
+    super::common::same_len("grid size and values", nx * ny, field.values.len())?;
+    let increasing =
+        |c: &[f64]| c.iter().all(|v| v.is_finite()) && c.windows(2).all(|w| w[1] > w[0]);
+    if !increasing(field.x_m) || !increasing(field.y_m) {
+        return Err(PlotError::Draw(
+            "grid coordinates must be finite and increasing".into(),
+        ));
+    }
+    let (vmin, vmax) =
+        finite_range(field.values, false).ok_or_else(|| PlotError::NoData(title.into()))?;
+    Ok(if field.signed {
+        let m = vmin.abs().max(vmax.abs());
+        (-m, m)
+    } else {
+        (vmin, vmax)
+    })
+}
+
+/// The colour bar of the values `vmin..vmax` in `palette`, labelled
+/// `value_label`.
+fn colour_bar(
+    bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    value_label: &str,
+    (vmin, vmax): (f64, f64),
+    palette: fn(f64) -> RGBColor,
+) -> Result<(), PlotError> {
     let (b0, b1) = if vmax > vmin {
         (vmin, vmax)
     } else {
         (vmin - 0.5, vmin + 0.5)
     };
-    let mut cb = ChartBuilder::on(&bar)
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(15)
         .margin_bottom(65)
         .margin_right(5)
@@ -178,7 +198,7 @@ pub fn field_map(
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_desc(field.value_label)
+        .y_desc(value_label)
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
         .draw()
@@ -191,6 +211,5 @@ pub fn field_map(
         Rectangle::new([(0.0, lo), (1.0, hi)], palette(t).filled())
     }))
     .map_err(draw_err)?;
-    root.present().map_err(draw_err)?;
     Ok(())
 }
