@@ -91,7 +91,11 @@ pub(crate) fn process(
     let receivers = receiver_peaks(&rec, p)?;
     write_text(pdir.join("ppv.csv"), &ppv_csv(&receivers), written)?;
     let att = Attenuation::of(&receivers);
-    write_text(pdir.join("attenuation.json"), &att.json()?, written)?;
+    write_text(
+        pdir.join("attenuation.json"),
+        &att.json(&receivers)?,
+        written,
+    )?;
     let axles = Axles::read(&pdir, p)?;
     write_text(
         pdir.join("spectra.csv"),
@@ -234,7 +238,6 @@ struct Attenuation {
     surface: Vec<usize>,
     surface_x_m: Vec<f64>,
     surface_ppv: [Vec<f64>; 3],
-    names: Vec<String>,
     fits: [CompFit; 3],
 }
 
@@ -263,12 +266,10 @@ impl Attenuation {
                 }
             }
         });
-        let names = surface.iter().map(|&i| receivers[i].name.clone()).collect();
         Attenuation {
             surface,
             surface_x_m,
             surface_ppv,
-            names,
             fits,
         }
     }
@@ -278,15 +279,20 @@ impl Attenuation {
         self.surface.iter().map(|&i| &receivers[i]).collect()
     }
 
-    /// `attenuation.json`.
-    fn json(&self) -> Result<String, ResultsError> {
+    /// `attenuation.json` of the pass's `receivers`.
+    fn json(&self, receivers: &[ReceiverPpv]) -> Result<String, ResultsError> {
+        let names: Vec<&str> = self
+            .surface
+            .iter()
+            .map(|&i| receivers[i].name.as_str())
+            .collect();
         let mut att = serde_json::Map::new();
         att.insert(
             "description".into(),
             json!("PPV (mm/s) of the surface receivers against X = x_m (m): exponential ln(PPV) = a X + b, power PPV = a_coef X^-n; least squares in log space"),
         );
         att.insert("x_m".into(), json!(self.surface_x_m));
-        att.insert("receivers".into(), json!(self.names));
+        att.insert("receivers".into(), json!(names));
         for (k, c) in COMPONENTS.iter().enumerate() {
             let ppv = &self.surface_ppv[k];
             let v = match &self.fits[k] {

@@ -76,10 +76,14 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
     if ran == "unknown" || build == "unknown" {
         return Freshness::Unknown("the commit is not known".into());
     }
-    let build_clean = build.strip_suffix("-dirty");
+    // a dirty build is compared with the working tree
+    let (build, dirty) = match build.strip_suffix("-dirty") {
+        Some(b) => (b, true),
+        None => (build, false),
+    };
     let mut cmd = Command::new("git");
     cmd.args(["diff", "--name-only", ran]);
-    if build_clean.is_none() {
+    if !dirty {
         cmd.arg(build);
     }
     cmd.arg("--").args(RUN_CODE);
@@ -96,15 +100,7 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
         Ok(o) if o.status.success() => {
             let files: Vec<String> = String::from_utf8_lossy(&o.stdout)
                 .lines()
-                .filter(|f| {
-                    !same_rust_code(
-                        &top,
-                        f,
-                        ran,
-                        build_clean.unwrap_or(build),
-                        build_clean.is_some(),
-                    )
-                })
+                .filter(|f| !same_rust_code(&top, f, ran, build, dirty))
                 .map(str::to_string)
                 .collect();
             if files.is_empty() {
