@@ -6,9 +6,12 @@
 //! Asked of git, in the working directory's repository. The validate code
 //! itself (plan, report) is left out: it derives the scenario, whose text
 //! the stamp holds, and reads the results, which it does afresh every time.
-//! So are the benchmarks, which no run calls, and a Rust file whose code
-//! is the same once its comments are left out ([`rust_code`]): comments
-//! and doc comments compile to nothing a run does.
+//! So are the benchmarks, which no run calls; the products a run derives
+//! from its files after writing them, which the archive does not keep
+//! (it keeps `summary.json` and the axle loads, [`super::archive`]); and a
+//! Rust file whose code is the same once its comments are left out
+//! ([`rust_code`]): comments and doc comments compile to nothing a run
+//! does.
 
 use std::process::Command;
 
@@ -36,6 +39,19 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)soil/src/bench.rs",
     ":(exclude)soil/examples",
     ":(exclude)orchestrator/src/cmd/bench.rs",
+    // what a run derives from its own files once they are written (ppv.csv,
+    // the plots, report.md), and the commands that only read runs: the
+    // archive keeps none of it (the report derives it afresh), so it
+    // cannot change an archived run; `summary.json`'s own types stay
+    ":(exclude)orchestrator/src/results/mod.rs",
+    ":(exclude)orchestrator/src/results/pass.rs",
+    ":(exclude)orchestrator/src/results/markdown.rs",
+    ":(exclude)orchestrator/src/results/compare.rs",
+    ":(exclude)orchestrator/src/plot",
+    ":(exclude)orchestrator/src/analysis",
+    ":(exclude)orchestrator/src/cmd/report.rs",
+    ":(exclude)orchestrator/src/cmd/compare.rs",
+    ":(exclude)orchestrator/src/cmd/dispersion.rs",
 ];
 
 /// What git says about a run's commit against this build's.
@@ -60,10 +76,14 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
     if ran == "unknown" || build == "unknown" {
         return Freshness::Unknown("the commit is not known".into());
     }
-    let build_clean = build.strip_suffix("-dirty");
+    // a dirty build is compared with the working tree
+    let (build, dirty) = match build.strip_suffix("-dirty") {
+        Some(b) => (b, true),
+        None => (build, false),
+    };
     let mut cmd = Command::new("git");
     cmd.args(["diff", "--name-only", ran]);
-    if build_clean.is_none() {
+    if !dirty {
         cmd.arg(build);
     }
     cmd.arg("--").args(RUN_CODE);
@@ -80,15 +100,7 @@ pub fn freshness(ran: &str, build: &str) -> Freshness {
         Ok(o) if o.status.success() => {
             let files: Vec<String> = String::from_utf8_lossy(&o.stdout)
                 .lines()
-                .filter(|f| {
-                    !same_rust_code(
-                        &top,
-                        f,
-                        ran,
-                        build_clean.unwrap_or(build),
-                        build_clean.is_some(),
-                    )
-                })
+                .filter(|f| !same_rust_code(&top, f, ran, build, dirty))
                 .map(str::to_string)
                 .collect();
             if files.is_empty() {
@@ -319,6 +331,10 @@ mod tests {
             freshness("e501a6d", "2158123"),
             Freshness::Changed(_)
         ));
+        // 915fd30 rewrote results/pass.rs, which only derives products
+        if git(&["rev-parse", "--verify", "-q", "915fd30^{commit}"]).is_some() {
+            assert_eq!(freshness("f2e0ed9", "915fd30"), Freshness::Fresh);
+        }
     }
 
     fn git(args: &[&str]) -> Option<String> {
