@@ -373,6 +373,7 @@ impl Simulation {
         g
     }
 
+    #[cfg(test)]
     pub(super) fn nth_block(&self, b: usize) -> &Simulation {
         if b == 0 { self } else { &self.lower[b - 1] }
     }

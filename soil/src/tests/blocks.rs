@@ -473,24 +473,6 @@ fn point_source_through_the_interface() {
             depth_m: 12.0,
         });
     }
-    // The run lasts until the packet has passed the receivers below and
-    // every echo the interface could send up has passed the one above: of
-    // the same type, and of the other type where it propagates (the P of
-    // an SV packet beyond asin(vs / vp) is evanescent). An echo's envelope
-    // moves up at its vertical group speed c_e cos(theta_e) (Snell:
-    // sin(theta_e) = c_e sin(theta) / c) and lasts as long as the
-    // incident's, 2.5 w / (c cos(theta)) to its 1e-3 tail.
-    let down = 1.0 / (c * th.cos());
-    let last = 2.5 * w * down;
-    let echo_end = [c, if s_wave { vp } else { vs }]
-        .into_iter()
-        .filter_map(|ce| {
-            let sin_e = ce / c * th.sin();
-            (sin_e < 1.0).then(|| (iface - d0) * (down + 1.0 / (ce * (1.0 - sin_e * sin_e).sqrt())))
-        })
-        .fold(0.0f64, f64::max)
-        + last;
-    let t_end = ((below_d - d0) * down + last).max(echo_end);
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
         let load = WheelLoad {
