@@ -173,7 +173,10 @@ pub(crate) struct VelItem<'a> {
 }
 
 /// One y plane of the stress stage (`prev`: Rayleigh beta increments;
-/// `mem`: constant-Q memory variables, one set of six per mechanism).
+/// `mem`: constant-Q memory variables, one set of six per mechanism). The
+/// state of the damping is only ever read at the node it belongs to, so
+/// `prev` and `mem` hold the plane's own nodes without halo: row k starts
+/// at k nx (the material arrays' layout).
 pub(crate) struct StressItem<'a> {
     pub j: usize,
     pub s: [&'a mut [f32]; 6],
@@ -501,7 +504,7 @@ fn apply_q<const F: bool>(
     inc: &[f32],
     mem: &mut [[&mut [f32]; 6]],
     comp: usize,
-    lo: usize,
+    rw: usize,
     dm: &Damp,
     cg: Option<(&[f32], &[f32])>,
     acc: &mut [f32],
@@ -510,7 +513,7 @@ fn apply_q<const F: bool>(
     if let Some((a, b)) = cg {
         // coarse grained: the cell's own mechanism, per-node constants
         let (s, a, b) = (&mut s[..n], &a[..n], &b[..n]);
-        let r = &mut mem[0][comp][lo..][..n];
+        let r = &mut mem[0][comp][rw..][..n];
         for i in 0..n {
             let rn = fm::<F>(a[i], r[i], b[i] * inc[i]);
             s[i] += fm::<F>(dm.qh, r[i] + rn, inc[i]);
@@ -521,7 +524,7 @@ fn apply_q<const F: bool>(
     let (s, acc) = (&mut s[..n], &mut acc[..n]);
     acc.fill(0.0);
     for (m, &(a, b)) in mem.iter_mut().zip(&dm.q) {
-        let r = &mut m[comp][lo..][..n];
+        let r = &mut m[comp][rw..][..n];
         for i in 0..n {
             let rn = fm::<F>(a, r[i], b * inc[i]);
             acc[i] += r[i] + rn;
@@ -533,13 +536,14 @@ fn apply_q<const F: bool>(
     }
 }
 
-/// The damped update of one stress component from its increment row.
+/// The damped update of one stress component from its increment row;
+/// `rw`: the row's first node in the damping state (see [`StressItem`]).
 #[inline(always)]
 fn finish<const F: bool, const D: u8>(
     s: &mut [f32],
     inc: &[f32],
     comp: usize,
-    lo: usize,
+    rw: usize,
     prev: &mut Option<[&mut [f32]; 6]>,
     mem: &mut [[&mut [f32]; 6]],
     dm: &Damp,
@@ -548,9 +552,9 @@ fn finish<const F: bool, const D: u8>(
 ) {
     if D == DAMP_RAYLEIGH {
         let p = prev.as_mut().expect("Rayleigh increments");
-        apply::<F>(s, inc, Some(&mut p[comp][lo..]), dm.kb);
+        apply::<F>(s, inc, Some(&mut p[comp][rw..]), dm.kb);
     } else if D == DAMP_Q {
-        apply_q::<F>(s, inc, mem, comp, lo, dm, cg, acc);
+        apply_q::<F>(s, inc, mem, comp, rw, dm, cg, acc);
     }
 }
 
@@ -675,14 +679,14 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
             let (a, b) = &rows[(j & 1) | ((k & 1) << 1)];
             (&a[..], &b[..])
         });
-        finish::<F, D>(&mut sxx[lo..][..n], t0, 0, lo, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut syy[lo..][..n], t1, 1, lo, prev, mem, dm, cg, acc);
+        finish::<F, D>(&mut sxx[lo..][..n], t0, 0, rw, prev, mem, dm, cg, acc);
+        finish::<F, D>(&mut syy[lo..][..n], t1, 1, rw, prev, mem, dm, cg, acc);
         if !(g.fs && k == 0) {
-            finish::<F, D>(&mut szz[lo..][..n], t2, 2, lo, prev, mem, dm, cg, acc);
+            finish::<F, D>(&mut szz[lo..][..n], t2, 2, rw, prev, mem, dm, cg, acc);
         }
-        finish::<F, D>(&mut sxy[lo..][..n], t3, 3, lo, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut sxz[lo..][..n], t4, 4, lo, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut syz[lo..][..n], t5, 5, lo, prev, mem, dm, cg, acc);
+        finish::<F, D>(&mut sxy[lo..][..n], t3, 3, rw, prev, mem, dm, cg, acc);
+        finish::<F, D>(&mut sxz[lo..][..n], t4, 4, rw, prev, mem, dm, cg, acc);
+        finish::<F, D>(&mut syz[lo..][..n], t5, 5, rw, prev, mem, dm, cg, acc);
     } else {
         let [sxx, syy, szz, sxy, sxz, syz] = s;
         stress_pml::<F, O4>(

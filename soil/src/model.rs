@@ -166,12 +166,12 @@ impl Geometry {
         }
     }
 
-    /// Estimated bytes with `extra_fields` whole-grid f32 fields beside the
-    /// nine wave fields (6 for Rayleigh's beta term, 6 per constant-Q
-    /// mechanism).
+    /// Estimated bytes with `extra_fields` f32 fields of the damping beside
+    /// the nine wave fields (6 for Rayleigh's beta term, 6 per constant-Q
+    /// mechanism); the wave fields carry the stencil's halo, the damping's
+    /// fields only the grid's own nodes.
     pub fn memory_bytes(&self, extra_fields: usize) -> usize {
-        let fields = 9 + extra_fields;
-        let mut b = fields * self.len() * 4;
+        let mut b = (9 * self.len() + extra_fields * self.cells()) * 4;
         b += 10 * self.nx * self.nz * 4;
         let psi = 6 * 4;
         b += psi * (self.pml_xlo + self.pml_xhi) * self.ny * self.nz;

@@ -128,11 +128,13 @@ impl Simulation {
             }
         }
         let len = geo.len();
+        // the damping state is read only at its own node: no halo
+        let own = geo.cells();
         let st = State {
             v: std::array::from_fn(|_| field(len)),
             s: std::array::from_fn(|_| field(len)),
             prev: if beta > 0.0 {
-                Some(std::array::from_fn(|_| field(len)))
+                Some(std::array::from_fn(|_| field(own)))
             } else {
                 None
             },
@@ -142,7 +144,7 @@ impl Simulation {
             } else {
                 plan.q_relaxation_hz.len()
             })
-                .map(|_| std::array::from_fn(|_| field(len)))
+                .map(|_| std::array::from_fn(|_| field(own)))
                 .collect(),
         };
         // CPML regions

@@ -380,7 +380,7 @@ impl LocalStep {
             self.off,
         );
         for (d, m) in top.st.mem.iter_mut().zip(&self.sub.st.mem) {
-            scatter(&self.sub.geo, m, &top.geo, d, self.off);
+            scatter_own(&self.sub.geo, m, &top.geo, d, self.off);
         }
     }
 
@@ -505,6 +505,27 @@ fn scatter<const N: usize>(
             for k in -h..sg.nz as isize {
                 let a = sg.idx(lo, j, k);
                 let b = geo.idx(off as isize + lo, j, k);
+                d[b..b + n].copy_from_slice(&s[a..a + n]);
+            }
+        }
+    }
+}
+
+/// The region's own nodes of a state without halo (the damping's, see
+/// [`crate::kernel::StressItem`]) into the top block's.
+fn scatter_own<const N: usize>(
+    sg: &Geometry,
+    src: &[Vec<f32>; N],
+    geo: &Geometry,
+    dst: &mut [Vec<f32>; N],
+    off: usize,
+) {
+    let n = sg.nx;
+    for (d, s) in dst.iter_mut().zip(src) {
+        for j in 0..sg.ny {
+            for k in 0..sg.nz {
+                let a = (j * sg.nz + k) * sg.nx;
+                let b = (j * geo.nz + k) * geo.nx + off;
                 d[b..b + n].copy_from_slice(&s[a..a + n]);
             }
         }

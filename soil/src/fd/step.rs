@@ -280,12 +280,12 @@ impl Simulation {
             Some(p) => {
                 let [p0, p1, p2, p3, p4, p5] = p;
                 transpose([
-                    planes(p0, pl, HALO, ny),
-                    planes(p1, pl, HALO, ny),
-                    planes(p2, pl, HALO, ny),
-                    planes(p3, pl, HALO, ny),
-                    planes(p4, pl, HALO, ny),
-                    planes(p5, pl, HALO, ny),
+                    planes(p0, nx * nz, 0, ny),
+                    planes(p1, nx * nz, 0, ny),
+                    planes(p2, nx * nz, 0, ny),
+                    planes(p3, nx * nz, 0, ny),
+                    planes(p4, nx * nz, 0, ny),
+                    planes(p5, nx * nz, 0, ny),
                 ])
                 .into_iter()
                 .map(Some)
@@ -297,12 +297,12 @@ impl Simulation {
         for m in self.st.mem.iter_mut() {
             let [p0, p1, p2, p3, p4, p5] = m;
             let t = transpose([
-                planes(p0, pl, HALO, ny),
-                planes(p1, pl, HALO, ny),
-                planes(p2, pl, HALO, ny),
-                planes(p3, pl, HALO, ny),
-                planes(p4, pl, HALO, ny),
-                planes(p5, pl, HALO, ny),
+                planes(p0, nx * nz, 0, ny),
+                planes(p1, nx * nz, 0, ny),
+                planes(p2, nx * nz, 0, ny),
+                planes(p3, nx * nz, 0, ny),
+                planes(p4, nx * nz, 0, ny),
+                planes(p5, nx * nz, 0, ny),
             ]);
             for (j, p) in t.into_iter().enumerate() {
                 mem[j].push(p);

@@ -169,7 +169,8 @@ fn coarse_plan_memory_is_six_fields() {
         plan(&toml::from_str(&t).unwrap(), &[], 0.0005).unwrap()
     };
     let (full, cg) = (q("full"), q("coarse-grained"));
-    let per_field = (cg.nx + 4) * (cg.ny + 4) * (cg.nz + 4) * 4;
+    // the damping's fields hold the grid's own nodes, without the halo
+    let per_field = cg.cells * 4;
     assert_eq!(full.memory_bytes - cg.memory_bytes, 12 * per_field);
     println!(
         "plan: full {:.1} B per cell, coarse-grained {:.1} B per cell; dt factor {:.4} / {:.4}; \

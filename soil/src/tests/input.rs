@@ -626,6 +626,7 @@ fn constant_q_keeps_the_time_step() {
     assert!(q.damping_dt_factor > 0.95 && q.damping_dt_factor < 1.0);
     assert!(ray.damping_dt_factor < 0.2);
     assert!(q.q_fit_max_error < 0.05);
-    let per_field = (q.nx + 4) * (q.ny + 4) * (q.nz + 4) * 4;
+    // the damping's fields hold the grid's own nodes, without the halo
+    let per_field = q.cells * 4;
     assert_eq!(q.memory_bytes - ray.memory_bytes, 12 * per_field);
 }
