@@ -289,6 +289,37 @@ struct Fill {
     rows: Vec<GhostRow>,
     x: Interp,
     y: Interp,
+    /// The source planes that a y tap of non-zero weight reads, ascending.
+    planes: Vec<usize>,
+    /// Position in `planes` of each source plane (unused ones: `u32::MAX`).
+    slot: Vec<u32>,
+}
+
+/// The source planes (y) that `y` reads with a non-zero weight, and the
+/// position of each in that list.
+fn planes_read(y: &Interp) -> (Vec<usize>, Vec<u32>) {
+    let reads = |j: usize| {
+        let (nodes, w) = (&y.nodes[j][..y.taps], &y.w[j][..y.taps]);
+        nodes
+            .iter()
+            .zip(w)
+            .filter(|(_, w)| **w != 0.0)
+            .map(|(n, _)| *n)
+    };
+    let top = (0..y.nodes.len())
+        .flat_map(reads)
+        .max()
+        .map_or(0, |m| m + 1);
+    let mut used = vec![false; top];
+    for j in 0..y.nodes.len() {
+        reads(j).for_each(|m| used[m] = true);
+    }
+    let planes: Vec<usize> = (0..top).filter(|&m| used[m]).collect();
+    let mut slot = vec![u32::MAX; top];
+    for (s, &m) in planes.iter().enumerate() {
+        slot[m] = s as u32;
+    }
+    (planes, slot)
 }
 
 impl Fill {
@@ -374,7 +405,15 @@ impl Fill {
                 (k, ks, w.map(|x| x as f32))
             })
             .collect();
-        Fill { field, rows, x, y }
+        let (planes, slot) = planes_read(&y);
+        Fill {
+            field,
+            rows,
+            x,
+            y,
+            planes,
+            slot,
+        }
     }
 
     /// This fill with only its taps on the source rows `first..=last` (the
@@ -391,9 +430,15 @@ impl Fill {
         f
     }
 
-    /// Fill the rows: per destination plane, first the source rows
-    /// combined in depth and y over the whole source row (contiguous, so it
-    /// vectorises), then the interpolation along x. Planes in parallel when
+    /// Fill the rows, separably: first each source plane that the y taps
+    /// read, its rows combined in depth for every destination row (whole
+    /// source rows: contiguous, so it vectorises); then per destination
+    /// plane those combinations along y. Separable, a destination row costs
+    /// its depth taps once per source plane plus its y taps, instead of
+    /// their product. The interpolation along x (a gather, the costly part)
+    /// is done where there are fewer planes: on the source planes' rows
+    /// when they are fewer than the destination's (a prolongation to a
+    /// finer block), else on the destination's. Planes in parallel when
     /// `par`. With `add`, the result is added to the rows' values.
     fn apply(
         &self,
@@ -405,44 +450,100 @@ impl Fill {
         add: bool,
     ) {
         let (pl, px) = (dg.plane_len(), dg.padded().0);
-        let (ty, tx) = (self.y.taps, self.x.taps);
-        let one = |tmp: &mut Vec<f32>, (j, plane): (usize, &mut [f32])| {
-            let (js, wy) = (&self.y.nodes[j], &self.y.w[j]);
-            for &(k, ks, wz) in &self.rows {
-                tmp.fill(0.0);
-                for (&kq, &wq) in ks.iter().zip(&wz) {
-                    for (&jp, &wp) in js[..ty].iter().zip(&wy[..ty]) {
-                        let w = wq * wp;
-                        if w == 0.0 {
-                            continue;
-                        }
-                        let ra = &src[sg.idx(0, jp as isize, kq)..][..sg.nx];
-                        for (t, &a) in tmp.iter_mut().zip(ra) {
-                            *t += w * a;
-                        }
+        let (ty, n, nr) = (self.y.taps, sg.nx, self.rows.len());
+        let x_first = self.planes.len() < dg.ny;
+        // the length of the rows combined in depth
+        let n1 = if x_first { dg.nx } else { n };
+        let mut depth = vec![0.0f32; self.planes.len() * nr * n1];
+        let in_depth = |tmp: &mut Vec<f32>, (p, out): (usize, &mut [f32])| {
+            let jp = self.planes[p] as isize;
+            for ((_, ks, wz), o) in self.rows.iter().zip(out.chunks_mut(n1)) {
+                let acc: &mut [f32] = if x_first { &mut tmp[..] } else { &mut o[..] };
+                acc.fill(0.0);
+                for (&kq, &wq) in ks.iter().zip(wz) {
+                    if wq == 0.0 {
+                        continue;
+                    }
+                    let ra = &src[sg.idx(0, jp, kq)..][..n];
+                    for (t, &a) in acc.iter_mut().zip(ra) {
+                        *t += wq * a;
                     }
                 }
+                if x_first {
+                    self.along_x(tmp, o);
+                }
+            }
+        };
+        let scratch = || vec![0.0f32; n];
+        if par {
+            depth
+                .par_chunks_mut(nr * n1)
+                .enumerate()
+                .for_each_init(scratch, in_depth);
+        } else {
+            let mut tmp = scratch();
+            depth
+                .chunks_mut(nr * n1)
+                .enumerate()
+                .for_each(|po| in_depth(&mut tmp, po));
+        }
+        let depth = &depth;
+        let one = |(tmp, out): &mut (Vec<f32>, Vec<f32>), (j, plane): (usize, &mut [f32])| {
+            let (js, wy) = (&self.y.nodes[j][..ty], &self.y.w[j][..ty]);
+            for (r, &(k, _, _)) in self.rows.iter().enumerate() {
                 let row = &mut plane[(k + HALO as isize) as usize * px + HALO..][..dg.nx];
-                for (i, d) in row.iter_mut().enumerate() {
-                    let (is, wx) = (&self.x.nodes[i][..tx], &self.x.w[i][..tx]);
-                    let v: f32 = is.iter().zip(wx).map(|(&m, &w)| w * tmp[m]).sum();
-                    *d = if add { *d + v } else { v };
+                if !add && x_first {
+                    row.fill(0.0);
+                }
+                let acc: &mut [f32] = if x_first { &mut row[..] } else { &mut tmp[..] };
+                if !x_first {
+                    acc.fill(0.0);
+                }
+                for (&jp, &wp) in js.iter().zip(wy) {
+                    if wp == 0.0 {
+                        continue;
+                    }
+                    let c = &depth[(self.slot[jp] as usize * nr + r) * n1..][..n1];
+                    for (t, &a) in acc.iter_mut().zip(c) {
+                        *t += wp * a;
+                    }
+                }
+                if !x_first {
+                    if add {
+                        self.along_x(tmp, out);
+                        for (d, v) in row.iter_mut().zip(out.iter()) {
+                            *d += v;
+                        }
+                    } else {
+                        self.along_x(tmp, row);
+                    }
                 }
             }
         };
         let planes = &mut dst[HALO * pl..][..dg.ny * pl];
-        let scratch = || vec![0.0f32; sg.nx];
+        let scratch2 = || (vec![0.0f32; n], vec![0.0f32; dg.nx]);
         if par {
             planes
                 .par_chunks_mut(pl)
                 .enumerate()
-                .for_each_init(scratch, one);
+                .for_each_init(scratch2, one);
         } else {
-            let mut tmp = scratch();
+            let mut tmp = scratch2();
             planes
                 .chunks_mut(pl)
                 .enumerate()
                 .for_each(|jp| one(&mut tmp, jp));
+        }
+    }
+
+    /// `out` (the destination's nodes along x) interpolated from `row`
+    /// (the source's).
+    #[inline]
+    fn along_x(&self, row: &[f32], out: &mut [f32]) {
+        let tx = self.x.taps;
+        for (i, d) in out.iter_mut().enumerate() {
+            let (is, wx) = (&self.x.nodes[i][..tx], &self.x.w[i][..tx]);
+            *d = is.iter().zip(wx).map(|(&m, &w)| w * row[m]).sum();
         }
     }
 }
