@@ -630,6 +630,18 @@ impl SoilSpec {
 
     /// Validate every key; the first error found is returned.
     pub fn validate(&self) -> Result<(), SpecError> {
+        self.validate_extent()?;
+        self.validate_absorbing()?;
+        self.validate_time_stepping()?;
+        self.validate_damping()?;
+        self.subgrade()?;
+        self.pavement_materials()?;
+        self.validate_footprint()?;
+        self.validate_output_and_blowup()
+    }
+
+    /// The grid spacing, scheme order, extents (m), band (Hz) and CFL safety.
+    fn validate_extent(&self) -> Result<(), SpecError> {
         finite_pos("soil.h_m", self.h_m)?;
         if self.order != 2 && self.order != 4 {
             return Err(SpecError::new("soil.order", self.order, "must be 2 or 4"));
@@ -677,6 +689,12 @@ impl SoilSpec {
                 "must be in (0, 1]",
             ));
         }
+        Ok(())
+    }
+
+    /// The PML's cells, reflection, multiaxial ratio and f0 (Hz), and the
+    /// periodic x faces' domain.
+    fn validate_absorbing(&self) -> Result<(), SpecError> {
         let uses_pml = self.absorbing == Absorbing::Pml
             && ((self.lateral == Lateral::Absorbing && !(self.periodic_x && self.periodic_y))
                 || self.bottom == Bottom::Absorbing);
@@ -713,39 +731,52 @@ impl SoilSpec {
                 "needs domain = \"full\"",
             ));
         }
-        if self.grid.time_stepping == Some(TimeStepping::Local) {
-            if self.damping.kind == DampingKind::Rayleigh {
-                return Err(SpecError::new(
-                    "soil.grid.time_stepping",
-                    "\"local\"",
-                    "needs soil.damping.kind = \"none\" or \"constant-q\" (Rayleigh's terms are tied to one time step)",
-                ));
-            }
-            if self.periodic_x {
-                return Err(SpecError::new(
-                    "soil.grid.time_stepping",
-                    "\"local\"",
-                    "needs soil.periodic_x = false",
-                ));
-            }
-            if self.lateral == Lateral::Rigid {
-                // the region's own block has no rigid faces either
-                return Err(SpecError::new(
-                    "soil.grid.time_stepping",
-                    "\"local\"",
-                    "needs soil.lateral = \"absorbing\"",
-                ));
-            }
-            if self.absorbing == Absorbing::Dashpot {
-                // the pavement region's own block has no dashpot faces: it
-                // would reflect where the road meets the ends of the model
-                return Err(SpecError::new(
-                    "soil.grid.time_stepping",
-                    "\"local\"",
-                    "needs soil.absorbing = \"pml\"",
-                ));
-            }
+        Ok(())
+    }
+
+    /// An explicit `time_stepping = "local"` against the damping and the
+    /// faces it cannot run with.
+    fn validate_time_stepping(&self) -> Result<(), SpecError> {
+        if self.grid.time_stepping != Some(TimeStepping::Local) {
+            return Ok(());
         }
+        if self.damping.kind == DampingKind::Rayleigh {
+            return Err(SpecError::new(
+                "soil.grid.time_stepping",
+                "\"local\"",
+                "needs soil.damping.kind = \"none\" or \"constant-q\" (Rayleigh's terms are tied to one time step)",
+            ));
+        }
+        if self.periodic_x {
+            return Err(SpecError::new(
+                "soil.grid.time_stepping",
+                "\"local\"",
+                "needs soil.periodic_x = false",
+            ));
+        }
+        if self.lateral == Lateral::Rigid {
+            // the region's own block has no rigid faces either
+            return Err(SpecError::new(
+                "soil.grid.time_stepping",
+                "\"local\"",
+                "needs soil.lateral = \"absorbing\"",
+            ));
+        }
+        if self.absorbing == Absorbing::Dashpot {
+            // the pavement region's own block has no dashpot faces: it
+            // would reflect where the road meets the ends of the model
+            return Err(SpecError::new(
+                "soil.grid.time_stepping",
+                "\"local\"",
+                "needs soil.absorbing = \"pml\"",
+            ));
+        }
+        Ok(())
+    }
+
+    /// `[soil.damping]`: the ratio and band of a damping kind, then the
+    /// constant-Q memory and mechanisms.
+    fn validate_damping(&self) -> Result<(), SpecError> {
         let d = &self.damping;
         let kind = match d.kind {
             DampingKind::None => None,
@@ -753,42 +784,55 @@ impl SoilSpec {
             DampingKind::ConstantQ => Some("constant-q"),
         };
         if let Some(kind) = kind {
-            let need = |key: &str, v: Option<f64>| {
-                v.ok_or_else(|| {
-                    SpecError::new(
-                        format!("soil.damping.{key}"),
-                        "missing",
-                        format!("required for kind = \"{kind}\""),
-                    )
-                })
-            };
-            let xi = need("ratio", d.ratio)?;
-            if d.kind == DampingKind::ConstantQ {
-                if !(xi.is_finite() && xi > 0.0 && xi < 0.5) {
-                    return Err(SpecError::new(
-                        "soil.damping.ratio",
-                        xi,
-                        "must be in (0, 0.5) (Q = 1 / (2 ratio) > 1)",
-                    ));
-                }
-            } else if !(xi.is_finite() && (0.0..0.5).contains(&xi)) {
+            self.validate_damping_band(kind)?;
+        }
+        self.validate_damping_memory()
+    }
+
+    /// The damping ratio and its band f1..f2 (Hz), all required for `kind`.
+    fn validate_damping_band(&self, kind: &str) -> Result<(), SpecError> {
+        let d = &self.damping;
+        let need = |key: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                SpecError::new(
+                    format!("soil.damping.{key}"),
+                    "missing",
+                    format!("required for kind = \"{kind}\""),
+                )
+            })
+        };
+        let xi = need("ratio", d.ratio)?;
+        if d.kind == DampingKind::ConstantQ {
+            if !(xi.is_finite() && xi > 0.0 && xi < 0.5) {
                 return Err(SpecError::new(
                     "soil.damping.ratio",
                     xi,
-                    "must be in [0, 0.5)",
+                    "must be in (0, 0.5) (Q = 1 / (2 ratio) > 1)",
                 ));
             }
-            let f1 = need("f1_hz", d.f1_hz)?;
-            let f2 = need("f2_hz", d.f2_hz)?;
-            finite_pos("soil.damping.f1_hz", f1)?;
-            if !(f2.is_finite() && f2 > f1) {
-                return Err(SpecError::new(
-                    "soil.damping.f2_hz",
-                    f2,
-                    format!("must be > soil.damping.f1_hz = {f1}"),
-                ));
-            }
+        } else if !(xi.is_finite() && (0.0..0.5).contains(&xi)) {
+            return Err(SpecError::new(
+                "soil.damping.ratio",
+                xi,
+                "must be in [0, 0.5)",
+            ));
         }
+        let f1 = need("f1_hz", d.f1_hz)?;
+        let f2 = need("f2_hz", d.f2_hz)?;
+        finite_pos("soil.damping.f1_hz", f1)?;
+        if !(f2.is_finite() && f2 > f1) {
+            return Err(SpecError::new(
+                "soil.damping.f2_hz",
+                f2,
+                format!("must be > soil.damping.f1_hz = {f1}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `memory` and `mechanisms`, which only constant-Q damping takes.
+    fn validate_damping_memory(&self) -> Result<(), SpecError> {
+        let d = &self.damping;
         let memory = d.q_memory()?;
         if d.memory.is_some() && d.kind != DampingKind::ConstantQ {
             return Err(SpecError::new(
@@ -820,8 +864,12 @@ impl SoilSpec {
                 ));
             }
         }
-        self.subgrade()?;
-        self.pavement_materials()?;
+        Ok(())
+    }
+
+    /// The tyre footprint (m) against the pavement's width and the domain,
+    /// and the pavement's width (m) against the domain.
+    fn validate_footprint(&self) -> Result<(), SpecError> {
         finite_pos("soil.footprint_x_m", self.footprint_x_m)?;
         finite_pos("soil.footprint_y_m", self.footprint_y_m)?;
         if let Some(p) = &self.pavement {
@@ -863,6 +911,12 @@ impl SoilSpec {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The output interval (s) and the blow-up check's period (steps) and
+    /// velocity (m/s).
+    fn validate_output_and_blowup(&self) -> Result<(), SpecError> {
         finite_pos("soil.output_interval_s", self.output_interval_s)?;
         if self.blowup_check_steps == 0 {
             return Err(SpecError::new("soil.blowup_check_steps", 0, "must be >= 1"));
