@@ -703,6 +703,67 @@ pub(crate) fn make_block_plan(
     } else {
         geo.z0 + (geo.nz as f64 - 0.5) * h
     };
+    let sampled = sample_layers(spec, ground, h, z_lo, z_hi)?;
+    // under local time stepping the pavement has its own step: the block's
+    // step is set by the subgrade alone (the CPML keeps vp_max)
+    let (vp_dt, vp_dt_name) = if without_pavement {
+        ground
+            .subgrade_within(z_lo, z_hi)
+            .fold((0.0, String::new()), |a, m| {
+                if m.vp > a.0 {
+                    (m.vp, m.name.clone())
+                } else {
+                    a
+                }
+            })
+    } else {
+        (sampled.vp_max, sampled.vp_name.clone())
+    };
+    let limit = cfl_limit(spec.order);
+    let dt0 = limit * h / vp_dt;
+    let damping = block_damping(spec, dt0)?;
+    let dt_max = (spec.cfl_safety * dt0 * damping.fac).min(dt_cap_s.unwrap_or(f64::INFINITY));
+    let n = (window_s / dt_max - 1e-9).ceil().max(1.0) as usize;
+    let dt = window_s / n as f64;
+    let step = BlockStep {
+        limit,
+        dt0,
+        vp_dt,
+        vp_dt_name,
+        dt_max,
+        substeps: n,
+        dt,
+        output_every: ((spec.output_interval_s / dt).round() as usize).max(1),
+    };
+    Ok(block_plan(spec, geo, window_s, sampled, step, damping))
+}
+
+/// The materials a block's cells sample, with the fastest P wave and the
+/// coarsest resolution among them.
+struct SampledLayers {
+    /// Each material's speeds and points per shear wavelength.
+    layers: Vec<LayerReport>,
+    /// The fastest P speed (m/s) and its layer.
+    vp_max: f64,
+    /// See `vp_max`.
+    vp_name: String,
+    /// The fewest points per shear wavelength at `f_max_hz` and its layer.
+    min_ppw: f64,
+    /// See `min_ppw`.
+    ppw_name: String,
+    /// The points per wavelength the scheme's order needs.
+    required: f64,
+}
+
+/// The materials between the depths `z_lo` and `z_hi` (m) at spacing `h`
+/// (m); an error where they are under-resolved and that is not allowed.
+fn sample_layers(
+    spec: &SoilSpec,
+    ground: &Ground,
+    h: f64,
+    z_lo: f64,
+    z_hi: f64,
+) -> Result<SampledLayers, BuildError> {
     let mut vp_max = 0.0;
     let mut vp_name = String::new();
     let mut layers = vec![];
@@ -741,23 +802,38 @@ pub(crate) fn make_block_plan(
             h,
         });
     }
-    // under local time stepping the pavement has its own step: the block's
-    // step is set by the subgrade alone (the CPML keeps vp_max)
-    let (vp_dt, vp_dt_name) = if without_pavement {
-        ground
-            .subgrade_within(z_lo, z_hi)
-            .fold((0.0, String::new()), |a, m| {
-                if m.vp > a.0 {
-                    (m.vp, m.name.clone())
-                } else {
-                    a
-                }
-            })
-    } else {
-        (vp_max, vp_name.clone())
-    };
-    let limit = cfl_limit(spec.order);
-    let dt0 = limit * h / vp_dt;
+    Ok(SampledLayers {
+        layers,
+        vp_max,
+        vp_name,
+        min_ppw,
+        ppw_name,
+        required,
+    })
+}
+
+/// A block's damping: Rayleigh's coefficients or the constant-Q fit, and
+/// what they cost in time step and memory.
+struct BlockDamping {
+    /// Rayleigh's mass coefficient (1/s).
+    alpha: f64,
+    /// Rayleigh's stiffness coefficient (s).
+    beta: f64,
+    /// The constant-Q fit, for `kind = "constant-q"`.
+    qfit: Option<QFit>,
+    /// The fit's mechanisms are spread over the cells of each 2x2x2
+    /// cube (`memory = "coarse-grained"`).
+    coarse_grained: bool,
+    /// The largest error of the cube's harmonic-average 1/Q over the band.
+    q_harmonic_error: f64,
+    /// The stable step's reduction by the damping.
+    fac: f64,
+    /// The memory variables' fields per cell.
+    extra_fields: usize,
+}
+
+/// The damping of `spec` on a block whose undamped stable step is `dt0` (s).
+fn block_damping(spec: &SoilSpec, dt0: f64) -> Result<BlockDamping, BuildError> {
     let (alpha, beta) = spec.rayleigh_coefficients();
     let d = &spec.damping;
     let q_memory = d.q_memory()?;
@@ -795,39 +871,78 @@ pub(crate) fn make_block_plan(
         None if beta > 0.0 => 6,
         None => 0,
     };
-    let dt_max = (spec.cfl_safety * dt0 * fac).min(dt_cap_s.unwrap_or(f64::INFINITY));
-    let n = (window_s / dt_max - 1e-9).ceil().max(1.0) as usize;
-    let dt = window_s / n as f64;
-    let out_every = ((spec.output_interval_s / dt).round() as usize).max(1);
+    Ok(BlockDamping {
+        alpha,
+        beta,
+        qfit,
+        coarse_grained,
+        q_harmonic_error,
+        fac,
+        extra_fields,
+    })
+}
+
+/// A block's time step and what limits it.
+struct BlockStep {
+    /// The scheme's CFL limit.
+    limit: f64,
+    /// The undamped stable step (s).
+    dt0: f64,
+    /// The P speed (m/s) that sets the step, and its layer.
+    vp_dt: f64,
+    /// See `vp_dt`.
+    vp_dt_name: String,
+    /// The longest step allowed (s).
+    dt_max: f64,
+    /// Steps per coupling window.
+    substeps: usize,
+    /// The step (s): the window over `substeps`.
+    dt: f64,
+    /// Steps between outputs.
+    output_every: usize,
+}
+
+/// The plan of one block from its sampled layers, step and damping.
+fn block_plan(
+    spec: &SoilSpec,
+    geo: &Geometry,
+    window_s: f64,
+    sampled: SampledLayers,
+    step: BlockStep,
+    damping: BlockDamping,
+) -> Plan {
+    let h = geo.h;
+    let qfit = &damping.qfit;
     let x_range = match spec.domain {
         Domain::Half => (0.0, spec.x_extent_m),
         Domain::Full => (-spec.x_extent_m, spec.x_extent_m),
     };
-    Ok(Plan {
+    let block = block_report(spec, geo, &sampled, &step, &damping);
+    Plan {
         nx: geo.nx,
         ny: geo.ny,
         nz: geo.nz,
         cells: geo.cells(),
-        memory_bytes: geo.memory_bytes(extra_fields),
+        memory_bytes: geo.memory_bytes(damping.extra_fields),
         h_m: h,
         order: spec.order,
-        dt_s: dt,
-        dt_max_s: dt_max,
-        dt_cfl_s: dt0,
-        damping_dt_factor: fac,
-        cfl_limit: limit,
-        courant: vp_dt * dt / h,
-        vp_max_m_s: vp_max,
-        dt_limiting_layer: vp_dt_name.clone(),
+        dt_s: step.dt,
+        dt_max_s: step.dt_max,
+        dt_cfl_s: step.dt0,
+        damping_dt_factor: damping.fac,
+        cfl_limit: step.limit,
+        courant: step.vp_dt * step.dt / h,
+        vp_max_m_s: sampled.vp_max,
+        dt_limiting_layer: step.vp_dt_name,
         window_s,
-        substeps_per_window: n,
-        output_every_steps: out_every,
-        layers,
-        min_points_per_wavelength: min_ppw,
-        ppw_limiting_layer: ppw_name.clone(),
-        required_points_per_wavelength: required,
-        rayleigh_alpha_per_s: alpha,
-        rayleigh_beta_s: beta,
+        substeps_per_window: step.substeps,
+        output_every_steps: step.output_every,
+        layers: sampled.layers,
+        min_points_per_wavelength: sampled.min_ppw,
+        ppw_limiting_layer: sampled.ppw_name,
+        required_points_per_wavelength: sampled.required,
+        rayleigh_alpha_per_s: damping.alpha,
+        rayleigh_beta_s: damping.beta,
         q_relaxation_hz: qfit.as_ref().map_or(vec![], |q| {
             q.omega
                 .iter()
@@ -837,8 +952,8 @@ pub(crate) fn make_block_plan(
         q_weights: qfit.as_ref().map_or(vec![], |q| q.y.clone()),
         q_modulus_factor: qfit.as_ref().map_or(1.0, |q| q.modulus_factor),
         q_fit_max_error: qfit.as_ref().map_or(0.0, |q| q.max_error),
-        q_coarse_grained: coarse_grained,
-        q_cube_harmonic_error: q_harmonic_error,
+        q_coarse_grained: damping.coarse_grained,
+        q_cube_harmonic_error: damping.q_harmonic_error,
         x_range_m: x_range,
         y_range_m: (spec.y_min_m, spec.y_max_m),
         depth_m: spec.depth_m,
@@ -850,25 +965,36 @@ pub(crate) fn make_block_plan(
             geo.pml_z,
         ],
         periodic_y: geo.periodic_y,
-        blocks: vec![BlockReport {
-            top_m: geo.z0,
-            bottom_m: geo.z0 + (geo.nz - 1 - geo.pml_z) as f64 * h,
-            h_m: h,
-            nodes: [geo.nx, geo.ny, geo.nz],
-            cells: geo.cells(),
-            absorbing_cells: geo.cells() - geo.interior_cells(),
-            dt_s: dt,
-            dt_max_s: spec.cfl_safety * dt0 * fac,
-            dt_limiting_layer: vp_dt_name,
-            min_points_per_wavelength: min_ppw,
-            ppw_limiting_layer: ppw_name.clone(),
-            memory_bytes: geo.memory_bytes(extra_fields),
-        }],
+        blocks: vec![block],
         lts: None,
         cell_updates_per_step: geo.cells() as f64,
         lower_substeps: 1,
         region_not_carried: None,
-    })
+    }
+}
+
+/// The block's own entry of [`Plan::blocks`].
+fn block_report(
+    spec: &SoilSpec,
+    geo: &Geometry,
+    sampled: &SampledLayers,
+    step: &BlockStep,
+    damping: &BlockDamping,
+) -> BlockReport {
+    BlockReport {
+        top_m: geo.z0,
+        bottom_m: geo.z0 + (geo.nz - 1 - geo.pml_z) as f64 * geo.h,
+        h_m: geo.h,
+        nodes: [geo.nx, geo.ny, geo.nz],
+        cells: geo.cells(),
+        absorbing_cells: geo.cells() - geo.interior_cells(),
+        dt_s: step.dt,
+        dt_max_s: spec.cfl_safety * step.dt0 * damping.fac,
+        dt_limiting_layer: step.vp_dt_name.clone(),
+        min_points_per_wavelength: sampled.min_ppw,
+        ppw_limiting_layer: sampled.ppw_name.clone(),
+        memory_bytes: geo.memory_bytes(damping.extra_fields),
+    }
 }
 
 /// The plans of grid blocks stacked in depth (top first) and the whole
