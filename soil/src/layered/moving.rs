@@ -271,6 +271,28 @@ pub fn receiver_velocities_cases(
     f_max_hz: f64,
     opts: &MovingLoadOptions,
 ) -> Result<Vec<Vec<Trace>>, LayeredError> {
+    let nts = check_inputs(cases, receivers, dt_s, f_max_hz, opts)?;
+    let vs_min = ground.min_shear_speed();
+    let loads = loaded_samples(cases, receivers);
+    let nt_max = nts.iter().copied().max().unwrap_or(1);
+    let band = Band::new(nt_max, loads.rmax, vs_min, dt_s, f_max_hz, opts)?;
+    // Per frequency: velocity spectra (vx, vy, vz) per case and receiver.
+    let spectra: Vec<Vec<Vec<[Complex64; 3]>>> = (1..=band.nf)
+        .into_par_iter()
+        .map(|m| spectra_at(ground, &loads, &band, vs_min, receivers.len(), opts, m))
+        .collect::<Result<_, _>>()?;
+    Ok(time_histories(&spectra, &nts, receivers, &band))
+}
+
+/// The checks of [`receiver_velocities_cases`]' arguments; the record
+/// length (samples) of each case.
+fn check_inputs(
+    cases: &[WheelHistories],
+    receivers: &[ReceiverSpec],
+    dt_s: f64,
+    f_max_hz: f64,
+    opts: &MovingLoadOptions,
+) -> Result<Vec<usize>, LayeredError> {
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(LayeredError::input(
             "dt_s",
@@ -288,6 +310,27 @@ pub fn receiver_velocities_cases(
     if cases.is_empty() {
         return Err(LayeredError::input("cases", "[]", "at least one load case"));
     }
+    check_options(opts)?;
+    let nts: Vec<usize> = cases
+        .iter()
+        .enumerate()
+        .map(|(c, w)| check_case(c, w))
+        .collect::<Result<_, _>>()?;
+    for r in receivers {
+        if r.depth_m != 0.0 || !r.x_m.is_finite() || !r.y_m.is_finite() {
+            return Err(LayeredError::input(
+                format!("receiver '{}'", r.name),
+                format!("({}, {}, depth {})", r.x_m, r.y_m, r.depth_m),
+                "finite x, y on the surface (depth_m = 0)",
+            ));
+        }
+    }
+    Ok(nts)
+}
+
+/// The table densities and the taper fraction of the options (the tail is
+/// checked once it is known).
+fn check_options(opts: &MovingLoadOptions) -> Result<(), LayeredError> {
     for (name, v) in [
         (
             "table_points_per_wavelength",
@@ -309,23 +352,23 @@ pub fn receiver_velocities_cases(
             "must be in [0, 1]",
         ));
     }
-    let nts: Vec<usize> = cases
-        .iter()
-        .enumerate()
-        .map(|(c, w)| check_case(c, w))
-        .collect::<Result<_, _>>()?;
-    for r in receivers {
-        if r.depth_m != 0.0 || !r.x_m.is_finite() || !r.y_m.is_finite() {
-            return Err(LayeredError::input(
-                format!("receiver '{}'", r.name),
-                format!("({}, {}, depth {})", r.x_m, r.y_m, r.depth_m),
-                "finite x, y on the surface (depth_m = 0)",
-            ));
-        }
-    }
-    let vs_min = ground.min_shear_speed();
-    let nr = receivers.len();
-    // Loaded samples of every wheel of every case, with their geometry.
+    Ok(())
+}
+
+/// The loaded samples of every wheel of every case, with the range of
+/// their distances (m) to the receivers.
+struct LoadedSamples {
+    /// Per case, its loaded samples in wheel and sample order.
+    cases: Vec<Vec<Loaded>>,
+    /// The shortest load-receiver distance (m).
+    rmin: f64,
+    /// The longest load-receiver distance (m).
+    rmax: f64,
+}
+
+/// The samples with a non-zero force of every wheel of every case, with
+/// their geometry to each receiver; distances of 1 m without any.
+fn loaded_samples(cases: &[WheelHistories], receivers: &[ReceiverSpec]) -> LoadedSamples {
     let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
     let loaded: Vec<Vec<Loaded>> = cases
         .iter()
@@ -355,92 +398,161 @@ pub fn receiver_velocities_cases(
     if !rmin.is_finite() {
         (rmin, rmax) = (1.0, 1.0);
     }
-    let nt_max = nts.iter().copied().max().unwrap_or(1);
-    let tail = opts.tail_s.unwrap_or(2.0 * rmax / vs_min + 1.0);
-    if !(tail.is_finite() && tail >= 0.0) {
-        return Err(LayeredError::input(
-            "tail_s",
-            tail,
-            "must be a finite number >= 0",
-        ));
+    LoadedSamples {
+        cases: loaded,
+        rmin,
+        rmax,
     }
-    let nfft = smooth_len(nt_max + (tail / dt_s).ceil() as usize);
-    let df = 1.0 / (nfft as f64 * dt_s);
-    let nf = ((f_max_hz / df).floor() as usize).min(nfft / 2);
-    let f_taper = (1.0 - opts.taper_fraction) * f_max_hz;
+}
 
-    // Per frequency: velocity spectra (vx, vy, vz) per case and receiver.
-    let spectra: Vec<Vec<Vec<[Complex64; 3]>>> = (1..=nf)
-        .into_par_iter()
-        .map(|m| -> Result<Vec<Vec<[Complex64; 3]>>, LayeredError> {
-            let f = m as f64 * df;
-            let w = 2.0 * PI * f;
-            let taper = if f <= f_taper {
-                1.0
-            } else {
-                0.5 * (1.0 + (PI * (f - f_taper) / (f_max_hz - f_taper)).cos())
-            };
-            let resp: FrequencyResponse = ground.response(f)?;
-            let grid = Grid::new(
-                opts.table_points_per_wavelength * f / (0.85 * vs_min),
-                opts.table_points_per_log_distance,
-            );
-            let table = Table::new(&resp, grid, rmin, rmax);
-            let rot = Complex64::from_polar(1.0, -w * dt_s);
-            let iw = Complex64::new(0.0, w * taper);
-            let mut per_case = Vec::with_capacity(cases.len());
-            for samples in &loaded {
-                let mut out = vec![[Complex64::default(); 3]; nr];
-                // exp(-i w n dt) by recurrence, re-anchored at every wheel.
-                let mut last_n = usize::MAX;
-                let mut ph = Complex64::default();
-                for s in samples {
-                    ph = if s.n == last_n.wrapping_add(1) {
-                        ph * rot
-                    } else {
-                        Complex64::from_polar(1.0, -w * dt_s * s.n as f64)
-                    };
-                    last_n = s.n;
-                    let fp = ph * s.f;
-                    for (o, &(r, ex, ey)) in out.iter_mut().zip(&s.geo) {
-                        let g = table.at(r);
-                        let gr = fp * g.ur;
-                        o[0] += gr * ex;
-                        o[1] += gr * ey;
-                        o[2] += fp * g.uz;
-                    }
-                }
-                for o in &mut out {
-                    for c in o.iter_mut() {
-                        *c *= iw;
-                    }
-                }
-                per_case.push(out);
-            }
-            Ok(per_case)
+/// The frequencies computed: the FFT length, the spacing and count of the
+/// frequencies up to `f_max_hz`, and where the taper starts.
+struct Band {
+    /// Sample interval (s).
+    dt_s: f64,
+    /// Highest frequency kept (Hz).
+    f_max_hz: f64,
+    /// FFT length: the longest record plus the tail.
+    nfft: usize,
+    /// Frequency spacing (Hz).
+    df: f64,
+    /// Frequencies computed, `m df` for m = 1..=nf.
+    nf: usize,
+    /// Start of the cosine taper (Hz).
+    f_taper: f64,
+}
+
+impl Band {
+    /// The band of records up to `nt_max` samples, padded by the tail
+    /// (`opts.tail_s`, by default twice the travel time (s) of the farthest
+    /// load-receiver distance `rmax` (m) at the slowest shear speed `vs_min`
+    /// (m/s), plus 1 s).
+    fn new(
+        nt_max: usize,
+        rmax: f64,
+        vs_min: f64,
+        dt_s: f64,
+        f_max_hz: f64,
+        opts: &MovingLoadOptions,
+    ) -> Result<Self, LayeredError> {
+        let tail = opts.tail_s.unwrap_or(2.0 * rmax / vs_min + 1.0);
+        if !(tail.is_finite() && tail >= 0.0) {
+            return Err(LayeredError::input(
+                "tail_s",
+                tail,
+                "must be a finite number >= 0",
+            ));
+        }
+        let nfft = smooth_len(nt_max + (tail / dt_s).ceil() as usize);
+        let df = 1.0 / (nfft as f64 * dt_s);
+        let nf = ((f_max_hz / df).floor() as usize).min(nfft / 2);
+        let f_taper = (1.0 - opts.taper_fraction) * f_max_hz;
+        Ok(Self {
+            dt_s,
+            f_max_hz,
+            nfft,
+            df,
+            nf,
+            f_taper,
         })
-        .collect::<Result<_, _>>()?;
+    }
+}
 
+/// The velocity spectra (vx, vy, vz) per case and receiver at the
+/// frequency `m df`, tapered.
+fn spectra_at(
+    ground: &LayeredGround,
+    loads: &LoadedSamples,
+    band: &Band,
+    vs_min: f64,
+    nr: usize,
+    opts: &MovingLoadOptions,
+    m: usize,
+) -> Result<Vec<Vec<[Complex64; 3]>>, LayeredError> {
+    let (dt_s, f_max_hz, f_taper) = (band.dt_s, band.f_max_hz, band.f_taper);
+    let f = m as f64 * band.df;
+    let w = 2.0 * PI * f;
+    let taper = if f <= f_taper {
+        1.0
+    } else {
+        0.5 * (1.0 + (PI * (f - f_taper) / (f_max_hz - f_taper)).cos())
+    };
+    let resp: FrequencyResponse = ground.response(f)?;
+    let grid = Grid::new(
+        opts.table_points_per_wavelength * f / (0.85 * vs_min),
+        opts.table_points_per_log_distance,
+    );
+    let table = Table::new(&resp, grid, loads.rmin, loads.rmax);
+    let rot = Complex64::from_polar(1.0, -w * dt_s);
+    let iw = Complex64::new(0.0, w * taper);
+    let mut per_case = Vec::with_capacity(loads.cases.len());
+    for samples in &loads.cases {
+        per_case.push(case_spectrum(samples, &table, nr, w, dt_s, rot, iw));
+    }
+    Ok(per_case)
+}
+
+/// One case's velocity spectra at one frequency (`w` rad/s): the sum over
+/// its loaded samples of force, phase `exp(-i w n dt)` (`rot` one sample's
+/// step of it) and Green's function, times `iw` (`i w`, tapered).
+fn case_spectrum(
+    samples: &[Loaded],
+    table: &Table,
+    nr: usize,
+    w: f64,
+    dt_s: f64,
+    rot: Complex64,
+    iw: Complex64,
+) -> Vec<[Complex64; 3]> {
+    let mut out = vec![[Complex64::default(); 3]; nr];
+    // exp(-i w n dt) by recurrence, re-anchored at every wheel.
+    let mut last_n = usize::MAX;
+    let mut ph = Complex64::default();
+    for s in samples {
+        ph = if s.n == last_n.wrapping_add(1) {
+            ph * rot
+        } else {
+            Complex64::from_polar(1.0, -w * dt_s * s.n as f64)
+        };
+        last_n = s.n;
+        let fp = ph * s.f;
+        for (o, &(r, ex, ey)) in out.iter_mut().zip(&s.geo) {
+            let g = table.at(r);
+            let gr = fp * g.ur;
+            o[0] += gr * ex;
+            o[1] += gr * ey;
+            o[2] += fp * g.uz;
+        }
+    }
+    for o in &mut out {
+        for c in o.iter_mut() {
+            *c *= iw;
+        }
+    }
+    out
+}
+
+/// The receivers' velocity histories of every case (`nts` samples each)
+/// from the spectra, by inverse FFT.
+fn time_histories(
+    spectra: &[Vec<Vec<[Complex64; 3]>>],
+    nts: &[usize],
+    receivers: &[ReceiverSpec],
+    band: &Band,
+) -> Vec<Vec<Trace>> {
+    let (nfft, dt_s) = (band.nfft, band.dt_s);
     let mut planner = FftPlanner::<f64>::new();
     let ifft = planner.plan_fft_inverse(nfft);
-    let mut all = Vec::with_capacity(cases.len());
+    let mut all = Vec::with_capacity(nts.len());
     let mut buf = vec![Complex64::default(); nfft];
     for (c, &nt) in nts.iter().enumerate() {
         let time_s: Vec<f64> = (0..nt).map(|n| n as f64 * dt_s).collect();
-        let mut traces = Vec::with_capacity(nr);
+        let mut traces = Vec::with_capacity(receivers.len());
         for (iq, q) in receivers.iter().enumerate() {
             let mut comps: [Vec<f64>; 3] = Default::default();
             for (k, comp) in comps.iter_mut().enumerate() {
-                buf.fill(Complex64::default());
-                for m in 1..=nf {
-                    let v = spectra[m - 1][c][iq][k];
-                    buf[m] = v;
-                    if nfft - m != m {
-                        buf[nfft - m] = v.conj();
-                    }
-                }
-                ifft.process(&mut buf);
-                *comp = buf[..nt].iter().map(|v| v.re / nfft as f64).collect();
+                let line = spectra.iter().map(|at_f| at_f[c][iq][k]);
+                *comp = inverse(line, nt, ifft.as_ref(), &mut buf);
             }
             let [vx, vy, vz] = comps;
             traces.push(Trace {
@@ -456,5 +568,26 @@ pub fn receiver_velocities_cases(
         }
         all.push(traces);
     }
-    Ok(all)
+    all
+}
+
+/// The first `nt` samples of the real signal whose spectrum at the
+/// frequencies m = 1, 2, ... is `line` (zero elsewhere, Hermitian), by the
+/// inverse FFT `ifft` in `buf`.
+fn inverse(
+    line: impl Iterator<Item = Complex64>,
+    nt: usize,
+    ifft: &dyn rustfft::Fft<f64>,
+    buf: &mut [Complex64],
+) -> Vec<f64> {
+    let nfft = buf.len();
+    buf.fill(Complex64::default());
+    for (m, v) in (1..).zip(line) {
+        buf[m] = v;
+        if nfft - m != m {
+            buf[nfft - m] = v.conj();
+        }
+    }
+    ifft.process(buf);
+    buf[..nt].iter().map(|v| v.re / nfft as f64).collect()
 }
