@@ -348,190 +348,16 @@ impl Scenario {
         let text = input::read_text(path)?;
         input::check_version(path, &text, SCENARIO_VERSION)?;
         let file: ScenarioFile = input::parse_toml(path, &text)?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        let bad = |m: String| InputError::invalid(path, input::with_location(&text, &m));
-        let bad_value = |e: ValueError| bad(e.to_string());
-
-        file.road.validate().map_err(|e| bad(format!("{e}")))?;
-        let road = Road::build(&file.road, base).map_err(|e| bad(format!("{e}")))?;
-        let mut pass_roads = BTreeMap::new();
-        for (p, pass) in file.passes.iter().enumerate() {
-            if let Some(spec) = &pass.road {
-                // The road's messages name keys from `road.`; this road is
-                // the pass's.
-                let at = |e: String| bad(e.replace("road.", &format!("pass[{p}].road.")));
-                spec.validate().map_err(|e| at(format!("{e}")))?;
-                let built = Road::build(spec, base).map_err(|e| at(format!("{e}")))?;
-                pass_roads.insert(pass.name.clone(), built);
-            }
-        }
-        validate_simulation(&file.simulation).map_err(bad_value)?;
-        if !(1..=3).contains(&file.assessment.din4150_class) {
-            return Err(bad(format!(
-                "key `assessment.din4150_class` = {}: must be 1 (commercial), 2 (dwellings) or 3 (sensitive)",
-                file.assessment.din4150_class
-            )));
-        }
-        if let Some(l) = file.assessment.user_limit_mm_s {
-            check_range("assessment.user_limit_mm_s", l, 0.0, 1000.0, "mm/s").map_err(bad_value)?;
-        }
-        validate_output(&file.output).map_err(bad_value)?;
-
-        if file.passes.is_empty() {
-            return Err(bad(
-                "no `[[pass]]`: a scenario needs at least one pass".into()
-            ));
-        }
-        let mut vehicles = BTreeMap::new();
-        let mut fmus = BTreeMap::new();
-        let mut pass_names = HashSet::new();
-        for (p, pass) in file.passes.iter().enumerate() {
-            let key = format!("pass[{p}]");
-            validate_name(&pass.name)
-                .map_err(|m| bad(format!("key `{key}.name` = {:?}: {m}", pass.name)))?;
-            if !pass_names.insert(pass.name.as_str()) {
-                return Err(bad(format!(
-                    "key `{key}.name` = {:?}: duplicate pass name (pass names must be unique)",
-                    pass.name
-                )));
-            }
-            if pass.vehicles.is_empty() {
-                return Err(bad(format!(
-                    "pass {:?} (`{key}`) has no `[[pass.vehicle]]`: a pass needs at least one vehicle",
-                    pass.name
-                )));
-            }
-            if let Some(d) = pass.duration_s {
-                check_range(&format!("{key}.duration_s"), d, 0.0, 600.0, "s").map_err(bad_value)?;
-            }
-            let mut names = HashSet::new();
-            for (v, pv) in pass.vehicles.iter().enumerate() {
-                let vkey = format!("{key}.vehicle[{v}]");
-                check_range(
-                    &format!("{vkey}.speed_kmh"),
-                    pv.speed_kmh,
-                    0.0,
-                    MAX_SPEED_KMH,
-                    "km/h",
-                )
-                .map_err(bad_value)?;
-                check_finite(&format!("{vkey}.lane_offset_m"), pv.lane_offset_m)
-                    .map_err(bad_value)?;
-                check_finite(&format!("{vkey}.entry_time_s"), pv.entry_time_s)
-                    .map_err(bad_value)?;
-                if pv
-                    .command
-                    .as_ref()
-                    .is_some_and(|c| c.is_empty() || c[0].trim().is_empty())
-                {
-                    return Err(bad(format!(
-                        "key `{vkey}.command` is empty: give the program and its arguments"
-                    )));
-                }
-                if let Some(y) = pv.start_y_m {
-                    check_finite(&format!("{vkey}.start_y_m"), y).map_err(bad_value)?;
-                }
-                match (&pv.file, &pv.fmu) {
-                    (Some(file), None) => {
-                        if !pv.fmu_axles.is_empty()
-                            || !pv.parameters.is_empty()
-                            || pv.force_sign.is_some()
-                        {
-                            return Err(bad(format!(
-                                "key `{vkey}`: `axle`, `parameters` and `force_sign` describe an FMU vehicle (`fmu = ...`); a vehicle file (`file`) has its own axles"
-                            )));
-                        }
-                        if !vehicles.contains_key(file) {
-                            let vpath = base.join(file);
-                            let vehicle = load_vehicle(&vpath).map_err(|e| match e {
-                                InputError::Read { source, .. } => bad(format!(
-                                    "key `{vkey}.file` = {:?}: cannot read vehicle file {}: {source}",
-                                    file.display(),
-                                    vpath.display()
-                                )),
-                                other => other,
-                            })?;
-                            vehicles.insert(file.clone(), vehicle);
-                        }
-                    }
-                    (None, Some(fmu_path)) => {
-                        if pv.command.is_some() || pv.contact.is_some() {
-                            return Err(bad(format!(
-                                "key `{vkey}`: an FMU vehicle takes neither `command` (roadvib runs the FMU itself) nor `contact` (the FMU's tyre model is its own)"
-                            )));
-                        }
-                        if !fmus.contains_key(fmu_path) {
-                            let fpath = base.join(fmu_path);
-                            let description = fmu::read_description(&fpath).map_err(|e| {
-                                bad(format!("key `{vkey}.fmu` = {:?}: {e}", fmu_path.display()))
-                            })?;
-                            fmus.insert(fmu_path.clone(), description);
-                        }
-                        crate::fmu_vehicle::build(
-                            &vkey,
-                            &base.join(fmu_path),
-                            &fmus[fmu_path],
-                            &pv.fmu_axles,
-                            &pv.parameters,
-                            pv.force_sign.unwrap_or_default(),
-                        )
-                        .map_err(|m| bad(format!("{m} (FMU {})", fmu_path.display())))?;
-                    }
-                    (Some(_), Some(_)) => {
-                        return Err(bad(format!(
-                            "key `{vkey}`: give either `file` (a vehicle file) or `fmu` (an FMU), not both"
-                        )));
-                    }
-                    (None, None) => {
-                        return Err(bad(format!(
-                            "key `{vkey}`: missing `file` (a vehicle file) or `fmu` (an FMI 2.0 or 3.0 co-simulation FMU)"
-                        )));
-                    }
-                }
-                let vname = vehicle_output_name(pv);
-                validate_name(&vname)
-                    .map_err(|m| bad(format!("key `{vkey}.name` = {vname:?}: {m}")))?;
-                if !names.insert(vname.clone()) {
-                    return Err(bad(format!(
-                        "key `{vkey}.name` = {vname:?}: duplicate vehicle name in pass {:?} (give each vehicle its own `name`)",
-                        pass.name
-                    )));
-                }
-            }
-        }
-        // Receiver names head the columns of receivers.csv (`<name>_vz_mm_s`)
-        // and the rows of ppv.csv: a comma would split a column, a repeat
-        // would give two columns one name.
-        let mut receiver_names = HashSet::new();
-        for (i, rc) in file.receivers.iter().enumerate() {
-            let key = format!("receiver[{i}].name");
-            validate_name(&rc.name)
-                .map_err(|m| bad(format!("key `{key}` = {:?}: {m}", rc.name)))?;
-            if !receiver_names.insert(rc.name.as_str()) {
-                return Err(bad(format!(
-                    "key `{key}` = {:?}: duplicate receiver name (receiver names must be unique)",
-                    rc.name
-                )));
-            }
-        }
-        let soil_plan = match &file.soil {
-            // The layered engine has no grid: its own checks, no FD plan.
-            Some(spec) if spec.engine == soil::Engine::Layered => {
-                soil::layered::validate_layered(spec, &file.receivers, file.simulation.window_s)
-                    .map_err(|e| bad(format!("[soil]: {e}")))?;
-                None
-            }
-            Some(spec) => Some(
-                soil::plan(spec, &file.receivers, file.simulation.window_s)
-                    .map_err(|e| bad(format!("[soil]: {e}")))?,
-            ),
-            None if !file.receivers.is_empty() => {
-                return Err(bad(
-                    "`[[receiver]]` given without a `[soil]` table to put them in".into(),
-                ));
-            }
-            None => None,
+        let src = Source {
+            path,
+            text: &text,
+            base: path.parent().unwrap_or(Path::new(".")),
         };
+        let (road, pass_roads) = build_roads(&src, &file)?;
+        validate_settings(&src, &file)?;
+        let models = load_pass_vehicles(&src, &file)?;
+        validate_receiver_names(&src, &file.receivers)?;
+        let soil_plan = plan_soil(&src, &file)?;
         let name = file.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -543,8 +369,8 @@ impl Scenario {
             file,
             road,
             pass_roads,
-            vehicles,
-            fmus,
+            vehicles: models.vehicles,
+            fmus: models.fmus,
             soil_plan,
         })
     }
@@ -604,6 +430,291 @@ impl Scenario {
     /// The output name of a pass vehicle.
     pub fn vehicle_name(&self, pv: &PassVehicleSpec) -> String {
         vehicle_output_name(pv)
+    }
+}
+
+/// The scenario file being loaded: the file its errors name, its text (for
+/// their line and column) and the folder its paths are relative to.
+struct Source<'a> {
+    /// The scenario file.
+    path: &'a Path,
+    /// Its text.
+    text: &'a str,
+    /// Its folder.
+    base: &'a Path,
+}
+
+impl Source<'_> {
+    /// An error of the scenario file: `m` with the place of the key it names.
+    fn bad(&self, m: String) -> InputError {
+        InputError::invalid(self.path, input::with_location(self.text, &m))
+    }
+
+    /// [`Source::bad`] for a value outside what its key allows.
+    fn bad_value(&self, e: ValueError) -> InputError {
+        self.bad(e.to_string())
+    }
+}
+
+/// The models the pass vehicles of a scenario name, each read once.
+#[derive(Default)]
+struct VehicleModels {
+    /// Built-in vehicle models by the path given in the scenario.
+    vehicles: BTreeMap<PathBuf, Vehicle>,
+    /// FMU model descriptions by the path given in the scenario.
+    fmus: BTreeMap<PathBuf, fmu::ModelDescription>,
+}
+
+/// Validates and builds `[road]` and every pass's own `[pass.road]` (by
+/// pass name).
+fn build_roads(
+    src: &Source,
+    file: &ScenarioFile,
+) -> Result<(Road, BTreeMap<String, Road>), InputError> {
+    file.road.validate().map_err(|e| src.bad(format!("{e}")))?;
+    let road = Road::build(&file.road, src.base).map_err(|e| src.bad(format!("{e}")))?;
+    let mut pass_roads = BTreeMap::new();
+    for (p, pass) in file.passes.iter().enumerate() {
+        if let Some(spec) = &pass.road {
+            // The road's messages name keys from `road.`; this road is
+            // the pass's.
+            let at = |e: String| src.bad(e.replace("road.", &format!("pass[{p}].road.")));
+            spec.validate().map_err(|e| at(format!("{e}")))?;
+            let built = Road::build(spec, src.base).map_err(|e| at(format!("{e}")))?;
+            pass_roads.insert(pass.name.clone(), built);
+        }
+    }
+    Ok((road, pass_roads))
+}
+
+/// `[simulation]`, `[assessment]` and `[output]`.
+fn validate_settings(src: &Source, file: &ScenarioFile) -> Result<(), InputError> {
+    validate_simulation(&file.simulation).map_err(|e| src.bad_value(e))?;
+    if !(1..=3).contains(&file.assessment.din4150_class) {
+        return Err(src.bad(format!(
+            "key `assessment.din4150_class` = {}: must be 1 (commercial), 2 (dwellings) or 3 (sensitive)",
+            file.assessment.din4150_class
+        )));
+    }
+    if let Some(l) = file.assessment.user_limit_mm_s {
+        check_range("assessment.user_limit_mm_s", l, 0.0, 1000.0, "mm/s")
+            .map_err(|e| src.bad_value(e))?;
+    }
+    validate_output(&file.output).map_err(|e| src.bad_value(e))
+}
+
+/// Validates every pass and its vehicles, reading each vehicle file and
+/// FMU description once.
+fn load_pass_vehicles(src: &Source, file: &ScenarioFile) -> Result<VehicleModels, InputError> {
+    if file.passes.is_empty() {
+        return Err(src.bad("no `[[pass]]`: a scenario needs at least one pass".into()));
+    }
+    let mut models = VehicleModels::default();
+    let mut pass_names = HashSet::new();
+    for (p, pass) in file.passes.iter().enumerate() {
+        let key = format!("pass[{p}]");
+        validate_pass(src, &key, pass, &mut pass_names)?;
+        let mut names = HashSet::new();
+        for (v, pv) in pass.vehicles.iter().enumerate() {
+            let vkey = format!("{key}.vehicle[{v}]");
+            validate_pass_vehicle_values(src, &vkey, pv)?;
+            load_vehicle_model(src, &vkey, pv, &mut models)?;
+            let vname = vehicle_output_name(pv);
+            validate_name(&vname)
+                .map_err(|m| src.bad(format!("key `{vkey}.name` = {vname:?}: {m}")))?;
+            if !names.insert(vname.clone()) {
+                return Err(src.bad(format!(
+                    "key `{vkey}.name` = {vname:?}: duplicate vehicle name in pass {:?} (give each vehicle its own `name`)",
+                    pass.name
+                )));
+            }
+        }
+    }
+    Ok(models)
+}
+
+/// A pass's name (unique among `pass_names`), its vehicles (at least one)
+/// and its duration (s).
+fn validate_pass<'a>(
+    src: &Source,
+    key: &str,
+    pass: &'a PassSpec,
+    pass_names: &mut HashSet<&'a str>,
+) -> Result<(), InputError> {
+    validate_name(&pass.name)
+        .map_err(|m| src.bad(format!("key `{key}.name` = {:?}: {m}", pass.name)))?;
+    if !pass_names.insert(pass.name.as_str()) {
+        return Err(src.bad(format!(
+            "key `{key}.name` = {:?}: duplicate pass name (pass names must be unique)",
+            pass.name
+        )));
+    }
+    if pass.vehicles.is_empty() {
+        return Err(src.bad(format!(
+            "pass {:?} (`{key}`) has no `[[pass.vehicle]]`: a pass needs at least one vehicle",
+            pass.name
+        )));
+    }
+    if let Some(d) = pass.duration_s {
+        check_range(&format!("{key}.duration_s"), d, 0.0, 600.0, "s")
+            .map_err(|e| src.bad_value(e))?;
+    }
+    Ok(())
+}
+
+/// A pass vehicle's speed (km/h), lane offset (m), entry time (s), command
+/// and start position (m).
+fn validate_pass_vehicle_values(
+    src: &Source,
+    vkey: &str,
+    pv: &PassVehicleSpec,
+) -> Result<(), InputError> {
+    check_range(
+        &format!("{vkey}.speed_kmh"),
+        pv.speed_kmh,
+        0.0,
+        MAX_SPEED_KMH,
+        "km/h",
+    )
+    .map_err(|e| src.bad_value(e))?;
+    check_finite(&format!("{vkey}.lane_offset_m"), pv.lane_offset_m)
+        .map_err(|e| src.bad_value(e))?;
+    check_finite(&format!("{vkey}.entry_time_s"), pv.entry_time_s).map_err(|e| src.bad_value(e))?;
+    if pv
+        .command
+        .as_ref()
+        .is_some_and(|c| c.is_empty() || c[0].trim().is_empty())
+    {
+        return Err(src.bad(format!(
+            "key `{vkey}.command` is empty: give the program and its arguments"
+        )));
+    }
+    if let Some(y) = pv.start_y_m {
+        check_finite(&format!("{vkey}.start_y_m"), y).map_err(|e| src.bad_value(e))?;
+    }
+    Ok(())
+}
+
+/// A pass vehicle's model: its vehicle file or its FMU (exactly one),
+/// read into `models` the first time it is named.
+fn load_vehicle_model(
+    src: &Source,
+    vkey: &str,
+    pv: &PassVehicleSpec,
+    models: &mut VehicleModels,
+) -> Result<(), InputError> {
+    match (&pv.file, &pv.fmu) {
+        (Some(file), None) => load_vehicle_file(src, vkey, pv, file, &mut models.vehicles),
+        (None, Some(fmu_path)) => load_fmu_vehicle(src, vkey, pv, fmu_path, &mut models.fmus),
+        (Some(_), Some(_)) => Err(src.bad(format!(
+            "key `{vkey}`: give either `file` (a vehicle file) or `fmu` (an FMU), not both"
+        ))),
+        (None, None) => Err(src.bad(format!(
+            "key `{vkey}`: missing `file` (a vehicle file) or `fmu` (an FMI 2.0 or 3.0 co-simulation FMU)"
+        ))),
+    }
+}
+
+/// A pass vehicle of a vehicle file: no FMU keys, and the file readable
+/// and valid.
+fn load_vehicle_file(
+    src: &Source,
+    vkey: &str,
+    pv: &PassVehicleSpec,
+    file: &Path,
+    vehicles: &mut BTreeMap<PathBuf, Vehicle>,
+) -> Result<(), InputError> {
+    if !pv.fmu_axles.is_empty() || !pv.parameters.is_empty() || pv.force_sign.is_some() {
+        return Err(src.bad(format!(
+            "key `{vkey}`: `axle`, `parameters` and `force_sign` describe an FMU vehicle (`fmu = ...`); a vehicle file (`file`) has its own axles"
+        )));
+    }
+    if !vehicles.contains_key(file) {
+        let vpath = src.base.join(file);
+        let vehicle = load_vehicle(&vpath).map_err(|e| match e {
+            InputError::Read { source, .. } => src.bad(format!(
+                "key `{vkey}.file` = {:?}: cannot read vehicle file {}: {source}",
+                file.display(),
+                vpath.display()
+            )),
+            other => other,
+        })?;
+        vehicles.insert(file.to_path_buf(), vehicle);
+    }
+    Ok(())
+}
+
+/// A pass vehicle of an FMU: no keys of a vehicle process, the FMU's
+/// description readable, and the mapping fitting it.
+fn load_fmu_vehicle(
+    src: &Source,
+    vkey: &str,
+    pv: &PassVehicleSpec,
+    fmu_path: &Path,
+    fmus: &mut BTreeMap<PathBuf, fmu::ModelDescription>,
+) -> Result<(), InputError> {
+    if pv.command.is_some() || pv.contact.is_some() {
+        return Err(src.bad(format!(
+            "key `{vkey}`: an FMU vehicle takes neither `command` (roadvib runs the FMU itself) nor `contact` (the FMU's tyre model is its own)"
+        )));
+    }
+    if !fmus.contains_key(fmu_path) {
+        let fpath = src.base.join(fmu_path);
+        let description = fmu::read_description(&fpath)
+            .map_err(|e| src.bad(format!("key `{vkey}.fmu` = {:?}: {e}", fmu_path.display())))?;
+        fmus.insert(fmu_path.to_path_buf(), description);
+    }
+    crate::fmu_vehicle::build(
+        vkey,
+        &src.base.join(fmu_path),
+        &fmus[fmu_path],
+        &pv.fmu_axles,
+        &pv.parameters,
+        pv.force_sign.unwrap_or_default(),
+    )
+    .map_err(|m| src.bad(format!("{m} (FMU {})", fmu_path.display())))?;
+    Ok(())
+}
+
+/// Receiver names head the columns of receivers.csv (`<name>_vz_mm_s`)
+/// and the rows of ppv.csv: a comma would split a column, a repeat would
+/// give two columns one name.
+fn validate_receiver_names(
+    src: &Source,
+    receivers: &[soil::ReceiverSpec],
+) -> Result<(), InputError> {
+    let mut receiver_names = HashSet::new();
+    for (i, rc) in receivers.iter().enumerate() {
+        let key = format!("receiver[{i}].name");
+        validate_name(&rc.name)
+            .map_err(|m| src.bad(format!("key `{key}` = {:?}: {m}", rc.name)))?;
+        if !receiver_names.insert(rc.name.as_str()) {
+            return Err(src.bad(format!(
+                "key `{key}` = {:?}: duplicate receiver name (receiver names must be unique)",
+                rc.name
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The FD plan of `[soil]`; the layered engine's own checks (it has no
+/// grid, so no plan); no receivers without a `[soil]`.
+fn plan_soil(src: &Source, file: &ScenarioFile) -> Result<Option<soil::Plan>, InputError> {
+    match &file.soil {
+        Some(spec) if spec.engine == soil::Engine::Layered => {
+            soil::layered::validate_layered(spec, &file.receivers, file.simulation.window_s)
+                .map_err(|e| src.bad(format!("[soil]: {e}")))?;
+            Ok(None)
+        }
+        Some(spec) => Ok(Some(
+            soil::plan(spec, &file.receivers, file.simulation.window_s)
+                .map_err(|e| src.bad(format!("[soil]: {e}")))?,
+        )),
+        None if !file.receivers.is_empty() => {
+            Err(src.bad("`[[receiver]]` given without a `[soil]` table to put them in".into()))
+        }
+        None => Ok(None),
     }
 }
 
