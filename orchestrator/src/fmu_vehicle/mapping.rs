@@ -207,23 +207,77 @@ pub fn build(
             axles: axles.len(),
         });
     }
-    // `Real` in FMI 2.0, `Float64` in FMI 3.0: the messages use the FMU's word.
-    let float = description.version.float64_name();
-    let names_of = |c: Causality| -> Vec<&str> {
-        description
+    let vars = Variables::of(description);
+    let mut wheels = Vec::new();
+    let mut axle_names = Vec::new();
+    let mut used = BTreeMap::new();
+    for (a, ax) in axles.iter().enumerate() {
+        let ak = format!("{key}.axle[{a}]");
+        let inputs = axle_inputs(&ak, ax)?;
+        if a > 0 && ax.cg_offset_m > axles[a - 1].cg_offset_m {
+            return Err(MappingError::AxleOrder {
+                key: ak,
+                value: ax.cg_offset_m,
+                previous: axles[a - 1].cg_offset_m,
+            });
+        }
+        let name = ax.name.clone().unwrap_or_else(|| format!("axle{}", a + 1));
+        axle_names.push(name);
+        map_wheels(&vars, (&ak, a, ax), &inputs, &mut used, &mut wheels)?;
+    }
+    if wheels.len() > protocol::wire::MAX_WHEELS {
+        return Err(MappingError::TooManyWheels {
+            key: key.into(),
+            wheels: wheels.len(),
+        });
+    }
+    let parameters = map_parameters(&vars, key, parameters)?;
+    Ok(FmuVehicle {
+        path: path.to_path_buf(),
+        description: description.clone(),
+        axle_names,
+        wheels,
+        parameters,
+        force_sign,
+    })
+}
+
+/// The variables of a model description, looked up by name for a key.
+struct Variables<'a> {
+    description: &'a ModelDescription,
+    /// `Real` in FMI 2.0, `Float64` in FMI 3.0: the messages use the FMU's word.
+    float: &'static str,
+}
+
+impl<'a> Variables<'a> {
+    /// The variables of `description`.
+    fn of(description: &'a ModelDescription) -> Self {
+        Self {
+            description,
+            float: description.version.float64_name(),
+        }
+    }
+
+    /// The names of the scalar 64-bit floats of causality `c`.
+    fn names_of(&self, c: Causality) -> Vec<&'a str> {
+        self.description
             .with_causality(c)
             .filter(|v| v.is_scalar_float64())
             .map(|v| v.name.as_str())
             .collect()
-    };
-    let find = |k: String, name: &str, want: Causality| -> Result<u32, MappingError> {
-        match description.variable(name) {
+    }
+
+    /// The value reference of the scalar 64-bit float `name` of causality
+    /// `want`, named by key `k`.
+    fn find(&self, k: String, name: &str, want: Causality) -> Result<u32, MappingError> {
+        let float = self.float;
+        match self.description.variable(name) {
             None => Err(MappingError::NoVariable {
                 key: k,
                 name: name.into(),
                 float,
                 want: want.as_str(),
-                names: list(names_of(want)),
+                names: list(self.names_of(want)),
             }),
             Some(v) if v.causality != want || !v.is_scalar_float64() => {
                 Err(MappingError::WrongVariable(Box::new(WrongVariable {
@@ -234,143 +288,160 @@ pub fn build(
                     found: v.causality.as_str(),
                     float,
                     want: want.as_str(),
-                    names: list(names_of(want)),
+                    names: list(self.names_of(want)),
                 })))
             }
             Some(v) => Ok(v.value_reference),
         }
-    };
-    let mut wheels = Vec::new();
-    let mut axle_names = Vec::new();
-    let mut used = BTreeMap::new();
-    for (a, ax) in axles.iter().enumerate() {
-        let ak = format!("{key}.axle[{a}]");
-        if !(ax.cg_offset_m.is_finite() && ax.cg_offset_m.abs() <= 30.0) {
-            return Err(MappingError::CgOffset {
-                key: ak,
-                value: ax.cg_offset_m,
-            });
-        }
-        if !(ax.track_m.is_finite() && (0.0..=5.0).contains(&ax.track_m)) {
-            return Err(MappingError::Track {
-                key: ak,
-                value: ax.track_m,
-            });
-        }
-        let n = if ax.track_m > 0.0 { 2 } else { 1 };
-        let deflection = match (
-            ax.road_inputs.is_empty(),
-            ax.tyre_deflection_inputs.is_empty(),
-        ) {
-            (false, true) => false,
-            (true, false) => true,
-            (false, false) => {
-                return Err(MappingError::BothInputs { key: ak });
-            }
-            (true, true) => {
-                return Err(MappingError::NoInputs { key: ak });
-            }
-        };
-        if !deflection && !ax.wheel_z_outputs.is_empty() {
-            return Err(MappingError::UnusedWheelZ { key: ak });
-        }
-        let (input_field, inputs) = if deflection {
-            ("tyre_deflection_inputs", &ax.tyre_deflection_inputs)
-        } else {
-            ("road_inputs", &ax.road_inputs)
-        };
-        let mut counts = vec![
-            (input_field, inputs.len()),
-            ("force_outputs", ax.force_outputs.len()),
-        ];
-        if deflection {
-            counts.push(("wheel_z_outputs", ax.wheel_z_outputs.len()));
-        }
-        for (field, got) in counts {
-            if got != n {
-                return Err(MappingError::NameCount {
-                    key: ak,
-                    field,
-                    got,
-                    track_m: ax.track_m,
-                    wheels: n,
-                });
-            }
-        }
-        if a > 0 && ax.cg_offset_m > axles[a - 1].cg_offset_m {
-            return Err(MappingError::AxleOrder {
-                key: ak,
-                value: ax.cg_offset_m,
-                previous: axles[a - 1].cg_offset_m,
-            });
-        }
-        let name = ax.name.clone().unwrap_or_else(|| format!("axle{}", a + 1));
-        axle_names.push(name);
-        // The counts were checked above: `inputs` has `n` names.
-        for (w, input) in inputs.iter().enumerate() {
-            let ik = format!("{ak}.{input_field}[{w}]");
-            let ok = format!("{ak}.force_outputs[{w}]");
-            let output = &ax.force_outputs[w];
-            let ivr = find(ik.clone(), input, Causality::Input)?;
-            let ovr = find(ok.clone(), output, Causality::Output)?;
-            if let Some(first) = used.insert(input.clone(), ik.clone()) {
-                return Err(MappingError::SharedInput {
-                    key: ik,
-                    input: input.clone(),
-                    first,
-                });
-            }
-            let input_kind = if deflection {
-                let zk = format!("{ak}.wheel_z_outputs[{w}]");
-                let z = &ax.wheel_z_outputs[w];
-                let zvr = find(zk, z, Causality::Output)?;
-                WheelInput::TyreDeflection {
-                    wheel_z: (z.clone(), zvr),
-                }
-            } else {
-                WheelInput::RoadHeight
-            };
-            let (side, x) = match (n, w) {
-                (1, _) => (Side::Left, 0.0),
-                (_, 0) => (Side::Left, -0.5 * ax.track_m),
-                _ => (Side::Right, 0.5 * ax.track_m),
-            };
-            wheels.push(FmuWheel {
-                geometry: WheelGeometry {
-                    axle: a,
-                    x_offset_m: x,
-                    y_offset_m: ax.cg_offset_m,
-                    side,
-                },
-                input: (input.clone(), ivr),
-                input_kind,
-                force_output: (output.clone(), ovr),
-            });
-        }
     }
-    if wheels.len() > protocol::wire::MAX_WHEELS {
-        return Err(MappingError::TooManyWheels {
-            key: key.into(),
-            wheels: wheels.len(),
+}
+
+/// What one axle's wheels take: the number of wheels and which list of
+/// input names, road heights or tyre deflections.
+struct AxleInputs<'a> {
+    /// 2 wheels, or 1 on the centre line (`track_m = 0`).
+    wheels: usize,
+    /// The inputs take tyre deflections (with the wheel heights these need).
+    deflection: bool,
+    /// The key of the input names.
+    field: &'static str,
+    /// One input name per wheel.
+    names: &'a [String],
+}
+
+/// Checks an axle's geometry (m) and its lists of names (one per wheel)
+/// and says what its wheels take; `ak` is the axle's key.
+fn axle_inputs<'a>(ak: &str, ax: &'a FmuAxleSpec) -> Result<AxleInputs<'a>, MappingError> {
+    if !(ax.cg_offset_m.is_finite() && ax.cg_offset_m.abs() <= 30.0) {
+        return Err(MappingError::CgOffset {
+            key: ak.into(),
+            value: ax.cg_offset_m,
         });
     }
+    if !(ax.track_m.is_finite() && (0.0..=5.0).contains(&ax.track_m)) {
+        return Err(MappingError::Track {
+            key: ak.into(),
+            value: ax.track_m,
+        });
+    }
+    let n = if ax.track_m > 0.0 { 2 } else { 1 };
+    let deflection = match (
+        ax.road_inputs.is_empty(),
+        ax.tyre_deflection_inputs.is_empty(),
+    ) {
+        (false, true) => false,
+        (true, false) => true,
+        (false, false) => {
+            return Err(MappingError::BothInputs { key: ak.into() });
+        }
+        (true, true) => {
+            return Err(MappingError::NoInputs { key: ak.into() });
+        }
+    };
+    if !deflection && !ax.wheel_z_outputs.is_empty() {
+        return Err(MappingError::UnusedWheelZ { key: ak.into() });
+    }
+    let (input_field, inputs) = if deflection {
+        ("tyre_deflection_inputs", &ax.tyre_deflection_inputs)
+    } else {
+        ("road_inputs", &ax.road_inputs)
+    };
+    let mut counts = vec![
+        (input_field, inputs.len()),
+        ("force_outputs", ax.force_outputs.len()),
+    ];
+    if deflection {
+        counts.push(("wheel_z_outputs", ax.wheel_z_outputs.len()));
+    }
+    for (field, got) in counts {
+        if got != n {
+            return Err(MappingError::NameCount {
+                key: ak.into(),
+                field,
+                got,
+                track_m: ax.track_m,
+                wheels: n,
+            });
+        }
+    }
+    Ok(AxleInputs {
+        wheels: n,
+        deflection,
+        field: input_field,
+        names: inputs,
+    })
+}
+
+/// The wheels of axle `a` (key `ak`): their places (m) and FMU variables,
+/// each input used by one wheel only (`used`: input name to its key).
+fn map_wheels(
+    vars: &Variables,
+    (ak, a, ax): (&str, usize, &FmuAxleSpec),
+    inputs: &AxleInputs,
+    used: &mut BTreeMap<String, String>,
+    wheels: &mut Vec<FmuWheel>,
+) -> Result<(), MappingError> {
+    let (n, input_field) = (inputs.wheels, inputs.field);
+    // The counts were checked: `inputs` has `n` names.
+    for (w, input) in inputs.names.iter().enumerate() {
+        let ik = format!("{ak}.{input_field}[{w}]");
+        let ok = format!("{ak}.force_outputs[{w}]");
+        let output = &ax.force_outputs[w];
+        let ivr = vars.find(ik.clone(), input, Causality::Input)?;
+        let ovr = vars.find(ok.clone(), output, Causality::Output)?;
+        if let Some(first) = used.insert(input.clone(), ik.clone()) {
+            return Err(MappingError::SharedInput {
+                key: ik,
+                input: input.clone(),
+                first,
+            });
+        }
+        let input_kind = if inputs.deflection {
+            let zk = format!("{ak}.wheel_z_outputs[{w}]");
+            let z = &ax.wheel_z_outputs[w];
+            let zvr = vars.find(zk, z, Causality::Output)?;
+            WheelInput::TyreDeflection {
+                wheel_z: (z.clone(), zvr),
+            }
+        } else {
+            WheelInput::RoadHeight
+        };
+        let (side, x) = match (n, w) {
+            (1, _) => (Side::Left, 0.0),
+            (_, 0) => (Side::Left, -0.5 * ax.track_m),
+            _ => (Side::Right, 0.5 * ax.track_m),
+        };
+        wheels.push(FmuWheel {
+            geometry: WheelGeometry {
+                axle: a,
+                x_offset_m: x,
+                y_offset_m: ax.cg_offset_m,
+                side,
+            },
+            input: (input.clone(), ivr),
+            input_kind,
+            force_output: (output.clone(), ovr),
+        });
+    }
+    Ok(())
+}
+
+/// The parameters given, each a finite value of a parameter of the FMU.
+fn map_parameters(
+    vars: &Variables,
+    key: &str,
+    parameters: &BTreeMap<String, f64>,
+) -> Result<Vec<(String, f64)>, MappingError> {
     let mut params = Vec::new();
     for (name, &value) in parameters {
         let pk = format!("{key}.parameters.{name}");
         if !value.is_finite() {
             return Err(MappingError::NotFinite { key: pk, value });
         }
-        find(pk, name, Causality::Parameter)?;
+        vars.find(pk, name, Causality::Parameter)?;
         params.push((name.clone(), value));
     }
-    Ok(FmuVehicle {
-        path: path.to_path_buf(),
-        description: description.clone(),
-        axle_names,
-        wheels,
-        parameters: params,
-        force_sign,
-    })
+    Ok(params)
 }
 
 #[cfg(test)]
