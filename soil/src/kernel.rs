@@ -354,6 +354,21 @@ fn vel_row<const F: bool, const O4: bool>(
     v: &mut [&mut [f32]; 3],
     regs: &mut Regs<'_>,
 ) {
+    let r = g.row(j, k);
+    vel_interior::<F, O4>(g, c, s, a1, r, v);
+    vel_pml::<F, O4>(g, c, s, j, k, r, v, regs);
+}
+
+/// The velocity row's update by the stress divergence (all nodes).
+#[inline(always)]
+fn vel_interior<const F: bool, const O4: bool>(
+    g: &Grid,
+    c: &Coefs,
+    s: &[&[f32]; 6],
+    a1: f32,
+    r: Row,
+    v: &mut [&mut [f32]; 3],
+) {
     let Row {
         n,
         lo,
@@ -361,7 +376,8 @@ fn vel_row<const F: bool, const O4: bool>(
         rw,
         sy,
         sz,
-    } = g.row(j, k);
+        ..
+    } = r;
     let (c1, c2) = (g.c1, g.c2);
     let [sxx, syy, szz, sxy, sxz, syz] = *s;
     {
@@ -403,6 +419,33 @@ fn vel_row<const F: bool, const O4: bool>(
             vv[i] = fm::<F>(cf[i], dd, a1 * vv[i]);
         }
     }
+}
+
+/// The velocity row's CPML corrections (the row's nodes inside an
+/// absorbing layer), then the multiaxial ones.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn vel_pml<const F: bool, const O4: bool>(
+    g: &Grid,
+    c: &Coefs,
+    s: &[&[f32]; 6],
+    j: usize,
+    k: usize,
+    r: Row,
+    v: &mut [&mut [f32]; 3],
+    regs: &mut Regs<'_>,
+) {
+    let Row {
+        n,
+        lo,
+        g0,
+        rw,
+        sy,
+        sz,
+        ..
+    } = r;
+    let (c1, c2) = (g.c1, g.c2);
+    let [sxx, syy, szz, sxy, sxz, syz] = *s;
     for (info, [p0, p1, p2]) in regs.iter_mut() {
         match info.axis {
             Axis::X => {
@@ -574,90 +617,15 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
     tmp: &mut Scratch,
     regs: &mut Regs<'_>,
 ) {
-    let Row {
-        n,
-        lo,
-        g0,
-        rw,
-        sy,
-        sz,
-    } = g.row(j, k);
-    let (c1, c2) = (g.c1, g.c2);
-    let [vx, vy, vz] = *v;
+    let r = g.row(j, k);
+    let Row { n, lo, rw, .. } = r;
     let nt = if D > 0 { n } else { 0 };
     let [t0, t1, t2, t3, t4, t5, acc] = tmp;
     let acc = &mut acc[..];
     let (t0, t1, t2) = (&mut t0[..nt], &mut t1[..nt], &mut t2[..nt]);
     let (t3, t4, t5) = (&mut t3[..nt], &mut t4[..nt], &mut t5[..nt]);
-    {
-        let [sxx, syy, szz, _, _, _] = s;
-        let (sxx, syy) = (&mut sxx[lo..][..n], &mut syy[lo..][..n]);
-        let tx = taps(vx, g0, 1, n, true);
-        let ty = taps(vy, g0, sy, n, false);
-        if g.fs && k == 0 {
-            let (p11, p12, p22) = (&c.ps11[..n], &c.ps12[..n], &c.ps22[..n]);
-            for i in 0..n {
-                let ex = d::<F, O4>(&tx, i, c1, c2);
-                let ey = d::<F, O4>(&ty, i, c1, c2);
-                let a = fm::<F>(p11[i], ex, p12[i] * ey);
-                let b = fm::<F>(p22[i], ey, p12[i] * ex);
-                if D > 0 {
-                    (t0[i], t1[i]) = (a, b);
-                } else {
-                    sxx[i] += a;
-                    syy[i] += b;
-                }
-            }
-            szz[lo..][..n].fill(0.0);
-        } else {
-            let szz = &mut szz[lo..][..n];
-            let tz = taps(vz, g0, sz, n, false);
-            let (c11, c12, c13) = (&c.c11[rw..][..n], &c.c12[rw..][..n], &c.c13[rw..][..n]);
-            let (c22, c23, c33) = (&c.c22[rw..][..n], &c.c23[rw..][..n], &c.c33[rw..][..n]);
-            for i in 0..n {
-                let ex = d::<F, O4>(&tx, i, c1, c2);
-                let ey = d::<F, O4>(&ty, i, c1, c2);
-                let ez = d::<F, O4>(&tz, i, c1, c2);
-                let (a, b, e) = (
-                    fm::<F>(c11[i], ex, fm::<F>(c12[i], ey, c13[i] * ez)),
-                    fm::<F>(c12[i], ex, fm::<F>(c22[i], ey, c23[i] * ez)),
-                    fm::<F>(c13[i], ex, fm::<F>(c23[i], ey, c33[i] * ez)),
-                );
-                if D > 0 {
-                    (t0[i], t1[i], t2[i]) = (a, b, e);
-                } else {
-                    sxx[i] += a;
-                    syy[i] += b;
-                    szz[i] += e;
-                }
-            }
-        }
-    }
-    {
-        let [_, _, _, sxy, sxz, syz] = s;
-        let (sxy, sxz, syz) = (
-            &mut sxy[lo..][..n],
-            &mut sxz[lo..][..n],
-            &mut syz[lo..][..n],
-        );
-        // sxy: F_y vx + B_x vy; sxz: F_z vx + B_x vz; syz: F_z vy + F_y vz
-        let (xy_a, xy_b) = (taps(vx, g0, sy, n, true), taps(vy, g0, 1, n, false));
-        let (xz_a, xz_b) = (taps(vx, g0, sz, n, true), taps(vz, g0, 1, n, false));
-        let (yz_a, yz_b) = (taps(vy, g0, sz, n, true), taps(vz, g0, sy, n, true));
-        let (cxy, cxz, cyz) = (&c.cmxy[rw..][..n], &c.cmxz[rw..][..n], &c.cmyz[rw..][..n]);
-        for i in 0..n {
-            let a = cxy[i] * (d::<F, O4>(&xy_a, i, c1, c2) + d::<F, O4>(&xy_b, i, c1, c2));
-            let b = cxz[i] * (d::<F, O4>(&xz_a, i, c1, c2) + d::<F, O4>(&xz_b, i, c1, c2));
-            let e = cyz[i] * (d::<F, O4>(&yz_a, i, c1, c2) + d::<F, O4>(&yz_b, i, c1, c2));
-            if D > 0 {
-                (t3[i], t4[i], t5[i]) = (a, b, e);
-            } else {
-                sxy[i] += a;
-                sxz[i] += b;
-                syz[i] += e;
-            }
-        }
-    }
+    stress_normal::<F, O4, D>(g, c, v, k, r, s, [&mut *t0, &mut *t1, &mut *t2]);
+    stress_shear::<F, O4, D>(g, c, v, r, s, [&mut *t3, &mut *t4, &mut *t5]);
     // The CPML corrections complete the strain rate in the stretched
     // coordinates. With damping they go into the increments, so that the
     // damping (constant-Q memory variables, Rayleigh's beta term) acts on
@@ -705,6 +673,121 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
             ],
             regs,
         );
+    }
+}
+
+/// The normal stresses' elastic increments of the row: added to the
+/// stresses (D = 0) or kept in `t` for the damping (D > 0). The free
+/// surface's row takes the plane-stress form and szz = 0.
+#[inline(always)]
+fn stress_normal<const F: bool, const O4: bool, const D: u8>(
+    g: &Grid,
+    c: &Coefs,
+    v: &[&[f32]; 3],
+    k: usize,
+    r: Row,
+    s: &mut [&mut [f32]; 6],
+    [t0, t1, t2]: [&mut [f32]; 3],
+) {
+    let Row {
+        n,
+        lo,
+        g0,
+        rw,
+        sy,
+        sz,
+        ..
+    } = r;
+    let (c1, c2) = (g.c1, g.c2);
+    let [vx, vy, vz] = *v;
+    let [sxx, syy, szz, _, _, _] = s;
+    let (sxx, syy) = (&mut sxx[lo..][..n], &mut syy[lo..][..n]);
+    let tx = taps(vx, g0, 1, n, true);
+    let ty = taps(vy, g0, sy, n, false);
+    if g.fs && k == 0 {
+        let (p11, p12, p22) = (&c.ps11[..n], &c.ps12[..n], &c.ps22[..n]);
+        for i in 0..n {
+            let ex = d::<F, O4>(&tx, i, c1, c2);
+            let ey = d::<F, O4>(&ty, i, c1, c2);
+            let a = fm::<F>(p11[i], ex, p12[i] * ey);
+            let b = fm::<F>(p22[i], ey, p12[i] * ex);
+            if D > 0 {
+                (t0[i], t1[i]) = (a, b);
+            } else {
+                sxx[i] += a;
+                syy[i] += b;
+            }
+        }
+        szz[lo..][..n].fill(0.0);
+    } else {
+        let szz = &mut szz[lo..][..n];
+        let tz = taps(vz, g0, sz, n, false);
+        let (c11, c12, c13) = (&c.c11[rw..][..n], &c.c12[rw..][..n], &c.c13[rw..][..n]);
+        let (c22, c23, c33) = (&c.c22[rw..][..n], &c.c23[rw..][..n], &c.c33[rw..][..n]);
+        for i in 0..n {
+            let ex = d::<F, O4>(&tx, i, c1, c2);
+            let ey = d::<F, O4>(&ty, i, c1, c2);
+            let ez = d::<F, O4>(&tz, i, c1, c2);
+            let (a, b, e) = (
+                fm::<F>(c11[i], ex, fm::<F>(c12[i], ey, c13[i] * ez)),
+                fm::<F>(c12[i], ex, fm::<F>(c22[i], ey, c23[i] * ez)),
+                fm::<F>(c13[i], ex, fm::<F>(c23[i], ey, c33[i] * ez)),
+            );
+            if D > 0 {
+                (t0[i], t1[i], t2[i]) = (a, b, e);
+            } else {
+                sxx[i] += a;
+                syy[i] += b;
+                szz[i] += e;
+            }
+        }
+    }
+}
+
+/// The shear stresses' elastic increments of the row, as
+/// [`stress_normal`].
+#[inline(always)]
+fn stress_shear<const F: bool, const O4: bool, const D: u8>(
+    g: &Grid,
+    c: &Coefs,
+    v: &[&[f32]; 3],
+    r: Row,
+    s: &mut [&mut [f32]; 6],
+    [t3, t4, t5]: [&mut [f32]; 3],
+) {
+    let Row {
+        n,
+        lo,
+        g0,
+        rw,
+        sy,
+        sz,
+        ..
+    } = r;
+    let (c1, c2) = (g.c1, g.c2);
+    let [vx, vy, vz] = *v;
+    let [_, _, _, sxy, sxz, syz] = s;
+    let (sxy, sxz, syz) = (
+        &mut sxy[lo..][..n],
+        &mut sxz[lo..][..n],
+        &mut syz[lo..][..n],
+    );
+    // sxy: F_y vx + B_x vy; sxz: F_z vx + B_x vz; syz: F_z vy + F_y vz
+    let (xy_a, xy_b) = (taps(vx, g0, sy, n, true), taps(vy, g0, 1, n, false));
+    let (xz_a, xz_b) = (taps(vx, g0, sz, n, true), taps(vz, g0, 1, n, false));
+    let (yz_a, yz_b) = (taps(vy, g0, sz, n, true), taps(vz, g0, sy, n, true));
+    let (cxy, cxz, cyz) = (&c.cmxy[rw..][..n], &c.cmxz[rw..][..n], &c.cmyz[rw..][..n]);
+    for i in 0..n {
+        let a = cxy[i] * (d::<F, O4>(&xy_a, i, c1, c2) + d::<F, O4>(&xy_b, i, c1, c2));
+        let b = cxz[i] * (d::<F, O4>(&xz_a, i, c1, c2) + d::<F, O4>(&xz_b, i, c1, c2));
+        let e = cyz[i] * (d::<F, O4>(&yz_a, i, c1, c2) + d::<F, O4>(&yz_b, i, c1, c2));
+        if D > 0 {
+            (t3[i], t4[i], t5[i]) = (a, b, e);
+        } else {
+            sxy[i] += a;
+            sxz[i] += b;
+            syz[i] += e;
+        }
     }
 }
 

@@ -76,10 +76,80 @@ impl Simulation {
     ) -> Self {
         let dt = plan.dt_s;
         let h = geo.h;
-        let (nx, nz) = (geo.nx, geo.nz);
+        let nx = geo.nx;
         let (alpha, beta) = (plan.rayleigh_alpha_per_s, plan.rayleigh_beta_s);
         let a2 = 1.0 / (1.0 + 0.5 * alpha * dt);
         let a1 = (1.0 - 0.5 * alpha * dt) * a2;
+        let c = Coefs::sample(&geo, ground, &plan, a2);
+        let st = State::zeros(&geo, &plan);
+        // CPML regions
+        let cp = CpmlParams {
+            h,
+            vp: pml_vp_m_s,
+            f0: spec.pml_f0_hz.unwrap_or(0.5 * spec.f_max_hz),
+            r: spec.pml_reflection,
+            multiaxial: spec.pml_multiaxial_ratio,
+            dt,
+        };
+        let (pml_info, pml_psi) = cpml::regions(&cp, &geo);
+        let (c1, c2) = if spec.order == 2 {
+            (1.0f32, 0.0f32)
+        } else {
+            (9.0 / 8.0, -1.0 / 24.0)
+        };
+        let damp = damping(&plan, beta, nx);
+        let kg = kernel::Grid {
+            nx: geo.nx,
+            nz: geo.nz,
+            px: geo.padded().0,
+            pl: geo.plane_len(),
+            c1,
+            c2,
+            o4: spec.order != 2,
+            fs: geo.free_surface,
+            simd: kernel::simd_available(),
+            kb: kernel::Tuning::default().k_block_rows.get(),
+        };
+        let scratch = (0..chunks).map(|_| kernel::scratch(geo.nx)).collect();
+        Simulation {
+            chunks,
+            lower: vec![],
+            ifaces: vec![],
+            lts: None,
+            rate: None,
+            kg,
+            scratch,
+            receivers: vec![],
+            traces: vec![],
+            uz: vec![0.0; geo.nx * geo.ny],
+            peak_v: vec![0.0; geo.nx * geo.ny],
+            peak_vz: vec![0.0; geo.nx * geo.ny],
+            out_every: plan.output_every_steps,
+            geo,
+            plan,
+            c,
+            st,
+            pml_info,
+            pml_psi,
+            exec,
+            step: 0,
+            dt,
+            a1: a1 as f32,
+            damp,
+            fp: (spec.footprint_x_m, spec.footprint_y_m),
+            blow_every: spec.blowup_check_steps,
+            blow_v: spec.blowup_velocity_m_s,
+        }
+    }
+}
+
+impl Coefs {
+    /// The block's coefficients sampled from the ground at the staggered
+    /// positions of its nodes (effective-medium averages over a cell);
+    /// `a2` = 1 / (1 + alpha dt / 2), Rayleigh's mass term.
+    fn sample(geo: &Geometry, ground: &Ground, plan: &Plan, a2: f64) -> Coefs {
+        let (dt, h) = (plan.dt_s, geo.h);
+        let (nx, nz) = (geo.nx, geo.nz);
         let mut c = Coefs::default();
         let q = dt / h;
         // stress coefficients carry the unrelaxed moduli under constant Q
@@ -127,13 +197,21 @@ impl Simulation {
                 c.mu_yz.push((qm * yz.c.c44) as f32);
             }
         }
+        c
+    }
+}
+
+impl State {
+    /// The state at rest: fields with the stencil's halo, the damping's
+    /// state on the grid's own nodes.
+    fn zeros(geo: &Geometry, plan: &Plan) -> State {
         let len = geo.len();
         // the damping state is read only at its own node: no halo
         let own = geo.cells();
-        let st = State {
+        State {
             v: std::array::from_fn(|_| field(len)),
             s: std::array::from_fn(|_| field(len)),
-            prev: if beta > 0.0 {
+            prev: if plan.rayleigh_beta_s > 0.0 {
                 Some(std::array::from_fn(|_| field(own)))
             } else {
                 None
@@ -146,81 +224,29 @@ impl Simulation {
             })
                 .map(|_| std::array::from_fn(|_| field(own)))
                 .collect(),
-        };
-        // CPML regions
-        let cp = CpmlParams {
-            h,
-            vp: pml_vp_m_s,
-            f0: spec.pml_f0_hz.unwrap_or(0.5 * spec.f_max_hz),
-            r: spec.pml_reflection,
-            multiaxial: spec.pml_multiaxial_ratio,
-            dt,
-        };
-        let (pml_info, pml_psi) = cpml::regions(&cp, &geo);
-        let (c1, c2) = if spec.order == 2 {
-            (1.0f32, 0.0f32)
-        } else {
-            (9.0 / 8.0, -1.0 / 24.0)
-        };
-        let damp = kernel::Damp {
-            kb: (beta / dt) as f32,
-            q: plan
-                .q_relaxation_hz
-                .iter()
-                .zip(&plan.q_weights)
-                .map(|(&f, &y)| {
-                    let wd = 2.0 * std::f64::consts::PI * f * dt;
-                    let den = 1.0 + 0.5 * wd;
-                    (((1.0 - 0.5 * wd) / den) as f32, (-wd / dt * y / den) as f32)
-                })
-                .collect(),
-            qh: (0.5 * dt) as f32,
-            cg: plan
-                .q_coarse_grained
-                .then(|| crate::coarse::row_coefficients(&plan_qfit(&plan), dt, nx)),
-        };
-        let kg = kernel::Grid {
-            nx: geo.nx,
-            nz: geo.nz,
-            px: geo.padded().0,
-            pl: geo.plane_len(),
-            c1,
-            c2,
-            o4: spec.order != 2,
-            fs: geo.free_surface,
-            simd: kernel::simd_available(),
-            kb: kernel::Tuning::default().k_block_rows.get(),
-        };
-        let scratch = (0..chunks).map(|_| kernel::scratch(geo.nx)).collect();
-        Simulation {
-            chunks,
-            lower: vec![],
-            ifaces: vec![],
-            lts: None,
-            rate: None,
-            kg,
-            scratch,
-            receivers: vec![],
-            traces: vec![],
-            uz: vec![0.0; geo.nx * geo.ny],
-            peak_v: vec![0.0; geo.nx * geo.ny],
-            peak_vz: vec![0.0; geo.nx * geo.ny],
-            out_every: plan.output_every_steps,
-            geo,
-            plan,
-            c,
-            st,
-            pml_info,
-            pml_psi,
-            exec,
-            step: 0,
-            dt,
-            a1: a1 as f32,
-            damp,
-            fp: (spec.footprint_x_m, spec.footprint_y_m),
-            blow_every: spec.blowup_check_steps,
-            blow_v: spec.blowup_velocity_m_s,
         }
+    }
+}
+
+/// The stress stage's damping constants of a block at its step.
+fn damping(plan: &Plan, beta: f64, nx: usize) -> kernel::Damp {
+    let dt = plan.dt_s;
+    kernel::Damp {
+        kb: (beta / dt) as f32,
+        q: plan
+            .q_relaxation_hz
+            .iter()
+            .zip(&plan.q_weights)
+            .map(|(&f, &y)| {
+                let wd = 2.0 * std::f64::consts::PI * f * dt;
+                let den = 1.0 + 0.5 * wd;
+                (((1.0 - 0.5 * wd) / den) as f32, (-wd / dt * y / den) as f32)
+            })
+            .collect(),
+        qh: (0.5 * dt) as f32,
+        cg: plan
+            .q_coarse_grained
+            .then(|| crate::coarse::row_coefficients(&plan_qfit(&plan), dt, nx)),
     }
 }
 
