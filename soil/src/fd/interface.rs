@@ -578,7 +578,11 @@ pub(crate) struct Interface {
 }
 
 /// Apply `fills` from `src` to `dst`, writing (or, with `add`, adding to)
-/// the destination's ghost rows.
+/// the destination's ghost rows; the fields that `keep` accepts only.
+/// With `par`, the fields in parallel, each field's fill in one piece:
+/// a fill is a few hundred thousand multiply-adds, so one fork-join per
+/// call instead of two per field and fill keeps the threads busy.
+#[allow(clippy::too_many_arguments)]
 fn run<const N: usize>(
     fills: &[Fill],
     dst: &mut [Vec<f32>; N],
@@ -587,9 +591,22 @@ fn run<const N: usize>(
     sg: &Geometry,
     par: bool,
     add: bool,
+    keep: impl Fn(&Fill) -> bool + Sync,
 ) {
-    for f in fills {
-        f.apply(&mut dst[f.field], dg, &src[f.field], sg, par, add);
+    // one fill per field: the work items write disjoint fields
+    let mut work: Vec<(&Fill, &mut Vec<f32>)> = Vec::with_capacity(N);
+    for (c, d) in dst.iter_mut().enumerate() {
+        let mut of = fills.iter().filter(|f| f.field == c && keep(f));
+        if let Some(f) = of.next() {
+            assert!(of.next().is_none(), "two fills of field {c}");
+            work.push((f, d));
+        }
+    }
+    let one = |(f, d): (&Fill, &mut Vec<f32>)| f.apply(d, dg, &src[f.field], sg, false, add);
+    if par {
+        work.into_par_iter().for_each(one);
+    } else {
+        work.into_iter().for_each(one);
     }
 }
 
@@ -661,9 +678,9 @@ impl Interface {
         par: bool,
     ) {
         let f = self.set::<N>();
-        run(&f.low, lower, lg, upper, ug, par, false);
-        run(&f.up, upper, ug, lower, lg, par, false);
-        run(&f.low8, lower, lg, upper, ug, par, false);
+        run(&f.low, lower, lg, upper, ug, par, false, |_| true);
+        run(&f.up, upper, ug, lower, lg, par, false, |_| true);
+        run(&f.low8, lower, lg, upper, ug, par, false, |_| true);
     }
 
     /// Fill both blocks' velocity ghost rows across the interface.
@@ -705,9 +722,9 @@ impl Interface {
     ) {
         let f = self.set::<N>();
         if own_taps {
-            run(&f.low8_own, lower, lg, upper, ug, par, false);
+            run(&f.low8_own, lower, lg, upper, ug, par, false, |_| true);
         } else {
-            run(&f.low, lower, lg, upper, ug, par, false);
+            run(&f.low, lower, lg, upper, ug, par, false, |_| true);
         }
     }
 
@@ -724,11 +741,8 @@ impl Interface {
         par: bool,
     ) {
         let f = self.set::<N>();
-        for u in &f.up {
-            if !filtered_only || f.low8.iter().any(|g| g.field == u.field) {
-                u.apply(&mut upper[u.field], ug, &lower[u.field], lg, par, false);
-            }
-        }
+        let keep = |u: &Fill| !filtered_only || f.low8.iter().any(|g| g.field == u.field);
+        run(&f.up, upper, ug, lower, lg, par, false, keep);
     }
 
     /// Add the filter's taps on the upper block's ghost rows (filled from
@@ -741,6 +755,15 @@ impl Interface {
         lg: &Geometry,
         par: bool,
     ) {
-        run(&self.set::<N>().low8_ghost, lower, lg, upper, ug, par, true);
+        run(
+            &self.set::<N>().low8_ghost,
+            lower,
+            lg,
+            upper,
+            ug,
+            par,
+            true,
+            |_| true,
+        );
     }
 }
