@@ -1,5 +1,5 @@
 //! The `roadvib` command, built inside the system-test package so that the
 //! tests can spawn it (see Cargo.toml).
 fn main() -> std::process::ExitCode {
-    roadvib::cli::main()
+    roadvib_cli::main()
 }

@@ -1,4 +1,4 @@
-//! One module per subcommand.
+//! One module per subcommand (but `validate`, the `roadvib-study` crate's).
 
 pub mod axle_loads;
 pub mod bench;
@@ -10,4 +10,3 @@ mod exit;
 pub mod modes;
 pub mod report;
 pub mod run;
-pub mod validate;

@@ -139,12 +139,15 @@ fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> ResultsError + Copy + '_ {
 
 /// A numeric CSV table, column-major; lines starting with `#` are skipped.
 #[derive(Debug, Clone)]
-pub(crate) struct Table {
+pub struct Table {
+    /// The column names, trimmed.
     pub header: Vec<String>,
+    /// The columns, one vector per name of [`Table::header`].
     pub cols: Vec<Vec<f64>>,
 }
 
 impl Table {
+    /// Reads the table at `path`.
     pub fn read(path: &Path) -> Result<Self, ResultsError> {
         let mut r = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
@@ -175,6 +178,7 @@ impl Table {
         Ok(Self { header, cols })
     }
 
+    /// The column named `name`, if there is one.
     pub fn col(&self, name: &str) -> Option<&[f64]> {
         self.header
             .iter()
@@ -182,6 +186,7 @@ impl Table {
             .map(|i| self.cols[i].as_slice())
     }
 
+    /// The number of rows (of the first column).
     pub fn rows(&self) -> usize {
         self.cols.first().map_or(0, Vec::len)
     }

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use roadvib::analysis::{
+use roadvib_post::analysis::{
     self, BuildingClass, Window, amplitude_spectrum, assess, band_mean_squares,
     din4150_3_limit_mm_s, dominant_frequency_hz, fit_exponential, fit_power, parseval_check, peak,
     peak_vector_sum, third_octave_bands, third_octave_bands_1_to_80_hz, third_octave_levels,

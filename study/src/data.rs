@@ -4,11 +4,11 @@
 
 use super::plan::Study;
 use super::runner::{Source, Stamp, StudyFiles};
-use crate::input::InputError;
-use crate::passes::{PassLoads, SimulatePassError, simulate_pass};
-use crate::results::summary::PassStatus;
-use crate::results::{ResultsError, RunSummary, SummaryError};
-use crate::scenario::Scenario;
+use roadvib::input::InputError;
+use roadvib::passes::{PassLoads, SimulatePassError, simulate_pass};
+use roadvib::results::summary::PassStatus;
+use roadvib::results::{ResultsError, RunSummary, SummaryError};
+use roadvib::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 /// Why the report's input could not be read.
@@ -211,7 +211,7 @@ pub fn load(
 /// Largest |csv - model| over all axles and samples the two share, relative
 /// to the largest |model| load.
 fn csv_difference(path: &Path, loads: &PassLoads) -> Result<f64, DataError> {
-    let table = crate::results::Table::read(path)?;
+    let table = roadvib::results::Table::read(path)?;
     let mut worst = 0.0f64;
     let mut scale = 0.0f64;
     for v in &loads.vehicles {
@@ -244,7 +244,7 @@ pub struct PaperTable {
 
 /// Reads a Table 4 CSV: `distance_m,ppv_z_mm_s_<v>kmh,...`.
 pub fn paper_table(path: &Path) -> Result<PaperTable, DataError> {
-    let t = crate::results::Table::read(path)?;
+    let t = roadvib::results::Table::read(path)?;
     if t.header.first().map(String::as_str) != Some("distance_m") {
         return Err(DataError::NoDistance {
             path: path.to_path_buf(),

@@ -3,15 +3,16 @@
 //! locked dependencies) changed between the commit that ran it and the
 //! commit of this `roadvib`?
 //!
-//! Asked of git, in the working directory's repository. The validate code
-//! itself (plan, report) is left out: it derives the scenario, whose text
-//! the stamp holds, and reads the results, which it does afresh every time.
-//! So are the benchmarks, which no run calls; the products a run derives
-//! from its files after writing them, which the archive does not keep
-//! (it keeps `summary.json` and the axle loads, [`super::archive`]); and a
-//! Rust file whose code is the same once its comments are left out
-//! ([`rust_code`]): comments and doc comments compile to nothing a run
-//! does.
+//! Asked of git, in the working directory's repository. The study code
+//! itself (this crate: plan, report) is left out: it derives the scenario,
+//! whose text the stamp holds, and reads the results, which it does afresh
+//! every time. So are the benchmarks, which no run calls; the products a
+//! run derives from its files after writing them, which the archive does
+//! not keep (it keeps `summary.json` and the axle loads, [`crate::archive`];
+//! the products are the `roadvib-post` crate and `orchestrator/src/results`
+//! but for `summary.json`'s types); and a Rust file whose code is the same
+//! once its comments are left out ([`rust_code`]): comments and doc
+//! comments compile to nothing a run does.
 
 use std::process::Command;
 
@@ -22,9 +23,14 @@ pub const RUN_CODE: &[&str] = &[
     "vehicle",
     "protocol",
     "orchestrator",
+    // the command line: parses and dispatches `run`, `soil` and `vehicle`
+    "cli",
     "Cargo.toml",
     "Cargo.lock",
     "scenarios/vehicles",
+    // not `study` (this crate) nor `post` (the analysis and the plots,
+    // products derived after a run, see below), nor their paths before they
+    // were crates of their own:
     ":(exclude)orchestrator/src/validate",
     ":(exclude)orchestrator/src/cmd/validate.rs",
     // tests, benchmarks and documents make no run
@@ -47,6 +53,7 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)orchestrator/src/results/pass.rs",
     ":(exclude)orchestrator/src/results/markdown.rs",
     ":(exclude)orchestrator/src/results/compare.rs",
+    // (and `post/`, the plot and analysis modules since they moved there)
     ":(exclude)orchestrator/src/plot",
     ":(exclude)orchestrator/src/analysis",
     ":(exclude)orchestrator/src/cmd/report.rs",

@@ -11,7 +11,7 @@
 //! ([`super::fresh`]).
 
 use super::runner::{Stamp, StudyFiles};
-use crate::results::summary::{self, RunSummary, SummaryError};
+use roadvib::results::summary::{self, RunSummary, SummaryError};
 use std::path::{Path, PathBuf};
 
 /// Why the archive could not be read or written.
@@ -141,7 +141,10 @@ mod tests {
         let _ = std::fs::remove_dir_all(&root);
         let files = StudyFiles::of(&root.join("out"), "s");
         std::fs::create_dir_all(files.run_dir.join("p1")).unwrap();
-        let mut summary = summary::example();
+        // a real summary: the archived validation pass's
+        let archived =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/validation/runs/validation");
+        let mut summary = RunSummary::read(&archived).unwrap();
         summary.passes.truncate(1);
         summary.passes[0].name = "p1".into();
         summary.write(&files.run_dir).unwrap();

@@ -4,7 +4,7 @@ use std::collections::HashSet;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use roadvib::plot::{
+use roadvib_post::plot::{
     AxleLoad, AxleSpectrum, ExpCurve, FieldMap, LevelCurve, Marker, Outline, PlotError, PpvSeries,
     ReceiverTrace, axle_load_history, axle_load_spectrum, field_map, ppv_vs_distance,
     third_octave_plot, velocity_histories,

@@ -8,7 +8,7 @@ use super::doc::Doc;
 use super::format::{column, columns, g, table_head};
 use super::table4::{Sweep, Tables};
 use super::{FLAT_STEP_FALL, R2_LIMIT};
-use crate::analysis::{ExpFit, fit_exponential};
+use roadvib::analysis::{ExpFit, fit_exponential};
 use std::fmt::Write as _;
 
 /// One speed's attenuation: its label, the PPV column along the receivers

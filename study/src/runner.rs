@@ -188,7 +188,7 @@ pub fn run_study(
     // a plain wait would leave the run (and its soil and vehicle processes)
     // computing for an hour with nobody to read it. The run's own children
     // watch it and exit when it is killed.
-    let stop = crate::cosim::orchestrate::interrupt_flag();
+    let stop = roadvib::cosim::orchestrate::interrupt_flag();
     let status = loop {
         if let Some(s) = child.try_wait().map_err(io(exe))? {
             break s;
@@ -226,12 +226,12 @@ pub fn run_study(
 /// The commit this `roadvib` was built from (12 digits, `-dirty` for a
 /// modified tree; recorded by `orchestrator/build.rs`).
 pub fn build_commit() -> String {
-    short(env!("ROADVIB_GIT_COMMIT"))
+    short(roadvib::GIT_COMMIT)
 }
 
 /// `git_commit` of the run in `run_dir` (the binary that ran it).
 fn run_commit(run_dir: &Path) -> String {
-    crate::results::RunSummary::read(run_dir)
+    roadvib::results::RunSummary::read(run_dir)
         .map_or_else(|_| "unknown".into(), |s| short(&s.git_commit))
 }
 

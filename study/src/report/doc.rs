@@ -54,7 +54,7 @@ impl Doc {
         &mut self,
         file: &str,
         caption: &str,
-        draw: impl FnOnce(&Path) -> Result<(), crate::plot::PlotError>,
+        draw: impl FnOnce(&Path) -> Result<(), roadvib::plot::PlotError>,
     ) {
         let path = self.fig_dir.join(file);
         match draw(&path) {

@@ -1,9 +1,9 @@
 //! `roadvib validate [--out DIR] [--docs FILE] [--fast] [--coarse] [--archive DIR]`: the
-//! seed study and its report (see [`crate::validate`]).
+//! seed study and its report (see [`crate`]).
 
-use crate::cli::CliError;
-use crate::validate::plan::{Grid, Plan};
-use crate::validate::{Options, ValidateError, validate};
+use crate::plan::{Grid, Plan};
+use crate::{Options, ValidateError, validate};
+use roadvib::cli::CliError;
 use std::path::PathBuf;
 
 /// Arguments of `roadvib validate`.

@@ -1,8 +1,8 @@
 //! The report's figures: thin adapters from the report's owned series to
 //! the plot module's borrowed ones.
 
-use crate::analysis::ExpFit;
-use crate::plot::{self, AxleLoad, AxleSpectrum, ExpCurve, Marker, PpvSeries};
+use roadvib::analysis::ExpFit;
+use roadvib::plot::{self, AxleLoad, AxleSpectrum, ExpCurve, Marker, PpvSeries};
 use std::path::Path;
 
 /// Load histories (label, load kN, static kN) on the common time base `t` (s).

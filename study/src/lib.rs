@@ -1,5 +1,5 @@
-//! `roadvib validate`: runs the seed study and writes the
-//! validation report.
+//! roadvib-study: the seed study behind `roadvib validate`, which runs it
+//! and writes the validation report.
 //!
 //! The study is a list of runs ([`plan`]) derived from the shipped
 //! scenarios; each runs through `roadvib run` as a child process
@@ -9,6 +9,7 @@
 //! the paper's and physics.md's reference values it compares against.
 
 pub mod archive;
+pub mod cmd;
 pub mod data;
 mod figures;
 pub mod fresh;

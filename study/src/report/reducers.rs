@@ -80,10 +80,10 @@ fn spectra_figure(
             let v = &p.loads.vehicles[0];
             let a = &v.result.axles[0];
             let dynamic: Vec<f64> = a.load_n.iter().map(|x| (x - a.static_n) / 1e3).collect();
-            let s = crate::analysis::amplitude_spectrum(
+            let s = roadvib::analysis::amplitude_spectrum(
                 &dynamic,
                 v.result.dt_s,
-                crate::analysis::Window::Hann,
+                roadvib::analysis::Window::Hann,
             )
             .ok()?;
             let keep = s.freq_hz.iter().take_while(|&&f| f <= 30.0).count();

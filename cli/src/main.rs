@@ -1,4 +1,4 @@
 //! The `roadvib` command.
 fn main() -> std::process::ExitCode {
-    roadvib::cli::main()
+    roadvib_cli::main()
 }

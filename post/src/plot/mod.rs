@@ -4,7 +4,7 @@
 //! module) and an output path, writes one PNG and returns `Result`. Plots carry
 //! a title, axis labels with units and a legend so that they can be read
 //! without the data. Text is rendered with the DejaVu Sans font embedded from
-//! `orchestrator/assets/fonts` (plotters' `ab_glyph` feature), so no system
+//! `post/assets/fonts` (plotters' `ab_glyph` feature), so no system
 //! font libraries are needed. Non-finite samples are skipped (and non-positive
 //! ones on logarithmic axes); a plot with nothing left to draw is an error.
 

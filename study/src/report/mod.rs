@@ -112,7 +112,7 @@ pub enum ReportError {
     NoContactBase,
     /// The vehicles of a pass could not be simulated.
     #[error(transparent)]
-    Simulate(#[from] crate::passes::SimulatePassError),
+    Simulate(#[from] roadvib::passes::SimulatePassError),
     /// The figures' folder or the document could not be written.
     #[error("{}: {source}", path.display())]
     Write {
