@@ -53,9 +53,11 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)orchestrator/src/results/pass.rs",
     ":(exclude)orchestrator/src/results/markdown.rs",
     ":(exclude)orchestrator/src/results/compare.rs",
-    // (and `post/`, the plot and analysis modules since they moved there)
+    // (and `post/`, the plot and analysis modules since they moved there,
+    // with the plots' font)
     ":(exclude)orchestrator/src/plot",
     ":(exclude)orchestrator/src/analysis",
+    ":(exclude)orchestrator/assets",
     ":(exclude)orchestrator/src/cmd/report.rs",
     ":(exclude)orchestrator/src/cmd/compare.rs",
     ":(exclude)orchestrator/src/cmd/dispersion.rs",
