@@ -246,7 +246,7 @@ fn damping(plan: &Plan, beta: f64, nx: usize) -> kernel::Damp {
         qh: (0.5 * dt) as f32,
         cg: plan
             .q_coarse_grained
-            .then(|| crate::coarse::row_coefficients(&plan_qfit(&plan), dt, nx)),
+            .then(|| crate::coarse::row_coefficients(&plan_qfit(plan), dt, nx)),
     }
 }
 
