@@ -48,6 +48,11 @@ pub struct ValidateArgs {
     /// Run only these studies (by id; repeatable) and write no report.
     #[arg(long, value_name = "ID")]
     pub only: Vec<String>,
+    /// Run up to N studies at once, each its own `roadvib run` (the
+    /// longest first). One FD run leaves part of 2 cores idle (its vehicle
+    /// windows, its serial stages), which a second run fills.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: u32,
 }
 
 /// Runs `roadvib validate`.
@@ -66,6 +71,7 @@ pub fn run(args: &ValidateArgs) -> Result<(), CliError> {
         rerun: args.rerun,
         archive: (!args.no_archive).then(|| args.archive.clone()),
         only: args.only.clone(),
+        jobs: args.jobs as usize,
     };
     match validate(&opts) {
         Ok(written) => {

@@ -42,6 +42,8 @@ pub struct Options {
     pub archive: Option<PathBuf>,
     /// Only these study ids (all when empty); the report needs all.
     pub only: Vec<String>,
+    /// Studies run at once (at least 1), each its own `roadvib run`.
+    pub jobs: usize,
 }
 
 /// Why `validate` failed.
@@ -99,10 +101,12 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         .archive
         .as_deref()
         .filter(|_| opts.grid == Grid::Shipped);
-    let mut finished = Vec::new();
+    let tag = |k: usize| format!("study {}/{} {}", k + 1, selected.len(), selected[k].id);
+    // the studies that stand as they are, restored or reused; the others run
+    let mut done: Vec<Option<(Stamp, Source)>> = vec![None; selected.len()];
+    let mut pending = Vec::new();
     for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
         let files = runner::StudyFiles::of(&opts.out, &study.id);
-        let tag = format!("study {}/{} {}", k + 1, selected.len(), study.id);
         let mut found = None;
         if !opts.rerun {
             let here = runner::reusable(&files, text, &base).map(|s| (s, Source::Reused));
@@ -112,47 +116,85 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
                     .filter(|s| s.is_of(text, &base))
                     .map(|s| (s, Source::Archive))
             };
-            let stands = |f: &(Stamp, Source)| still_stands(&tag, &f.0, &build);
+            let stands = |f: &(Stamp, Source)| still_stands(&tag(k), &f.0, &build);
             found = here.filter(stands).or_else(|| kept().filter(stands));
         }
-        let (stamp, source) = match found {
-            Some((stamp, Source::Archive)) => {
-                if let Some(a) = archive {
+        match found {
+            Some((stamp, source)) => {
+                if source == Source::Archive
+                    && let Some(a) = archive
+                {
                     archive::restore(a, &files, &stamp, text)?;
                 }
-                (stamp, Source::Archive)
+                finish(&tag(k), archive, &files, &stamp, source, text, &base);
+                done[k] = Some((stamp, source));
             }
-            Some(found) => found,
-            None => {
-                eprintln!(
-                    "{tag} ({}, {} engine): running, log {}",
-                    study.what,
-                    study.engine.as_str(),
-                    files.log.display()
-                );
-                let stamp = runner::run_study(&exe, &opts.out, study, text, &base)?;
-                (stamp, Source::Ran)
-            }
-        };
-        // the run is safe in the study folder: a failed copy costs only
-        // the archive entry, not the report
-        if let Some(a) = archive
-            && let Err(e) = keep(a, &files, &stamp, text, &base)
-        {
-            eprintln!("{tag}: warning: not archived: {e}");
+            None => pending.push(k),
         }
-        eprintln!(
-            "{tag}: {} ({:.0} s, commit {})",
-            match source {
-                Source::Ran => "done",
-                Source::Reused => "reused",
-                Source::Archive => "restored from the archive",
-            },
-            stamp.wall_s,
-            stamp.commit
-        );
-        finished.push((*study, stamp, source));
     }
+    // with several at once the longest start first (by their last wall
+    // time, unknown ones first), so that no long one is left for the end
+    if opts.jobs > 1 {
+        let last = |k: &usize| {
+            archive
+                .and_then(|a| archive::stamp(a, &selected[*k].id))
+                .map_or(f64::INFINITY, |s| s.wall_s)
+        };
+        pending.sort_by(|a, b| last(b).total_cmp(&last(a)));
+    }
+    let queue = std::sync::Mutex::new(std::collections::VecDeque::from(pending));
+    let failed = std::sync::Mutex::new(None::<runner::RunError>);
+    let ran = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..opts.jobs.max(1) {
+            scope.spawn(|| {
+                loop {
+                    if failed.lock().expect("no worker panics").is_some() {
+                        return;
+                    }
+                    let Some(k) = queue.lock().expect("no worker panics").pop_front() else {
+                        return;
+                    };
+                    let (study, text) = (selected[k], &texts[k]);
+                    let files = runner::StudyFiles::of(&opts.out, &study.id);
+                    eprintln!(
+                        "{} ({}, {} engine): running, log {}",
+                        tag(k),
+                        study.what,
+                        study.engine.as_str(),
+                        files.log.display()
+                    );
+                    match runner::run_study(&exe, &opts.out, study, text, &base) {
+                        Ok(stamp) => {
+                            finish(&tag(k), archive, &files, &stamp, Source::Ran, text, &base);
+                            ran.lock().expect("no worker panics").push((k, stamp));
+                        }
+                        Err(e) => {
+                            // the other running studies finish: they are
+                            // archived and reused by the next validate
+                            eprintln!("{}: {e}", tag(k));
+                            failed.lock().expect("no worker panics").get_or_insert(e);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failed.into_inner().expect("no worker panics") {
+        return Err(e.into());
+    }
+    for (k, stamp) in ran.into_inner().expect("no worker panics") {
+        done[k] = Some((stamp, Source::Ran));
+    }
+    let finished: Vec<_> = selected
+        .iter()
+        .zip(done)
+        .map(|(study, d)| {
+            let (stamp, source) = d.expect("every study stands, was restored or ran");
+            (*study, stamp, source)
+        })
+        .collect();
     if !opts.only.is_empty() {
         return Ok(Vec::new());
     }
@@ -202,6 +244,35 @@ fn still_stands(tag: &str, stamp: &Stamp, build: &str) -> bool {
             false
         }
     }
+}
+
+/// A study that stands: archived (a failed copy costs only the archive
+/// entry, not the report, since the run is safe in the study folder), and
+/// said so.
+fn finish(
+    tag: &str,
+    archive: Option<&std::path::Path>,
+    files: &StudyFiles,
+    stamp: &Stamp,
+    source: Source,
+    text: &str,
+    base: &str,
+) {
+    if let Some(a) = archive
+        && let Err(e) = keep(a, files, stamp, text, base)
+    {
+        eprintln!("{tag}: warning: not archived: {e}");
+    }
+    eprintln!(
+        "{tag}: {} ({:.0} s, commit {})",
+        match source {
+            Source::Ran => "done",
+            Source::Reused => "reused",
+            Source::Archive => "restored from the archive",
+        },
+        stamp.wall_s,
+        stamp.commit
+    );
 }
 
 /// Puts the finished study into the archive unless the archive already

@@ -390,3 +390,51 @@ fn a_stopped_validate_leaves_no_run_behind() {
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
 }
+
+#[test]
+fn jobs_run_studies_at_once_and_zero_jobs_is_refused() {
+    let dir = scratch("validate-jobs");
+    let o = roadvib(
+        BIN,
+        &[
+            "validate",
+            "--fast",
+            "--no-archive",
+            "--jobs",
+            "2",
+            "--only",
+            "validation-layered",
+            "--only",
+            "speed-sweep-layered",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    // both studies started before the first one finished
+    let lines: Vec<&str> = err.lines().collect();
+    let first_done = lines
+        .iter()
+        .position(|l| l.contains(": done ("))
+        .expect(&err);
+    let started = lines[..first_done]
+        .iter()
+        .filter(|l| l.contains("): running, log"))
+        .count();
+    assert_eq!(started, 2, "{err}");
+    for id in ["validation-layered", "speed-sweep-layered"] {
+        let runs = dir.join("runs");
+        assert!(runs.join(id).join("summary.json").is_file(), "{id}: {err}");
+        assert!(
+            runs.join(format!("{id}.stamp.json")).is_file(),
+            "{id}: {err}"
+        );
+    }
+    let o = roadvib(
+        BIN,
+        &["validate", "--jobs", "0", "--out", dir.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--jobs"), "{}", stderr(&o));
+}
