@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// Why the archive could not be read or written.
 #[derive(Debug, thiserror::Error)]
-pub enum ArchiveError {
+pub enum StudyArchiveError {
     /// A file could not be copied, read or written.
     #[error("archive: {}: {source}", path.display())]
     Io {
@@ -30,8 +30,8 @@ pub enum ArchiveError {
     Summary(#[from] SummaryError),
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ArchiveError + '_ {
-    move |source| ArchiveError::Io {
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StudyArchiveError + '_ {
+    move |source| StudyArchiveError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -49,16 +49,16 @@ pub fn stamp(archive: &Path, id: &str) -> Option<Stamp> {
 }
 
 /// The names of the passes of the finished run in `dir`.
-fn pass_names(dir: &Path) -> Result<Vec<String>, ArchiveError> {
+fn pass_names(dir: &Path) -> Result<Vec<String>, StudyArchiveError> {
     let summary = RunSummary::read(dir).map_err(|e| match e {
-        SummaryError::File { path, source } => ArchiveError::Io { path, source },
+        SummaryError::File { path, source } => StudyArchiveError::Io { path, source },
         e => e.into(),
     })?;
     Ok(summary.passes.into_iter().map(|p| p.name).collect())
 }
 
 /// Copies the files the report reads from run folder `from` to `to`.
-fn copy_run(from: &Path, to: &Path) -> Result<(), ArchiveError> {
+fn copy_run(from: &Path, to: &Path) -> Result<(), StudyArchiveError> {
     let names = pass_names(from)?;
     let summary = from.join(summary::FILE);
     std::fs::create_dir_all(to).map_err(io(to))?;
@@ -73,7 +73,7 @@ fn copy_run(from: &Path, to: &Path) -> Result<(), ArchiveError> {
 }
 
 /// Writes `value` as pretty JSON to `path`.
-fn write_json(path: &Path, value: &Stamp) -> Result<(), ArchiveError> {
+fn write_json(path: &Path, value: &Stamp) -> Result<(), StudyArchiveError> {
     let json = serde_json::to_string_pretty(value).expect("a stamp serialises");
     std::fs::write(path, json).map_err(io(path))
 }
@@ -81,7 +81,7 @@ fn write_json(path: &Path, value: &Stamp) -> Result<(), ArchiveError> {
 /// Keeps a copy of the finished study in `files` (stamp `stamp`) in the
 /// archive, replacing an older copy. Written under a temporary name and
 /// renamed, so that an interrupted copy never looks complete.
-pub fn store(archive: &Path, files: &StudyFiles, stamp: &Stamp) -> Result<(), ArchiveError> {
+pub fn store(archive: &Path, files: &StudyFiles, stamp: &Stamp) -> Result<(), StudyArchiveError> {
     let dest = entry(archive, &stamp.id);
     let tmp = archive.join(format!(".{}.partial", stamp.id));
     let _ = std::fs::remove_dir_all(&tmp);
@@ -101,7 +101,7 @@ pub fn restore(
     files: &StudyFiles,
     stamp: &Stamp,
     text: &str,
-) -> Result<(), ArchiveError> {
+) -> Result<(), StudyArchiveError> {
     let src = entry(archive, &stamp.id);
     for d in [files.scenario.parent(), files.run_dir.parent()]
         .into_iter()
@@ -174,7 +174,7 @@ mod tests {
         std::fs::create_dir_all(&bad.run_dir).unwrap();
         assert!(matches!(
             store(&archive, &bad, &stamp("b")),
-            Err(ArchiveError::Io { .. })
+            Err(StudyArchiveError::Io { .. })
         ));
         assert!(!archive.join("b").exists());
         let _ = std::fs::remove_dir_all(&root);

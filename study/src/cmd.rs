@@ -1,7 +1,7 @@
 //! `roadvib validate [--out DIR] [--docs FILE] [--fast] [--coarse] [--archive DIR]`: the
 //! seed study and its report (see [`crate`]).
 
-use crate::plan::{Grid, Plan};
+use crate::plan::{StudyGrid, StudyPlan};
 use crate::{Options, ValidateError, validate};
 use roadvib::cli::CliError;
 use std::path::PathBuf;
@@ -57,11 +57,15 @@ pub fn run(args: &ValidateArgs) -> Result<(), CliError> {
         docs: args.docs.clone(),
         scenarios: args.scenarios.clone(),
         table4: args.table4.clone(),
-        plan: if args.fast { Plan::Fast } else { Plan::Full },
-        grid: if args.coarse {
-            Grid::Coarse
+        plan: if args.fast {
+            StudyPlan::Fast
         } else {
-            Grid::Shipped
+            StudyPlan::Full
+        },
+        grid: if args.coarse {
+            StudyGrid::Coarse
+        } else {
+            StudyGrid::Shipped
         },
         rerun: args.rerun,
         archive: (!args.no_archive).then(|| args.archive.clone()),

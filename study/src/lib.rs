@@ -17,7 +17,7 @@ pub mod plan;
 pub mod report;
 pub mod runner;
 
-use plan::{Grid, Plan};
+use plan::{StudyGrid, StudyPlan};
 use runner::{Source, Stamp, StudyFiles};
 use std::path::PathBuf;
 
@@ -33,9 +33,9 @@ pub struct Options {
     /// The paper's Table 4 (CSV).
     pub table4: PathBuf,
     /// Full or fast plan.
-    pub plan: Plan,
+    pub plan: StudyPlan,
     /// Shipped or coarse grid.
-    pub grid: Grid,
+    pub grid: StudyGrid,
     /// Rerun studies even when a complete run of the same scenario exists.
     pub rerun: bool,
     /// The archive of finished shipped-grid studies ([`archive`]), or none.
@@ -52,13 +52,13 @@ pub enum ValidateError {
     Plan(#[from] plan::PlanError),
     /// A study run failed.
     #[error(transparent)]
-    Run(#[from] runner::RunError),
+    Run(#[from] runner::StudyRunError),
     /// A finished run could not be read.
     #[error(transparent)]
     Data(#[from] data::DataError),
     /// The archive could not be read or written.
     #[error(transparent)]
-    Archive(#[from] archive::ArchiveError),
+    Archive(#[from] archive::StudyArchiveError),
     /// The report could not be written.
     #[error(transparent)]
     Report(#[from] report::ReportError),
@@ -69,7 +69,7 @@ pub enum ValidateError {
 
 /// Runs the studies and writes the report; returns the files written.
 pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
-    let exe = std::env::current_exe().map_err(|source| runner::RunError::Io {
+    let exe = std::env::current_exe().map_err(|source| runner::StudyRunError::Io {
         path: PathBuf::from("roadvib"),
         source,
     })?;
@@ -89,16 +89,17 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         .iter()
         .map(|s| plan::scenario_text(s, &opts.scenarios, opts.grid))
         .collect::<Result<Vec<_>, _>>()?;
-    let base = plan::scenarios_base(&opts.scenarios).map_err(|source| runner::RunError::Io {
-        path: opts.scenarios.clone(),
-        source,
-    })?;
+    let base =
+        plan::scenarios_base(&opts.scenarios).map_err(|source| runner::StudyRunError::Io {
+            path: opts.scenarios.clone(),
+            source,
+        })?;
     let build = runner::build_commit();
     // the archive holds results, not smoke tests
     let archive = opts
         .archive
         .as_deref()
-        .filter(|_| opts.grid == Grid::Shipped);
+        .filter(|_| opts.grid == StudyGrid::Shipped);
     let mut finished = Vec::new();
     for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
         let files = runner::StudyFiles::of(&opts.out, &study.id);
@@ -212,7 +213,7 @@ fn keep(
     stamp: &Stamp,
     text: &str,
     base: &str,
-) -> Result<(), archive::ArchiveError> {
+) -> Result<(), archive::StudyArchiveError> {
     let same = archive::stamp(archive, &stamp.id).is_some_and(|a| {
         a.is_of(text, base) && a.commit == stamp.commit && a.finished_utc == stamp.finished_utc
     });

@@ -11,7 +11,7 @@ use toml::Value;
 /// Which engine the sweep-type studies (speed sweep, speed reducers,
 /// suspensions, contact variants) use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Plan {
+pub enum StudyPlan {
     /// Every study on the finite-difference grid (hours on 2 cores).
     Full,
     /// The sweep-type studies on the layered (thin-layer) engine, seconds
@@ -22,7 +22,7 @@ pub enum Plan {
 
 /// The grid every study runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Grid {
+pub enum StudyGrid {
     /// The shipped scenarios' grids (h = 0.25 m for 40 Hz).
     Shipped,
     /// h = 1 m for 10 Hz on a reduced domain: a smoke test of the whole
@@ -287,18 +287,18 @@ fn common_studies(sweep: Engine) -> Vec<Study> {
 
 /// The studies of `plan`, in the order they run: the fast ones first, so a
 /// mistake shows before hours of FD work.
-pub fn studies(plan: Plan) -> Vec<Study> {
+pub fn studies(plan: StudyPlan) -> Vec<Study> {
     use Role::*;
     let sweep = match plan {
-        Plan::Full => Engine::Fd,
-        Plan::Fast => Engine::Layered,
+        StudyPlan::Full => Engine::Fd,
+        StudyPlan::Fast => Engine::Layered,
     };
     let e = Edit::default;
     let mut list = common_studies(sweep);
     match plan {
         // seconds on the layered engine: the shipped sweep as it is, one
         // soil process for the four passes
-        Plan::Fast => list.insert(
+        StudyPlan::Fast => list.insert(
             1,
             study(
                 "speed-sweep",
@@ -313,7 +313,7 @@ pub fn studies(plan: Plan) -> Vec<Study> {
         // speed is kept (and archived) on its own, and the 30 km/h column is
         // the validation pass, which is the same run (a test checks that the
         // shipped files agree).
-        Plan::Full => {
+        StudyPlan::Full => {
             // the short hump's default grid is the speed-reducers study's, on
             // FD in the full plan only
             list.push(study(
@@ -357,7 +357,7 @@ pub fn studies(plan: Plan) -> Vec<Study> {
     // In the full plan the FD studies run before the long sweeps too, so the
     // validation pass is the first FD result to look at, and the default
     // grid's checks against the uniform grid come next.
-    if plan == Plan::Full {
+    if plan == StudyPlan::Full {
         list.sort_by_key(|s| match s.role {
             OtherEngine | SweepOtherEngine => 0,
             Validation => 1,
@@ -400,7 +400,11 @@ pub enum PlanError {
 /// The TOML text of `study`'s scenario, derived from the shipped file in
 /// `scenarios_dir` with relative `file` paths made absolute (the derived
 /// file is written elsewhere).
-pub fn scenario_text(study: &Study, scenarios_dir: &Path, grid: Grid) -> Result<String, PlanError> {
+pub fn scenario_text(
+    study: &Study,
+    scenarios_dir: &Path,
+    grid: StudyGrid,
+) -> Result<String, PlanError> {
     let path = scenarios_dir.join(study.scenario);
     let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Read {
         path: path.clone(),
@@ -446,7 +450,7 @@ enum Missing {
 }
 
 /// Applies the study's engine and edit, and the coarse grid, to `doc`.
-fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), Missing> {
+fn apply(doc: &mut toml::Table, study: &Study, grid: StudyGrid) -> Result<(), Missing> {
     let edit = &study.edit;
     if let Some(Value::String(name)) = doc.get("name").cloned() {
         doc.insert("name".into(), Value::String(format!("{name}.{}", study.id)));
@@ -481,7 +485,7 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), Missing
             }
         }
     }
-    if grid == Grid::Coarse {
+    if grid == StudyGrid::Coarse {
         // a smoke test draws no snapshot maps
         let mut output = toml::Table::new();
         output.insert("snapshots".into(), Value::Integer(0));
@@ -493,7 +497,7 @@ fn apply(doc: &mut toml::Table, study: &Study, grid: Grid) -> Result<(), Missing
         .ok_or(Missing::Soil)?;
     soil.insert("engine".into(), Value::String(study.engine.as_str().into()));
     // the layered engine has no grid: it keeps the shipped settings
-    if grid == Grid::Coarse && study.engine == Engine::Fd {
+    if grid == StudyGrid::Coarse && study.engine == Engine::Fd {
         coarsen(soil);
     }
     if let Some(f) = edit.h_factor {
@@ -572,14 +576,14 @@ mod tests {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
     }
 
-    fn derived(id: &str, plan: Plan, grid: Grid) -> toml::Table {
+    fn derived(id: &str, plan: StudyPlan, grid: StudyGrid) -> toml::Table {
         let s = studies(plan).into_iter().find(|s| s.id == id).unwrap();
         toml::from_str(&scenario_text(&s, &scenarios(), grid).unwrap()).unwrap()
     }
 
     #[test]
     fn ids_are_unique_and_every_role_is_present() {
-        for plan in [Plan::Full, Plan::Fast] {
+        for plan in [StudyPlan::Full, StudyPlan::Fast] {
             let list = studies(plan);
             let mut ids: Vec<_> = list.iter().map(|s| s.id.clone()).collect();
             ids.sort();
@@ -601,26 +605,30 @@ mod tests {
             }
             // the short hump's reference where the reducers run on FD
             let hump = list.iter().any(|s| s.role == Role::HumpUniformGrid);
-            assert_eq!(hump, plan == Plan::Full, "{plan:?}");
+            assert_eq!(hump, plan == StudyPlan::Full, "{plan:?}");
             // the layered check of the FD sweep only where the sweep is FD
             let check = list.iter().any(|s| s.role == Role::SweepOtherEngine);
-            assert_eq!(check, plan == Plan::Full, "{plan:?}");
+            assert_eq!(check, plan == StudyPlan::Full, "{plan:?}");
         }
     }
 
     #[test]
     fn edits_change_only_what_they_say() {
-        let base = derived("validation", Plan::Full, Grid::Shipped);
-        let fine = derived("validation-fine", Plan::Full, Grid::Shipped);
+        let base = derived("validation", StudyPlan::Full, StudyGrid::Shipped);
+        let fine = derived("validation-fine", StudyPlan::Full, StudyGrid::Shipped);
         assert_eq!(fine["soil"]["h_m"].as_float(), Some(0.2));
         assert_eq!(base["soil"]["h_m"].as_float(), Some(0.25));
         assert_eq!(base["soil"]["layer"], fine["soil"]["layer"]);
-        let uni = derived("validation-unilateral", Plan::Full, Grid::Shipped);
+        let uni = derived("validation-unilateral", StudyPlan::Full, StudyGrid::Shipped);
         assert_eq!(uni["pass"][0]["contact"].as_str(), Some("unilateral"));
         assert_eq!(base["pass"][0]["contact"].as_str(), Some("linear"));
-        let two = derived("validation-two-way", Plan::Full, Grid::Shipped);
+        let two = derived("validation-two-way", StudyPlan::Full, StudyGrid::Shipped);
         assert_eq!(two["pass"][0]["coupling"].as_str(), Some("two-way"));
-        let foot = derived("hump-footprint-layered", Plan::Fast, Grid::Shipped);
+        let foot = derived(
+            "hump-footprint-layered",
+            StudyPlan::Fast,
+            StudyGrid::Shipped,
+        );
         let passes = foot["pass"].as_array().unwrap();
         assert_eq!(passes.len(), 1);
         assert_eq!(passes[0]["name"].as_str(), Some(HUMP_PASS));
@@ -631,7 +639,7 @@ mod tests {
         assert_eq!(foot["soil"]["engine"].as_str(), Some("layered"));
         // the default grid is the scenario's own; the reference says so
         assert!(base["soil"].get("grid").is_none());
-        let uniform = derived("validation-uniform", Plan::Full, Grid::Shipped);
+        let uniform = derived("validation-uniform", StudyPlan::Full, StudyGrid::Shipped);
         assert_eq!(uniform["soil"]["grid"]["kind"].as_str(), Some("uniform"));
         assert_eq!(
             uniform["soil"]["grid"]["time_stepping"].as_str(),
@@ -641,7 +649,7 @@ mod tests {
         same["soil"].as_table_mut().unwrap().remove("grid");
         same.insert("name".into(), base["name"].clone());
         assert_eq!(same, base);
-        let hump = derived("hump-uniform", Plan::Full, Grid::Shipped);
+        let hump = derived("hump-uniform", StudyPlan::Full, StudyGrid::Shipped);
         assert_eq!(hump["pass"].as_array().unwrap().len(), 1);
         assert_eq!(hump["pass"][0]["name"].as_str(), Some(HUMP_PASS));
         assert_eq!(hump["soil"]["engine"].as_str(), Some("fd"));
@@ -675,17 +683,17 @@ mod tests {
                 ..Edit::default()
             },
         };
-        let validation = studies(Plan::Full)
+        let validation = studies(StudyPlan::Full)
             .into_iter()
             .find(|s| s.role == Role::Validation)
             .unwrap();
-        for grid in [Grid::Shipped, Grid::Coarse] {
+        for grid in [StudyGrid::Shipped, StudyGrid::Coarse] {
             let a = scenario_text(&sweep30, &scenarios(), grid).unwrap();
             let b = scenario_text(&validation, &scenarios(), grid).unwrap();
             assert_eq!(strip(a), strip(b), "{grid:?}");
         }
         // and the full plan's per-speed studies are the sweep's other passes
-        let full = studies(Plan::Full);
+        let full = studies(StudyPlan::Full);
         let speeds: Vec<_> = full
             .iter()
             .filter(|s| s.role == Role::SpeedSweep)
@@ -696,28 +704,32 @@ mod tests {
 
     #[test]
     fn the_fast_plan_keeps_the_fd_checks_on_fd() {
-        for s in studies(Plan::Fast) {
+        for s in studies(StudyPlan::Fast) {
             let fd = matches!(
                 s.role,
                 Role::Validation | Role::TwoWay | Role::FineGrid | Role::UniformGrid
             );
             assert_eq!(s.engine == Engine::Fd, fd, "{}", s.id);
         }
-        assert!(studies(Plan::Full).iter().all(|s| (s.engine == Engine::Fd)
-            != matches!(s.role, Role::OtherEngine | Role::SweepOtherEngine)));
+        assert!(
+            studies(StudyPlan::Full)
+                .iter()
+                .all(|s| (s.engine == Engine::Fd)
+                    != matches!(s.role, Role::OtherEngine | Role::SweepOtherEngine))
+        );
         // the full plan's layered sweep is the fast plan's sweep, one study
-        let full_check = studies(Plan::Full)
+        let full_check = studies(StudyPlan::Full)
             .into_iter()
             .find(|s| s.role == Role::SweepOtherEngine)
             .unwrap();
-        let fast_sweep = studies(Plan::Fast)
+        let fast_sweep = studies(StudyPlan::Fast)
             .into_iter()
             .find(|s| s.role == Role::SpeedSweep)
             .unwrap();
         assert_eq!(full_check.id, fast_sweep.id);
         assert_eq!(
-            scenario_text(&full_check, &scenarios(), Grid::Shipped).unwrap(),
-            scenario_text(&fast_sweep, &scenarios(), Grid::Shipped).unwrap()
+            scenario_text(&full_check, &scenarios(), StudyGrid::Shipped).unwrap(),
+            scenario_text(&fast_sweep, &scenarios(), StudyGrid::Shipped).unwrap()
         );
     }
 }

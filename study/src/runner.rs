@@ -41,7 +41,7 @@ pub struct Stamp {
 
 /// Why a study could not be run.
 #[derive(Debug, thiserror::Error)]
-pub enum RunError {
+pub enum StudyRunError {
     /// A file of the study folder could not be written or read.
     #[error("{}: {source}", path.display())]
     Io {
@@ -68,8 +68,8 @@ pub enum RunError {
     },
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StudyRunError + '_ {
+    move |source| StudyRunError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -155,7 +155,7 @@ pub fn run_study(
     study: &Study,
     text: &str,
     base: &str,
-) -> Result<Stamp, RunError> {
+) -> Result<Stamp, StudyRunError> {
     let files = StudyFiles::of(dir, &study.id);
     for d in [
         files.scenario.parent(),
@@ -196,14 +196,14 @@ pub fn run_study(
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             let _ = child.kill();
             let _ = child.wait();
-            return Err(RunError::Interrupted {
+            return Err(StudyRunError::Interrupted {
                 id: study.id.clone(),
             });
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     };
     if !status.success() {
-        return Err(RunError::Failed {
+        return Err(StudyRunError::Failed {
             id: study.id.clone(),
             status: status.to_string(),
             log: files.log,

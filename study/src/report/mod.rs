@@ -19,7 +19,7 @@ mod table4;
 mod vehicle;
 
 use super::data::{PaperTable, Pass, StudyResult};
-use super::plan::{Grid, Plan, Role};
+use super::plan::{Role, StudyGrid, StudyPlan};
 use doc::Doc;
 use format::yes;
 use std::fmt::Write as _;
@@ -136,9 +136,9 @@ pub enum ReportError {
 /// Everything the report is made from.
 pub struct Inputs<'a> {
     /// The study plan.
-    pub plan: Plan,
+    pub plan: StudyPlan,
     /// The grid.
-    pub grid: Grid,
+    pub grid: StudyGrid,
     /// The finished studies.
     pub studies: &'a [StudyResult],
     /// The paper's Table 4.
@@ -257,12 +257,12 @@ fn header(inp: &Inputs<'_>) -> String {
          rerun `roadvib validate{}{}` to reproduce it.",
         inp.commit,
         inp.date_utc,
-        if inp.plan == Plan::Fast {
+        if inp.plan == StudyPlan::Fast {
             " --fast"
         } else {
             ""
         },
-        if inp.grid == Grid::Coarse {
+        if inp.grid == StudyGrid::Coarse {
             " --coarse"
         } else {
             ""
@@ -270,13 +270,13 @@ fn header(inp: &Inputs<'_>) -> String {
     );
     s.push('\n');
     match inp.plan {
-        Plan::Full => s.push_str(
+        StudyPlan::Full => s.push_str(
             "Plan: **full**. Every study runs on the finite-difference (FD) grid of the shipped \
              scenarios; the layered (thin-layer) engine runs the validation pass and the speed \
              sweep as a check. The FD speed sweep runs one speed per study; its 30 km/h pass is \
              the validation pass.\n",
         ),
-        Plan::Fast => s.push_str(
+        StudyPlan::Fast => s.push_str(
             "Plan: **fast**. The speed sweep (Table 4), the speed reducers, the suspensions and \
              the contact variants run on the layered (thin-layer) engine, which spreads the \
              pavement over the whole surface (it cannot hold a strip); the validation pass, its \
@@ -285,7 +285,7 @@ fn header(inp: &Inputs<'_>) -> String {
              plan (`roadvib validate`) runs everything on the FD grid.\n",
         ),
     }
-    if inp.grid == Grid::Coarse {
+    if inp.grid == StudyGrid::Coarse {
         s.push_str(
             "\n**Coarse grid (h = 1 m, 10 Hz): a smoke test of the chain, not a result.** \
              The numbers below do not validate anything.\n",
