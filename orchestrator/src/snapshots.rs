@@ -13,7 +13,7 @@
 //! `crate::vtk_series`).
 
 use crate::scenario::{PassSpec, Scenario};
-use crate::vtk_series::{Member, write_pvd, write_series};
+use crate::vtk_series::{SeriesMember, write_pvd, write_series};
 use soil::{Simulation, SurfaceField};
 use std::path::{Path, PathBuf};
 
@@ -245,7 +245,7 @@ impl Recorder {
         std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e))?;
         let mut times = String::from("snapshot,time_s,surface_file,volume_file\n");
         let (mut legacy, mut xml, mut volumes) = (Vec::new(), Vec::new(), Vec::new());
-        let member = |time_s: f64, file: &str| Member {
+        let member = |time_s: f64, file: &str| SeriesMember {
             time_s,
             file: file.to_string(),
         };

@@ -15,7 +15,7 @@ use std::path::Path;
 /// One member of a time collection: its time (s) and its file name,
 /// relative to the collection file's folder.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Member {
+pub struct SeriesMember {
     /// Simulated time of the data set, s.
     pub time_s: f64,
     /// File name relative to the collection.
@@ -23,7 +23,7 @@ pub struct Member {
 }
 
 /// Writes a ParaView `.pvd` collection of `members` (XML data sets only).
-pub fn write_pvd(path: &Path, members: &[Member]) -> std::io::Result<()> {
+pub fn write_pvd(path: &Path, members: &[SeriesMember]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, "<?xml version=\"1.0\"?>")?;
     writeln!(
@@ -47,7 +47,7 @@ pub fn write_pvd(path: &Path, members: &[Member]) -> std::io::Result<()> {
 
 /// Writes a ParaView file-series description (`<series>.vtk.series`) of
 /// `members` (any file format ParaView reads).
-pub fn write_series(path: &Path, members: &[Member]) -> std::io::Result<()> {
+pub fn write_series(path: &Path, members: &[SeriesMember]) -> std::io::Result<()> {
     let files: Vec<serde_json::Value> = members
         .iter()
         .map(|m| serde_json::json!({"name": m.file, "time": m.time_s}))
@@ -68,11 +68,11 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("s.pvd");
         let members = vec![
-            Member {
+            SeriesMember {
                 time_s: 0.1 + 0.2,
                 file: "a_000.vti".into(),
             },
-            Member {
+            SeriesMember {
                 time_s: 1.0 / 3.0,
                 file: "b&<\"x\">.vti".into(),
             },
@@ -89,10 +89,10 @@ mod tests {
                 .replace("&apos;", "'")
                 .replace("&amp;", "&")
         };
-        let back: Vec<Member> = text
+        let back: Vec<SeriesMember> = text
             .split("<DataSet ")
             .skip(1)
-            .map(|tag| Member {
+            .map(|tag| SeriesMember {
                 time_s: attr(tag, "timestep").parse().unwrap(),
                 file: attr(tag, "file"),
             })

@@ -13,7 +13,7 @@
 
 use crate::cli::CliError;
 use crate::input::InputError;
-use crate::run::Mode;
+use crate::run::RunBackend;
 use crate::scenario::{Coupling, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -230,9 +230,9 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
         force,
         resume,
         mode: if in_process {
-            Mode::InProcess
+            RunBackend::InProcess
         } else {
-            Mode::Cosim
+            RunBackend::Cosim
         },
         threads,
         started,

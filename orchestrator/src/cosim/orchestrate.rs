@@ -1,5 +1,5 @@
 //! The orchestrator's processes of a co-simulated run: the soil server and
-//! the controller's connection to it ([`Session`]), the vehicles of a pass
+//! the controller's connection to it ([`CosimSession`]), the vehicles of a pass
 //! (started at the same time, waited for while the soil and Ctrl-C are
 //! watched), their axle-load files joined, and what dead runs left behind.
 //! The passes are sequenced by `crate::run` (its co-simulation backend).
@@ -82,7 +82,7 @@ fn interrupted() -> Result<(), CosimError> {
 
 /// The run's soil server and the controller's connection to it: the
 /// processes that live for the whole co-simulated run.
-pub struct Session {
+pub struct CosimSession {
     /// The controller's endpoint (commands to the soil server).
     pub ctl: ControllerEndpoint,
     soil: ChildGuard,
@@ -91,7 +91,7 @@ pub struct Session {
     pub soil_pid: u32,
 }
 
-impl Session {
+impl CosimSession {
     /// Starts the soil server of `run` (its log `out/soil.log`, `threads`
     /// worker threads) and connects as the controller once it has built
     /// its model.
@@ -100,7 +100,7 @@ impl Session {
         out: &Path,
         threads: usize,
         run: &RunConfig,
-    ) -> Result<Session, CosimError> {
+    ) -> Result<CosimSession, CosimError> {
         let soil_log = out.join("soil.log");
         let mut soil = spawn_soil(scenario_path, run.token(), out, threads, &soil_log)?;
         let soil_pid = soil.pid().unwrap_or(0);
@@ -118,7 +118,7 @@ impl Session {
                 break c;
             }
         };
-        Ok(Session {
+        Ok(CosimSession {
             ctl,
             soil,
             soil_log,
@@ -133,7 +133,7 @@ impl Session {
         vehicles: &mut [(ChildGuard, PathBuf)],
         progress: Option<&mut crate::progress::Progress>,
     ) -> Result<Option<String>, CosimError> {
-        let Session {
+        let CosimSession {
             ctl,
             soil,
             soil_log,
@@ -144,7 +144,7 @@ impl Session {
 
     /// Tells the soil server to stop and gives it a few seconds to exit.
     pub fn shutdown(self) -> Result<(), CosimError> {
-        let Session {
+        let CosimSession {
             mut ctl, mut soil, ..
         } = self;
         command("shutdown", ctl.shutdown_soil())?;

@@ -5,7 +5,7 @@
 //! scenario gave them, PPV and other velocities to 3 significant figures,
 //! frequencies to 0.1 Hz, times to 0.1 s.
 
-use super::pass::{COMPONENTS, CompFit, PassResult};
+use super::pass::{COMPONENTS, CompFit, PassReport};
 use super::summary::{IncompleteRun, PassStatus, RunSummary, Summary};
 use super::{ResultsError, num, text, write_text};
 use serde_json::Value;
@@ -70,7 +70,7 @@ fn sci3(v: f64) -> String {
 pub(crate) fn write(
     dir: &Path,
     summary: &Summary,
-    passes: &[PassResult],
+    passes: &[PassReport],
     ppv_plot_note: Option<&str>,
     written: &mut Vec<PathBuf>,
 ) -> Result<(), ResultsError> {
@@ -283,7 +283,7 @@ fn ppv_section(s: &mut String, ppv_plot_note: Option<&str>) {
 }
 
 /// The section of one pass: PPVs, assessment, attenuation, plots.
-fn pass_section(s: &mut String, p: &PassResult) {
+fn pass_section(s: &mut String, p: &PassReport) {
     let _ = writeln!(s, "\n## Pass {}\n", p.name);
     let _ = writeln!(
         s,

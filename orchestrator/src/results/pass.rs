@@ -55,7 +55,7 @@ pub(crate) struct ReceiverAssessment {
 
 /// Everything the report needs of one pass.
 #[derive(Debug, Clone)]
-pub(crate) struct PassResult {
+pub(crate) struct PassReport {
     pub name: String,
     pub receivers: Vec<ReceiverPpv>,
     pub surface_x_m: Vec<f64>,
@@ -82,7 +82,7 @@ pub(crate) fn process(
     summary: &RunSummary,
     p: &PassSummary,
     written: &mut Vec<PathBuf>,
-) -> Result<PassResult, ResultsError> {
+) -> Result<PassReport, ResultsError> {
     let config = &summary.configuration;
     let name = p.name.clone();
     let pdir = dir.join(&name);
@@ -119,7 +119,7 @@ pub(crate) fn process(
         line: assessed.line,
     }
     .draw(written);
-    Ok(PassResult {
+    Ok(PassReport {
         name,
         receivers,
         surface_x_m: att.surface_x_m,
@@ -930,7 +930,7 @@ fn snapshot_plots(
 pub(crate) fn ppv_vs_distance_plot(
     dir: &Path,
     scenario: &str,
-    passes: &[PassResult],
+    passes: &[PassReport],
     written: &mut Vec<PathBuf>,
 ) -> Option<String> {
     let series: Vec<plot::PpvSeries<'_>> = passes

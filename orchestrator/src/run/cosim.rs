@@ -6,13 +6,13 @@
 //! [`crate::run::soil_pass`], run by the server.
 
 use crate::cosim::external;
-use crate::cosim::orchestrate::{self, CosimError, Session, command};
+use crate::cosim::orchestrate::{self, CosimError, CosimSession, command};
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
 use crate::run::sequence::{Backend, PassContext};
 use crate::run::soil_pass::PassStart;
-use crate::run::summary::PassResult;
+use crate::run::summary::PassOutcome;
 use crate::scenario::Scenario;
 use protocol::transport::{RunConfig, cleanup_run};
 use serde_json::Value;
@@ -26,7 +26,7 @@ pub struct Cosim<'a> {
     out: &'a Path,
     run: RunConfig,
     /// `None` once shut down.
-    session: Option<Session>,
+    session: Option<CosimSession>,
     soil_pid: u32,
 }
 
@@ -49,7 +49,7 @@ impl<'a> Cosim<'a> {
             session: None,
             soil_pid: 0,
         };
-        let session = Session::start(scenario_path, out, threads, &cosim.run)?;
+        let session = CosimSession::start(scenario_path, out, threads, &cosim.run)?;
         cosim.soil_pid = session.soil_pid;
         cosim.session = Some(session);
         Ok(cosim)
@@ -112,12 +112,12 @@ impl Backend for Cosim<'_> {
         "co-simulation"
     }
 
-    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassResult, RunError> {
+    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, RunError> {
         Ok(match self.pass(ctx)? {
-            Some(failure) => PassResult::Failed(failure),
+            Some(failure) => PassOutcome::Failed(failure),
             // The traces are the soil server's: its receivers.csv is all
             // this process sees of them.
-            None => PassResult::Done(ReceiverPeaks::read_csv(&ctx.dir.join("receivers.csv"))?),
+            None => PassOutcome::Done(ReceiverPeaks::read_csv(&ctx.dir.join("receivers.csv"))?),
         })
     }
 

@@ -9,7 +9,7 @@ use crate::passes::{PassLoads, SimulatePassError};
 use crate::run::RunError;
 use crate::run::sequence::{Backend, PassContext};
 use crate::run::soil_pass::{FlushError, PassGround, WindowError};
-use crate::run::summary::PassResult;
+use crate::run::summary::PassOutcome;
 use crate::scenario::Scenario;
 use crate::snapshots::SnapshotError;
 use soil::{EngineError, WheelLoad};
@@ -108,7 +108,7 @@ impl<'a> InProcess<'a> {
     }
 
     /// Computes one pass; its files go to `ctx.dir`.
-    fn pass(&mut self, ctx: &PassContext) -> Result<PassResult, InProcessError> {
+    fn pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, InProcessError> {
         let (scn, pass) = (self.scn, ctx.pass);
         let loads = crate::passes::simulate_pass(scn, pass)?;
         self.soil.begin(scn, ctx.dir, ctx.index, ctx.start);
@@ -140,7 +140,7 @@ impl<'a> InProcess<'a> {
         }
         progress.finish();
         loads.axle_loads().write(&ctx.dir.join(axle_loads::FILE))?;
-        Ok(PassResult::Done(self.soil.flush(ctx.index, ctx.dir)?))
+        Ok(PassOutcome::Done(self.soil.flush(ctx.index, ctx.dir)?))
     }
 }
 
@@ -149,7 +149,7 @@ impl Backend for InProcess<'_> {
         "in-process"
     }
 
-    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassResult, RunError> {
+    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, RunError> {
         Ok(self.pass(ctx)?)
     }
 }

@@ -68,7 +68,7 @@ pub enum RunError {
 
 /// Which backend computes the passes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
+pub enum RunBackend {
     /// The co-simulation: a soil server and vehicle processes.
     Cosim,
     /// This process, vehicles first, then the ground (one-way coupling).
@@ -89,7 +89,7 @@ pub struct Request<'a> {
     /// Keep the finished passes of an interrupted run into `target`.
     pub resume: bool,
     /// The backend.
-    pub mode: Mode,
+    pub mode: RunBackend,
     /// Worker threads of the ground model.
     pub threads: usize,
     /// When the command started (before the scenario was read and
@@ -163,12 +163,12 @@ fn compute(
     use sequence::{Backend, run_passes};
     let scn = req.scn;
     match req.mode {
-        Mode::InProcess => {
+        RunBackend::InProcess => {
             let mut backend = in_process::InProcess::new(scn, req.threads)?;
             let passes = run_passes(scn, out, kept, inputs, &mut backend)?;
             Ok((passes, backend.mode()))
         }
-        Mode::Cosim => {
+        RunBackend::Cosim => {
             let mut backend = cosim::Cosim::start(scn, req.scenario, out, req.threads)?;
             let passes = run_passes(scn, out, kept, inputs, &mut backend)?;
             let mode = backend.mode();

@@ -9,7 +9,7 @@ use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
 use crate::run::soil_pass::PassStart;
-use crate::run::summary::{PassResult, pass_summary};
+use crate::run::summary::{PassOutcome, pass_summary};
 use crate::scenario::{PassSpec, Scenario};
 use std::path::Path;
 use std::time::Instant;
@@ -53,8 +53,8 @@ pub trait Backend {
 
     /// Computes one pass and writes its files into `ctx.dir`. An error
     /// stops the run; a failed pass that lets the run go on is a
-    /// [`PassResult::Failed`].
-    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassResult, RunError>;
+    /// [`PassOutcome::Failed`].
+    fn run_pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, RunError>;
 
     /// Adds what the backend knows of a pass (kept ones too) to its
     /// summary; `dir` is the pass folder.
@@ -85,7 +85,7 @@ pub fn run_passes(
         let (result, wall_s) = match kept.get(p) {
             Some(&wall_s) => {
                 let peaks = ReceiverPeaks::read_csv(&dir.join("receivers.csv"))?;
-                (PassResult::Done(peaks), wall_s)
+                (PassOutcome::Done(peaks), wall_s)
             }
             None => {
                 let t0 = Instant::now();
@@ -105,10 +105,10 @@ pub fn run_passes(
                 let wall_s = t0.elapsed().as_secs_f64();
                 match &result {
                     // Last: the marker that lets `--resume` keep this pass.
-                    PassResult::Done(_) => {
+                    PassOutcome::Done(_) => {
                         crate::resume::write_marker(&dir, p, &pass.name, inputs, wall_s)?
                     }
-                    PassResult::Failed(e) => {
+                    PassOutcome::Failed(e) => {
                         crate::progress::log_line(&format!("pass {}: FAILED: {e}", pass.name))
                     }
                 }
@@ -147,18 +147,18 @@ mod tests {
         fn mode(&self) -> &'static str {
             "fake"
         }
-        fn run_pass(&mut self, ctx: &PassContext) -> Result<PassResult, RunError> {
+        fn run_pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, RunError> {
             assert!(ctx.dir.is_dir());
             self.calls.push((ctx.index, ctx.start, ctx.share.number));
             if self.fail.contains(&ctx.pass.name.as_str()) {
-                return Ok(PassResult::Failed("broken".into()));
+                return Ok(PassOutcome::Failed("broken".into()));
             }
             std::fs::write(
                 ctx.dir.join("receivers.csv"),
                 "time_s,x4_vx_mm_s,x4_vy_mm_s,x4_vz_mm_s\n0.0,1.0,-2.0,3.0\n",
             )
             .unwrap();
-            Ok(PassResult::Done(ReceiverPeaks::read_csv(
+            Ok(PassOutcome::Done(ReceiverPeaks::read_csv(
                 &ctx.dir.join("receivers.csv"),
             )?))
         }

@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// How a pass ended, as its summary tells it.
 #[derive(Debug, Clone, PartialEq)]
-pub enum PassResult {
+pub enum PassOutcome {
     /// Ran to its end; the receivers' peaks.
     Done(ReceiverPeaks),
     /// Failed (the run went on); why.
@@ -25,12 +25,12 @@ pub enum PassResult {
 pub fn pass_summary(
     scn: &Scenario,
     pass: &PassSpec,
-    result: &PassResult,
+    result: &PassOutcome,
     wall_s: f64,
 ) -> PassSummary {
     let (status, error, receivers) = match result {
-        PassResult::Done(peaks) => (PassStatus::Ok, None, receivers(scn, peaks)),
-        PassResult::Failed(e) => (PassStatus::Failed, Some(e.clone()), Vec::new()),
+        PassOutcome::Done(peaks) => (PassStatus::Ok, None, receivers(scn, peaks)),
+        PassOutcome::Failed(e) => (PassStatus::Failed, Some(e.clone()), Vec::new()),
     };
     for r in &receivers {
         let [x, y, z] = r.ppv_mm_s.xyz();
