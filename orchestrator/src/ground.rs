@@ -11,7 +11,7 @@ use crate::memory::MemoryError;
 use serde_json::{Value, json};
 use soil::layered::LayeredEngine;
 use soil::{
-    Engine, EngineError, ReceiverSpec, Simulation, SoilEngine, SoilSpec, SurfaceMotion, Trace,
+    Engine, EngineError, FootprintMotion, ReceiverSpec, Simulation, SoilEngine, SoilSpec, Trace,
     WheelLoad,
 };
 use std::path::Path;
@@ -114,7 +114,7 @@ impl Ground {
     }
 
     /// Surface motion under the points (zero from the layered engine).
-    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion> {
+    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion> {
         self.0.surface_motion(points)
     }
 

@@ -7,7 +7,7 @@
 use thiserror::Error;
 
 use crate::layered::{LayeredEngine, LayeredError};
-use crate::output::{SurfaceMotion, SurfacePeaks, Trace};
+use crate::output::{FootprintMotion, SurfacePeaks, Trace};
 use crate::spec::Engine;
 use crate::{BlowUp, Simulation, WheelLoad};
 
@@ -48,7 +48,7 @@ pub trait SoilEngine: Send {
     /// Vertical surface displacement (m) and velocity (m/s), z up, averaged
     /// over the wheel footprint at each point (x, y) (m). The layered engine
     /// gives zero: it couples one way only.
-    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion>;
+    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion>;
 
     /// The receiver traces as recorded so far: the FD engine's up to now,
     /// the layered engine's as of its last [`Self::finish_traces`] (empty
@@ -95,7 +95,7 @@ impl SoilEngine for Simulation {
         let n = Simulation::substeps_per_window(self);
         Ok(Simulation::advance_window(self, start, end, n)?)
     }
-    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion> {
+    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion> {
         Simulation::surface_motion(self, points)
     }
     fn traces(&self) -> &[Trace] {
@@ -135,7 +135,7 @@ impl SoilEngine for LayeredEngine {
     ) -> Result<(), EngineError> {
         Ok(LayeredEngine::advance_window(self, start, end)?)
     }
-    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion> {
+    fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion> {
         LayeredEngine::surface_motion(self, points)
     }
     fn traces(&self) -> &[Trace] {

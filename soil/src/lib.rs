@@ -65,7 +65,7 @@ pub use fd::{BlowUp, Simulation};
 pub use kernel::{Tuning, simd_available};
 pub use load::{PointSource, WheelId, WheelLoad};
 pub use model::{BlockReport, LayerReport, Plan};
-pub use output::{SurfaceField, SurfaceMotion, SurfacePeaks, Trace, VolumeField};
+pub use output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace, VolumeField};
 pub use spec::{
     Absorbing, BlockSpec, Bottom, DampingKind, DampingSpec, Domain, Engine, GridKind, GridSpec,
     Lateral, LayerSpec, Material, PavementSpec, QMemory, ReceiverSpec, SoilSpec, SpecError,
@@ -167,7 +167,7 @@ pub fn plan(
             max: MAX_GRID_NODES,
         });
     }
-    let ground = model::Ground::from_spec(spec)?;
+    let ground = model::GroundProfile::from_spec(spec)?;
     let blocks = fd::layout::block_specs(spec, &ground)?;
     let geos = fd::layout::geometries(spec, &blocks);
     Ok(model::stack_plan(spec, &geos, &ground, window_s)?.0)

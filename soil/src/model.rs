@@ -184,7 +184,7 @@ impl Geometry {
 
 /// Layered ground description used for sampling.
 #[derive(Debug, Clone)]
-pub(crate) struct Ground {
+pub(crate) struct GroundProfile {
     /// Subgrade layers with their top depth.
     pub subgrade: Vec<(f64, Material)>,
     /// Pavement layers with their top depth, and the pavement half width.
@@ -193,7 +193,7 @@ pub(crate) struct Ground {
     pub pavement_depth: f64,
 }
 
-impl Ground {
+impl GroundProfile {
     pub fn from_spec(spec: &SoilSpec) -> Result<Self, BuildError> {
         let sub = spec.subgrade()?;
         let pav = spec.pavement_materials()?;
@@ -220,7 +220,7 @@ impl Ground {
                 .collect(),
             None => vec![],
         };
-        Ok(Ground {
+        Ok(GroundProfile {
             subgrade,
             pavement,
             pavement_half_width: spec.pavement.as_ref().map_or(0.0, |p| 0.5 * p.width_m),
@@ -683,7 +683,7 @@ pub fn damping_dt_factor(beta: f64, dt0: f64) -> f64 {
 pub(crate) fn make_block_plan(
     spec: &SoilSpec,
     geo: &Geometry,
-    ground: &Ground,
+    ground: &GroundProfile,
     window_s: f64,
     dt_cap_s: Option<f64>,
     last: bool,
@@ -759,7 +759,7 @@ struct SampledLayers {
 /// (m); an error where they are under-resolved and that is not allowed.
 fn sample_layers(
     spec: &SoilSpec,
-    ground: &Ground,
+    ground: &GroundProfile,
     h: f64,
     z_lo: f64,
     z_hi: f64,
@@ -1011,7 +1011,7 @@ fn block_report(
 pub(crate) fn stack_plan(
     spec: &SoilSpec,
     geos: &[Geometry],
-    ground: &Ground,
+    ground: &GroundProfile,
     window_s: f64,
 ) -> Result<(Plan, Vec<Plan>), BuildError> {
     let local = spec.time_stepping() == TimeStepping::Local;
@@ -1056,7 +1056,7 @@ enum Stacked {
 fn stack_plan_at(
     spec: &SoilSpec,
     geos: &[Geometry],
-    ground: &Ground,
+    ground: &GroundProfile,
     window_s: f64,
     local: bool,
     region: bool,
@@ -1145,7 +1145,7 @@ fn odd_at_least(x: f64) -> usize {
 /// for all).
 fn rates(
     top: &Geometry,
-    ground: &Ground,
+    ground: &GroundProfile,
     own: &[Plan],
     fine: Option<&Plan>,
     window_s: f64,
@@ -1187,7 +1187,7 @@ fn rates(
 /// [`stack_plan`]).
 fn stack_of(
     geos: &[Geometry],
-    ground: &Ground,
+    ground: &GroundProfile,
     own: &[Plan],
     window_s: f64,
     rates: (usize, usize),

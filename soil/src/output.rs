@@ -34,7 +34,7 @@ pub struct Trace {
 
 /// Surface motion under a footprint (z up).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SurfaceMotion {
+pub struct FootprintMotion {
     /// Vertical displacement (m), positive up.
     pub uz_m: f64,
     /// Vertical velocity (m/s), positive up.

@@ -5,7 +5,7 @@ use super::Simulation;
 use super::cpml::{self, CpmlParams};
 use super::exec::{Exec, field};
 use crate::kernel;
-use crate::model::{Geometry, Ground, Plan};
+use crate::model::{Geometry, GroundProfile, Plan};
 use crate::spec::SoilSpec;
 
 /// Kernel coefficients, 2D (depth k, x i) arrays `[k * nx + i]`, already
@@ -70,7 +70,7 @@ impl Simulation {
         geo: Geometry,
         plan: Plan,
         pml_vp_m_s: f64,
-        ground: &Ground,
+        ground: &GroundProfile,
         exec: Exec,
         chunks: usize,
     ) -> Self {
@@ -147,7 +147,7 @@ impl Coefs {
     /// The block's coefficients sampled from the ground at the staggered
     /// positions of its nodes (effective-medium averages over a cell);
     /// `a2` = 1 / (1 + alpha dt / 2), Rayleigh's mass term.
-    fn sample(geo: &Geometry, ground: &Ground, plan: &Plan, a2: f64) -> Coefs {
+    fn sample(geo: &Geometry, ground: &GroundProfile, plan: &Plan, a2: f64) -> Coefs {
         let (dt, h) = (plan.dt_s, geo.h);
         let (nx, nz) = (geo.nx, geo.nz);
         let mut c = Coefs::default();

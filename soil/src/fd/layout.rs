@@ -13,14 +13,17 @@
 //! block below ([`super::interface`]).
 
 use crate::BuildError;
-use crate::model::{Geometry, Ground};
+use crate::model::{Geometry, GroundProfile};
 use crate::spec::{BlockSpec, GridKind, SoilSpec, SpecError};
 
 /// Smallest absorbing layer a coarse block may have (cells).
 const MIN_PML_CELLS: usize = 4;
 
 /// The deeper blocks of a spec (empty for the uniform grid), validated.
-pub(crate) fn block_specs(spec: &SoilSpec, ground: &Ground) -> Result<Vec<BlockSpec>, BuildError> {
+pub(crate) fn block_specs(
+    spec: &SoilSpec,
+    ground: &GroundProfile,
+) -> Result<Vec<BlockSpec>, BuildError> {
     let blocks = match spec.grid.kind {
         GridKind::Uniform => {
             if !spec.grid.blocks.is_empty() {
@@ -66,7 +69,7 @@ fn rows_above(factor: usize) -> usize {
 /// its filtered restriction (the coarse validation case, h = 0.5 m for
 /// 20 Hz, with the coarse block from 3.0 m and layer 4 from 2.5 m, blew up
 /// after 0.5 s; from 4.5 m it runs through).
-fn coarsest_start(spec: &SoilSpec, ground: &Ground, hb: f64, target: f64) -> Option<f64> {
+fn coarsest_start(spec: &SoilSpec, ground: &GroundProfile, hb: f64, target: f64) -> Option<f64> {
     let ok = |z: f64| {
         ground
             .within(z, f64::INFINITY)
@@ -103,7 +106,7 @@ const AUTO_BLOCK_PPW: f64 = 10.0;
 /// has more (and at least the scheme's minimum), while the absorbing
 /// layers stay at least 6 cells thick in every block and each block keeps
 /// at least 4 of its own rows above the physical bottom.
-pub(crate) fn auto_blocks(spec: &SoilSpec, ground: &Ground) -> Vec<BlockSpec> {
+pub(crate) fn auto_blocks(spec: &SoilSpec, ground: &GroundProfile) -> Vec<BlockSpec> {
     let required = if spec.order == 2 { 12.0 } else { 8.0 };
     let target = ground
         .all()
@@ -136,7 +139,11 @@ pub(crate) fn auto_blocks(spec: &SoilSpec, ground: &Ground) -> Vec<BlockSpec> {
     out
 }
 
-fn validate(spec: &SoilSpec, ground: &Ground, blocks: &[BlockSpec]) -> Result<(), SpecError> {
+fn validate(
+    spec: &SoilSpec,
+    ground: &GroundProfile,
+    blocks: &[BlockSpec],
+) -> Result<(), SpecError> {
     let (mut hb, mut top, mut r) = (spec.h_m, 0.0f64, 1usize);
     let geo = Geometry::from_spec(spec);
     for (i, b) in blocks.iter().enumerate() {

@@ -47,7 +47,7 @@
 //! with the same grid at the region's step for every cell.
 
 use crate::load::PointSource;
-use crate::model::{Geometry, Ground, HALO, LtsReport, Plan};
+use crate::model::{Geometry, GroundProfile, HALO, LtsReport, Plan};
 use crate::spec::SpecError;
 
 use super::Simulation;
@@ -104,7 +104,12 @@ pub(crate) fn forced_substeps() -> usize {
 /// (set by the subgrade) is longer than the pavement allows (`fine`, the
 /// same block's plan with the pavement): the region, its substeps and its
 /// cost, or why the top block cannot carry it.
-pub(crate) fn plan(geo: &Geometry, ground: &Ground, whole: &Plan, fine: &Plan) -> RegionPlan {
+pub(crate) fn plan(
+    geo: &Geometry,
+    ground: &GroundProfile,
+    whole: &Plan,
+    fine: &Plan,
+) -> RegionPlan {
     let p = (whole.dt_s / fine.dt_max_s - 1e-9).ceil().max(1.0) as usize;
     // odd, so that the region's velocity half steps meet the rest's
     let p = match forced_substeps() {

@@ -5,7 +5,7 @@
 use super::Simulation;
 use crate::load::weights_1d;
 use crate::model::Geometry;
-use crate::output::{SurfaceField, SurfaceMotion, SurfacePeaks, VolumeField, grid_to_z_up};
+use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, VolumeField, grid_to_z_up};
 
 #[derive(Debug, Clone)]
 pub(super) struct Receiver {
@@ -81,7 +81,7 @@ impl Simulation {
 
     /// Surface vertical displacement and velocity averaged over the spec
     /// footprint at each (x, y) (z up). In the half domain x < 0 mirrors.
-    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion> {
+    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion> {
         let g = &self.geo;
         points
             .iter()
@@ -109,7 +109,7 @@ impl Simulation {
                     u /= ws;
                     v /= ws;
                 }
-                SurfaceMotion {
+                FootprintMotion {
                     uz_m: grid_to_z_up(u),
                     vz_m_s: grid_to_z_up(v),
                 }

@@ -14,7 +14,7 @@ use super::record::{Receiver, interp_taps};
 #[cfg(test)]
 use super::step::pair;
 use crate::kernel::{self, Tuning};
-use crate::model::{Geometry, Ground, Plan, stack_plan};
+use crate::model::{Geometry, GroundProfile, Plan, stack_plan};
 use crate::output::Trace;
 use crate::spec::{ReceiverSpec, SoilSpec, validate_receivers};
 use crate::{BuildError, Parallelism};
@@ -66,7 +66,7 @@ impl Simulation {
     ) -> Result<Self, BuildError> {
         spec.validate()?;
         validate_receivers(spec, receivers)?;
-        let ground = Ground::from_spec(spec)?;
+        let ground = GroundProfile::from_spec(spec)?;
         let blocks = layout::block_specs(spec, &ground)?;
         let geos = layout::geometries(spec, &blocks);
         Self::from_geometries(spec, geos, &ground, receivers, window_s, par)
@@ -80,7 +80,7 @@ impl Simulation {
         window_s: f64,
         par: Parallelism,
     ) -> Result<Self, BuildError> {
-        let ground = Ground::from_spec(spec)?;
+        let ground = GroundProfile::from_spec(spec)?;
         Self::from_geometries(spec, vec![geo], &ground, receivers, window_s, par)
     }
 
@@ -89,7 +89,7 @@ impl Simulation {
     pub(super) fn from_geometries(
         spec: &SoilSpec,
         geos: Vec<Geometry>,
-        ground: &Ground,
+        ground: &GroundProfile,
         receivers: &[ReceiverSpec],
         window_s: f64,
         par: Parallelism,

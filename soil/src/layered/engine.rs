@@ -34,7 +34,7 @@ use std::time::Instant;
 use super::{LayeredError, LayeredGround, MovingLoadOptions, ThinLayerOptions};
 use super::{WheelHistories, WheelHistory, receiver_velocities_with};
 use crate::load::{WheelId, WheelLoad};
-use crate::output::{SurfaceMotion, Trace};
+use crate::output::{FootprintMotion, Trace};
 use crate::spec::{DampingKind, Material, ReceiverSpec, SoilSpec, SpecError, validate_receivers};
 
 /// A wheel that moves farther than this (m) within one window starts a new
@@ -447,9 +447,9 @@ impl LayeredEngine {
 
     /// Surface motion under the given points: zero (one-way coupling only;
     /// the engine computes the ground's response at the end).
-    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<SurfaceMotion> {
+    pub fn surface_motion(&self, points: &[(f64, f64)]) -> Vec<FootprintMotion> {
         vec![
-            SurfaceMotion {
+            FootprintMotion {
                 uz_m: 0.0,
                 vz_m_s: 0.0
             };

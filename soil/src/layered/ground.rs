@@ -37,7 +37,7 @@ pub enum WaveType {
 
 /// A propagating surface-wave mode at one frequency.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mode {
+pub struct SurfaceWaveMode {
     /// Complex wavenumber (rad/m), `Re k > 0`, `Im k <= 0`.
     pub k: Complex64,
     /// Phase velocity `omega / Re k` (m/s).
@@ -275,13 +275,13 @@ impl LayeredGround {
     /// mode is kept when `Re k > 0`, `|Im k| < 0.2 Re k`, its phase velocity
     /// is below the half-space shear speed, and its amplitude in the lower
     /// half of the PML is below 30% of its maximum (PML modes live there).
-    pub fn modes(&self, freq_hz: f64) -> Result<Vec<Mode>, LayeredError> {
+    pub fn modes(&self, freq_hz: f64) -> Result<Vec<SurfaceWaveMode>, LayeredError> {
         let w = Self::check_freq(freq_hz)?;
         let m = psv_modes(&sublayers(self, freq_hz), w)?;
-        let mut out: Vec<Mode> = (0..m.k.len())
+        let mut out: Vec<SurfaceWaveMode> = (0..m.k.len())
             .filter_map(|j| {
                 let k = m.k[j];
-                self.keep(k, m.pml_share[j], w).then(|| Mode {
+                self.keep(k, m.pml_share[j], w).then(|| SurfaceWaveMode {
                     k,
                     phase_velocity_m_s: w / k.re,
                     attenuation_np_m: -k.im,
@@ -294,13 +294,13 @@ impl LayeredGround {
     }
 
     /// Love (SH) modes at `freq_hz`, same selection and order as [`Self::modes`].
-    pub fn love_modes(&self, freq_hz: f64) -> Result<Vec<Mode>, LayeredError> {
+    pub fn love_modes(&self, freq_hz: f64) -> Result<Vec<SurfaceWaveMode>, LayeredError> {
         let w = Self::check_freq(freq_hz)?;
         let m = sh_modes(&sublayers(self, freq_hz), w)?;
-        let mut out: Vec<Mode> = m
+        let mut out: Vec<SurfaceWaveMode> = m
             .into_iter()
             .filter(|&(k, share)| self.keep(k, share, w))
-            .map(|(k, _)| Mode {
+            .map(|(k, _)| SurfaceWaveMode {
                 k,
                 phase_velocity_m_s: w / k.re,
                 attenuation_np_m: -k.im,
@@ -333,7 +333,7 @@ impl LayeredGround {
         freq_hz: &[f64],
         wave: WaveType,
     ) -> Result<Vec<DispersionCurve>, LayeredError> {
-        let per_f: Vec<Vec<Mode>> = freq_hz
+        let per_f: Vec<Vec<SurfaceWaveMode>> = freq_hz
             .par_iter()
             .map(|&f| match wave {
                 WaveType::Rayleigh => self.modes(f),

@@ -54,7 +54,9 @@ pub use engine::{
     LayeredCost, LayeredEngine, TRACK_JUMP_M, damping_ratio, frequency_grid, ground_of,
     layered_cost, rayleigh_speed, validate_layered,
 };
-pub use ground::{DispersionCurve, FrequencyResponse, LayeredGround, Mode, SurfaceGreen, WaveType};
+pub use ground::{
+    DispersionCurve, FrequencyResponse, LayeredGround, SurfaceGreen, SurfaceWaveMode, WaveType,
+};
 pub use moving::{
     MovingLoadOptions, WheelHistories, WheelHistory, receiver_velocities,
     receiver_velocities_cases, receiver_velocities_with,
