@@ -70,7 +70,7 @@ pub enum DataError {
 
 /// PPV of one receiver, mm/s.
 #[derive(Debug, Clone)]
-pub struct ReceiverPpv {
+pub struct StudyReceiver {
     /// Name (`x8`).
     pub name: String,
     /// Distance from the road centre line, m.
@@ -87,7 +87,7 @@ pub struct Pass {
     /// Speed of the first vehicle, km/h.
     pub speed_kmh: f64,
     /// Receivers in file order.
-    pub receivers: Vec<ReceiverPpv>,
+    pub receivers: Vec<StudyReceiver>,
     /// The vehicles' axle loads over the pass's road (in process).
     pub loads: PassLoads,
     /// Largest difference between the run's `axle_loads.csv` and `loads`,
@@ -98,7 +98,7 @@ pub struct Pass {
 
 impl Pass {
     /// The receiver named `name`.
-    pub fn receiver(&self, name: &str) -> Option<&ReceiverPpv> {
+    pub fn receiver(&self, name: &str) -> Option<&StudyReceiver> {
         self.receivers.iter().find(|r| r.name == name)
     }
 
@@ -171,7 +171,7 @@ pub fn load(
         let receivers = p
             .receivers
             .iter()
-            .map(|r| ReceiverPpv {
+            .map(|r| StudyReceiver {
                 name: r.name.clone(),
                 x_m: r.x_m,
                 ppv_mm_s: r.ppv_mm_s.xyz(),

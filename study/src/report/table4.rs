@@ -1,7 +1,7 @@
 //! Section 3: Table 4, PPV vz against speed and distance, ours against the
 //! paper's.
 
-use super::super::data::{PaperTable, Pass, ReceiverPpv, StudyResult};
+use super::super::data::{PaperTable, Pass, StudyReceiver, StudyResult};
 use super::super::plan::{Engine, Role};
 use super::doc::Doc;
 use super::format::{g, table_head};
@@ -90,7 +90,7 @@ pub(super) fn our_table(
 }
 
 /// The receiver of pass `p` at `x_m` (m) from the road, if any.
-fn receiver_at(p: &Pass, x_m: f64) -> Option<&ReceiverPpv> {
+fn receiver_at(p: &Pass, x_m: f64) -> Option<&StudyReceiver> {
     p.receivers.iter().find(|r| (r.x_m - x_m).abs() < 1e-6)
 }
 
