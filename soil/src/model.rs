@@ -87,6 +87,12 @@ impl Geometry {
         (((j + HALO as isize) as usize * pz) + (k + HALO as isize) as usize) * px
             + (i + HALO as isize) as usize
     }
+    /// Linear index of node (i, j, k) in a field without halo (the
+    /// damping's state: row k of plane j starts at (j nz + k) nx).
+    #[inline]
+    pub fn own_idx(&self, i: usize, j: usize, k: usize) -> usize {
+        (j * self.nz + k) * self.nx + i
+    }
     pub fn x_of(&self, i: f64) -> f64 {
         self.x0 + i * self.h
     }

@@ -136,16 +136,22 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
     // with several at once the longest start first (by their last wall
     // time, unknown ones first), so that no long one is left for the end
     if opts.jobs > 1 {
-        let last = |k: &usize| {
-            archive
-                .and_then(|a| archive::stamp(a, &selected[*k].id))
-                .map_or(f64::INFINITY, |s| s.wall_s)
-        };
-        pending.sort_by(|a, b| last(b).total_cmp(&last(a)));
+        // each stamp read once, not at every comparison
+        let mut last: Vec<(f64, usize)> = pending
+            .iter()
+            .map(|&k| {
+                let wall = archive
+                    .and_then(|a| archive::stamp(a, &selected[k].id))
+                    .map_or(f64::INFINITY, |s| s.wall_s);
+                (wall, k)
+            })
+            .collect();
+        last.sort_by(|a, b| b.0.total_cmp(&a.0));
+        pending = last.into_iter().map(|(_, k)| k).collect();
     }
     let queue = std::sync::Mutex::new(std::collections::VecDeque::from(pending));
     let failed = std::sync::Mutex::new(None::<runner::StudyRunError>);
-    let ran = std::sync::Mutex::new(Vec::new());
+    let done = std::sync::Mutex::new(done);
     std::thread::scope(|scope| {
         for _ in 0..opts.jobs.max(1) {
             scope.spawn(|| {
@@ -168,12 +174,15 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
                     match runner::run_study(&exe, &opts.out, study, text, &base) {
                         Ok(stamp) => {
                             finish(&tag(k), archive, &files, &stamp, Source::Ran, text, &base);
-                            ran.lock().expect("no worker panics").push((k, stamp));
+                            done.lock().expect("no worker panics")[k] = Some((stamp, Source::Ran));
                         }
                         Err(e) => {
                             // the other running studies finish: they are
-                            // archived and reused by the next validate
-                            eprintln!("{}: {e}", tag(k));
+                            // archived and reused by the next validate (the
+                            // error itself is the command's to report)
+                            if opts.jobs > 1 {
+                                eprintln!("{}: failed; the running studies finish first", tag(k));
+                            }
                             failed.lock().expect("no worker panics").get_or_insert(e);
                             return;
                         }
@@ -185,12 +194,9 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
     if let Some(e) = failed.into_inner().expect("no worker panics") {
         return Err(e.into());
     }
-    for (k, stamp) in ran.into_inner().expect("no worker panics") {
-        done[k] = Some((stamp, Source::Ran));
-    }
     let finished: Vec<_> = selected
         .iter()
-        .zip(done)
+        .zip(done.into_inner().expect("no worker panics"))
         .map(|(study, d)| {
             let (stamp, source) = d.expect("every study stands, was restored or ran");
             (*study, stamp, source)

@@ -77,7 +77,7 @@ impl Simulation {
         let dt = plan.dt_s;
         let h = geo.h;
         let nx = geo.nx;
-        let (alpha, beta) = (plan.rayleigh_alpha_per_s, plan.rayleigh_beta_s);
+        let alpha = plan.rayleigh_alpha_per_s;
         let a2 = 1.0 / (1.0 + 0.5 * alpha * dt);
         let a1 = (1.0 - 0.5 * alpha * dt) * a2;
         let c = Coefs::sample(&geo, ground, &plan, a2);
@@ -97,7 +97,7 @@ impl Simulation {
         } else {
             (9.0 / 8.0, -1.0 / 24.0)
         };
-        let damp = damping(&plan, beta, nx);
+        let damp = damping(&plan, nx);
         let kg = kernel::Grid {
             nx: geo.nx,
             nz: geo.nz,
@@ -229,10 +229,10 @@ impl State {
 }
 
 /// The stress stage's damping constants of a block at its step.
-fn damping(plan: &Plan, beta: f64, nx: usize) -> kernel::Damp {
+fn damping(plan: &Plan, nx: usize) -> kernel::Damp {
     let dt = plan.dt_s;
     kernel::Damp {
-        kb: (beta / dt) as f32,
+        kb: (plan.rayleigh_beta_s / dt) as f32,
         q: plan
             .q_relaxation_hz
             .iter()

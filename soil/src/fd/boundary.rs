@@ -3,7 +3,7 @@
 //! x = 0 and periodic axes.
 
 use super::Simulation;
-use super::exec::{planes, transpose};
+use super::exec::plane_sets;
 use crate::model::HALO;
 
 impl Simulation {
@@ -69,12 +69,7 @@ impl Simulation {
         let pl = g.plane_len();
         let nz = g.nz;
         let (x_sym, per_x) = (g.x_sym, g.periodic_x);
-        let [vx, vy, vz] = &mut self.st.v;
-        let items = transpose([
-            planes(vx, pl, HALO, ny),
-            planes(vy, pl, HALO, ny),
-            planes(vz, pl, HALO, ny),
-        ]);
+        let items = plane_sets(&mut self.st.v, pl, HALO, ny);
         let row = move |k: isize| ((k + HALO as isize) as usize) * px + HALO;
         let fs = g.free_surface;
         self.exec.for_each(items, |[vx, vy, vz]| {
@@ -119,15 +114,7 @@ impl Simulation {
         let pl = g.plane_len();
         let nz = g.nz;
         let (x_sym, per_x) = (g.x_sym, g.periodic_x);
-        let [sxx, syy, szz, sxy, sxz, syz] = &mut self.st.s;
-        let items = transpose([
-            planes(sxx, pl, HALO, ny),
-            planes(syy, pl, HALO, ny),
-            planes(szz, pl, HALO, ny),
-            planes(sxy, pl, HALO, ny),
-            planes(sxz, pl, HALO, ny),
-            planes(syz, pl, HALO, ny),
-        ]);
+        let items = plane_sets(&mut self.st.s, pl, HALO, ny);
         let row = move |k: isize| ((k + HALO as isize) as usize) * px + HALO;
         let fs = g.free_surface;
         self.exec.for_each(items, |[sxx, syy, szz, sxy, sxz, syz]| {

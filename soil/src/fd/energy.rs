@@ -104,8 +104,7 @@ impl Simulation {
                         if cells.is_some() {
                             relax = 1.0 / (1.0 - yl);
                         }
-                        let rl: [f64; 6] =
-                            std::array::from_fn(|q| r[q][(j * g.nz + k) * g.nx + i] as f64);
+                        let rl: [f64; 6] = std::array::from_fn(|q| r[q][g.own_idx(i, j, k)] as f64);
                         for q in 0..6 {
                             tau[q] += rl[q] / wl;
                         }

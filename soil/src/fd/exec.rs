@@ -71,6 +71,17 @@ pub(super) fn planes(
     a.chunks_mut(plane_len).skip(skip).take(count).collect()
 }
 
+/// The planes `skip..skip + count` (each `plane_len` long) of N fields,
+/// grouped by plane: item j holds plane j of every field.
+pub(super) fn plane_sets<const N: usize>(
+    fields: &mut [Vec<f32>; N],
+    plane_len: usize,
+    skip: usize,
+    count: usize,
+) -> Vec<[&mut [f32]; N]> {
+    transpose(fields.each_mut().map(|f| planes(f, plane_len, skip, count)))
+}
+
 pub(super) fn transpose<const N: usize>(vs: [Vec<&mut [f32]>; N]) -> Vec<[&mut [f32]; N]> {
     let n = vs[0].len();
     let mut its = vs.map(|v| v.into_iter());

@@ -438,17 +438,10 @@ impl Fill {
     /// their product. The interpolation along x (a gather, the costly part)
     /// is done where there are fewer planes: on the source planes' rows
     /// when they are fewer than the destination's (a prolongation to a
-    /// finer block), else on the destination's. Planes in parallel when
-    /// `par`. With `add`, the result is added to the rows' values.
-    fn apply(
-        &self,
-        dst: &mut [f32],
-        dg: &Geometry,
-        src: &[f32],
-        sg: &Geometry,
-        par: bool,
-        add: bool,
-    ) {
+    /// finer block), else on the destination's. With `add`, the result is
+    /// added to the rows' values. Serial: [`run`] runs the fields in
+    /// parallel.
+    fn apply(&self, dst: &mut [f32], dg: &Geometry, src: &[f32], sg: &Geometry, add: bool) {
         let (pl, px) = (dg.plane_len(), dg.padded().0);
         let (ty, n, nr) = (self.y.taps, sg.nx, self.rows.len());
         let x_first = self.planes.len() < dg.ny;
@@ -474,19 +467,11 @@ impl Fill {
                 }
             }
         };
-        let scratch = || vec![0.0f32; n];
-        if par {
-            depth
-                .par_chunks_mut(nr * n1)
-                .enumerate()
-                .for_each_init(scratch, in_depth);
-        } else {
-            let mut tmp = scratch();
-            depth
-                .chunks_mut(nr * n1)
-                .enumerate()
-                .for_each(|po| in_depth(&mut tmp, po));
-        }
+        let mut tmp = vec![0.0f32; n];
+        depth
+            .chunks_mut(nr * n1)
+            .enumerate()
+            .for_each(|po| in_depth(&mut tmp, po));
         let depth = &depth;
         let one = |(tmp, out): &mut (Vec<f32>, Vec<f32>), (j, plane): (usize, &mut [f32])| {
             let (js, wy) = (&self.y.nodes[j][..ty], &self.y.w[j][..ty]);
@@ -521,19 +506,11 @@ impl Fill {
             }
         };
         let planes = &mut dst[HALO * pl..][..dg.ny * pl];
-        let scratch2 = || (vec![0.0f32; n], vec![0.0f32; dg.nx]);
-        if par {
-            planes
-                .par_chunks_mut(pl)
-                .enumerate()
-                .for_each_init(scratch2, one);
-        } else {
-            let mut tmp = scratch2();
-            planes
-                .chunks_mut(pl)
-                .enumerate()
-                .for_each(|jp| one(&mut tmp, jp));
-        }
+        let mut scratch = (tmp, vec![0.0f32; dg.nx]);
+        planes
+            .chunks_mut(pl)
+            .enumerate()
+            .for_each(|jp| one(&mut scratch, jp));
     }
 
     /// `out` (the destination's nodes along x) interpolated from `row`
@@ -578,31 +555,32 @@ pub(crate) struct Interface {
 }
 
 /// Apply `fills` from `src` to `dst`, writing (or, with `add`, adding to)
-/// the destination's ghost rows; the fields that `keep` accepts only.
-/// With `par`, the fields in parallel, each field's fill in one piece:
-/// a fill is a few hundred thousand multiply-adds, so one fork-join per
-/// call instead of two per field and fill keeps the threads busy.
-#[allow(clippy::too_many_arguments)]
-fn run<const N: usize>(
-    fills: &[Fill],
+/// the destination's ghost rows. With `par`, the fields in parallel, each
+/// field's fill in one piece: a fill is a few hundred thousand
+/// multiply-adds, so one fork-join per call instead of two per field and
+/// fill keeps the threads busy.
+fn run<'f, const N: usize>(
+    fills: impl IntoIterator<Item = &'f Fill>,
     dst: &mut [Vec<f32>; N],
     dg: &Geometry,
     src: &[Vec<f32>; N],
     sg: &Geometry,
     par: bool,
     add: bool,
-    keep: impl Fn(&Fill) -> bool + Sync,
 ) {
     // one fill per field: the work items write disjoint fields
-    let mut work: Vec<(&Fill, &mut Vec<f32>)> = Vec::with_capacity(N);
-    for (c, d) in dst.iter_mut().enumerate() {
-        let mut of = fills.iter().filter(|f| f.field == c && keep(f));
-        if let Some(f) = of.next() {
-            assert!(of.next().is_none(), "two fills of field {c}");
-            work.push((f, d));
-        }
-    }
-    let one = |(f, d): (&Fill, &mut Vec<f32>)| f.apply(d, dg, &src[f.field], sg, false, add);
+    let mut fields: Vec<Option<&mut Vec<f32>>> = dst.iter_mut().map(Some).collect();
+    let work: Vec<(&Fill, &mut Vec<f32>)> = fills
+        .into_iter()
+        .map(|f| {
+            let d = fields[f.field].take();
+            (
+                f,
+                d.unwrap_or_else(|| panic!("two fills of field {}", f.field)),
+            )
+        })
+        .collect();
+    let one = |(f, d): (&Fill, &mut Vec<f32>)| f.apply(d, dg, &src[f.field], sg, add);
     if par {
         work.into_par_iter().for_each(one);
     } else {
@@ -678,9 +656,9 @@ impl Interface {
         par: bool,
     ) {
         let f = self.set::<N>();
-        run(&f.low, lower, lg, upper, ug, par, false, |_| true);
-        run(&f.up, upper, ug, lower, lg, par, false, |_| true);
-        run(&f.low8, lower, lg, upper, ug, par, false, |_| true);
+        run(&f.low, lower, lg, upper, ug, par, false);
+        run(&f.up, upper, ug, lower, lg, par, false);
+        run(&f.low8, lower, lg, upper, ug, par, false);
     }
 
     /// Fill both blocks' velocity ghost rows across the interface.
@@ -722,9 +700,9 @@ impl Interface {
     ) {
         let f = self.set::<N>();
         if own_taps {
-            run(&f.low8_own, lower, lg, upper, ug, par, false, |_| true);
+            run(&f.low8_own, lower, lg, upper, ug, par, false);
         } else {
-            run(&f.low, lower, lg, upper, ug, par, false, |_| true);
+            run(&f.low, lower, lg, upper, ug, par, false);
         }
     }
 
@@ -741,8 +719,8 @@ impl Interface {
         par: bool,
     ) {
         let f = self.set::<N>();
-        let keep = |u: &Fill| !filtered_only || f.low8.iter().any(|g| g.field == u.field);
-        run(&f.up, upper, ug, lower, lg, par, false, keep);
+        let read = |u: &&Fill| !filtered_only || f.low8.iter().any(|g| g.field == u.field);
+        run(f.up.iter().filter(read), upper, ug, lower, lg, par, false);
     }
 
     /// Add the filter's taps on the upper block's ghost rows (filled from
@@ -755,15 +733,6 @@ impl Interface {
         lg: &Geometry,
         par: bool,
     ) {
-        run(
-            &self.set::<N>().low8_ghost,
-            lower,
-            lg,
-            upper,
-            ug,
-            par,
-            true,
-            |_| true,
-        );
+        run(&self.set::<N>().low8_ghost, lower, lg, upper, ug, par, true);
     }
 }

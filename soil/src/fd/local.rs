@@ -529,8 +529,7 @@ fn scatter_own<const N: usize>(
     for (d, s) in dst.iter_mut().zip(src) {
         for j in 0..sg.ny {
             for k in 0..sg.nz {
-                let a = (j * sg.nz + k) * sg.nx;
-                let b = (j * geo.nz + k) * geo.nx + off;
+                let (a, b) = (sg.own_idx(0, j, k), geo.own_idx(off, j, k));
                 d[b..b + n].copy_from_slice(&s[a..a + n]);
             }
         }

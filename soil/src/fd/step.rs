@@ -25,7 +25,7 @@ use thiserror::Error;
 use super::Simulation;
 use super::block::State;
 use super::cpml::plane_regs;
-use super::exec::{planes, transpose};
+use super::exec::plane_sets;
 use super::local::LocalStep;
 use super::multirate::LowerRate;
 use crate::kernel::{self, StressItem, VelItem};
@@ -236,14 +236,9 @@ impl Simulation {
         let g = &self.geo;
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let pl = g.plane_len();
-        let [vx, vy, vz] = &mut self.st.v;
         let [sxx, syy, szz, sxy, sxz, syz] = &self.st.s;
         let s: [&[f32]; 6] = [sxx, syy, szz, sxy, sxz, syz];
-        let fields = transpose([
-            planes(vx, pl, HALO, ny),
-            planes(vy, pl, HALO, ny),
-            planes(vz, pl, HALO, ny),
-        ]);
+        let fields = plane_sets(&mut self.st.v, pl, HALO, ny);
         let regs = plane_regs(&self.pml_info, &mut self.pml_psi, ny, nx, nz, true);
         let mut items: Vec<VelItem> = fields
             .into_iter()
@@ -267,44 +262,18 @@ impl Simulation {
         let pl = g.plane_len();
         let [vx, vy, vz] = &self.st.v;
         let v: [&[f32]; 3] = [vx, vy, vz];
-        let [sxx, syy, szz, sxy, sxz, syz] = &mut self.st.s;
-        let fields = transpose([
-            planes(sxx, pl, HALO, ny),
-            planes(syy, pl, HALO, ny),
-            planes(szz, pl, HALO, ny),
-            planes(sxy, pl, HALO, ny),
-            planes(sxz, pl, HALO, ny),
-            planes(syz, pl, HALO, ny),
-        ]);
+        let fields = plane_sets(&mut self.st.s, pl, HALO, ny);
+        // the damping's state has no halo
         let prev: Vec<Option<[&mut [f32]; 6]>> = match &mut self.st.prev {
-            Some(p) => {
-                let [p0, p1, p2, p3, p4, p5] = p;
-                transpose([
-                    planes(p0, nx * nz, 0, ny),
-                    planes(p1, nx * nz, 0, ny),
-                    planes(p2, nx * nz, 0, ny),
-                    planes(p3, nx * nz, 0, ny),
-                    planes(p4, nx * nz, 0, ny),
-                    planes(p5, nx * nz, 0, ny),
-                ])
+            Some(p) => plane_sets(p, nx * nz, 0, ny)
                 .into_iter()
                 .map(Some)
-                .collect()
-            }
+                .collect(),
             None => (0..ny).map(|_| None).collect(),
         };
         let mut mem: Vec<Vec<[&mut [f32]; 6]>> = (0..ny).map(|_| vec![]).collect();
         for m in self.st.mem.iter_mut() {
-            let [p0, p1, p2, p3, p4, p5] = m;
-            let t = transpose([
-                planes(p0, nx * nz, 0, ny),
-                planes(p1, nx * nz, 0, ny),
-                planes(p2, nx * nz, 0, ny),
-                planes(p3, nx * nz, 0, ny),
-                planes(p4, nx * nz, 0, ny),
-                planes(p5, nx * nz, 0, ny),
-            ]);
-            for (j, p) in t.into_iter().enumerate() {
+            for (j, p) in plane_sets(m, nx * nz, 0, ny).into_iter().enumerate() {
                 mem[j].push(p);
             }
         }
