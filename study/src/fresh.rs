@@ -52,6 +52,7 @@ pub const RUN_CODE: &[&str] = &[
     ":(exclude)orchestrator/src/results/mod.rs",
     ":(exclude)orchestrator/src/results/pass.rs",
     ":(exclude)orchestrator/src/results/markdown.rs",
+    ":(exclude)orchestrator/src/results/config.rs",
     ":(exclude)orchestrator/src/results/compare.rs",
     // (and `post/`, the plot and analysis modules since they moved there,
     // with the plots' font)

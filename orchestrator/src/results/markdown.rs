@@ -5,10 +5,10 @@
 //! scenario gave them, PPV and other velocities to 3 significant figures,
 //! frequencies to 0.1 Hz, times to 0.1 s.
 
+use super::config::{ConfigRecord, PlanRecord, ScenarioRecord};
 use super::pass::{COMPONENTS, CompFit, PassReport};
 use super::summary::{IncompleteRun, PassStatus, RunSummary, Summary};
-use super::{ResultsError, num, text, write_text};
-use serde_json::Value;
+use super::{ResultsError, write_text};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -75,7 +75,12 @@ pub(crate) fn write(
     written: &mut Vec<PathBuf>,
 ) -> Result<(), ResultsError> {
     let mut s = match summary {
-        Summary::Complete(run) => run_sections(run),
+        Summary::Complete(run) => {
+            let record = |e| ResultsError::record(dir, e);
+            let config = ConfigRecord::of(run).map_err(record)?;
+            let plan = PlanRecord::of(run).map_err(record)?;
+            run_sections(run, &config.scenario, &plan)
+        }
         Summary::Incomplete(stop) => stopped_sections(stop),
     };
     ppv_section(&mut s, ppv_plot_note);
@@ -101,10 +106,10 @@ fn stopped_sections(stop: &IncompleteRun) -> String {
 
 /// The head of the report of a finished run: status, scenario, vehicles,
 /// solver and wall times.
-fn run_sections(summary: &RunSummary) -> String {
+fn run_sections(summary: &RunSummary, config: &ScenarioRecord, plan: &PlanRecord) -> String {
     let mut s = run_status(summary);
-    scenario_section(&mut s, summary);
-    solver_section(&mut s, summary);
+    scenario_section(&mut s, summary, config);
+    solver_section(&mut s, summary, plan);
     s
 }
 
@@ -142,15 +147,11 @@ fn run_status(summary: &RunSummary) -> String {
 }
 
 /// The scenario: its identity and each pass's vehicles.
-fn scenario_section(s: &mut String, summary: &RunSummary) {
-    let scn = summary
-        .configuration
-        .pointer("/scenario")
-        .unwrap_or(&Value::Null);
+fn scenario_section(s: &mut String, summary: &RunSummary, config: &ScenarioRecord) {
     let _ = writeln!(s, "## Scenario\n");
     let _ = writeln!(s, "- name: {}", summary.scenario);
-    if !text(scn, "description").is_empty() {
-        let _ = writeln!(s, "- description: {}", text(scn, "description"));
+    if let Some(d) = config.description.as_deref().filter(|d| !d.is_empty()) {
+        let _ = writeln!(s, "- description: {d}");
     }
     let _ = writeln!(s, "- scenario file: `{}`", summary.scenario_file);
     let _ = writeln!(s, "- scenario SHA-256: `{}`", summary.scenario_sha256);
@@ -193,11 +194,11 @@ fn scenario_section(s: &mut String, summary: &RunSummary) {
 }
 
 /// The solver: engine, grid, time step, layers and wall times.
-fn solver_section(s: &mut String, summary: &RunSummary) {
+fn solver_section(s: &mut String, summary: &RunSummary, plan: &PlanRecord) {
     let solver = &summary.solver;
-    let plan = &solver.plan;
     // Counts print as the numbers they are, NaN where the engine has none.
     let count = |c: Option<usize>| c.map_or(f64::NAN, |c| c as f64);
+    let num = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let _ = writeln!(s, "\n## Solver\n");
     let _ = writeln!(s, "- engine: {}", solver.engine);
     let _ = writeln!(
@@ -210,10 +211,10 @@ fn solver_section(s: &mut String, summary: &RunSummary) {
         s,
         "- cells: {} (nx × ny × nz = {} × {} × {}), order {}",
         count(solver.cells),
-        num(plan, "nx"),
-        num(plan, "ny"),
-        num(plan, "nz"),
-        num(plan, "order")
+        count(plan.nx),
+        count(plan.ny),
+        count(plan.nz),
+        count(plan.order.map(|o| o as usize))
     );
     let _ = writeln!(
         s,
@@ -226,21 +227,18 @@ fn solver_section(s: &mut String, summary: &RunSummary) {
     let _ = writeln!(
         s,
         "- Courant number {} (limit {}), dt limited by {}",
-        sig3(num(plan, "courant")),
-        sig3(num(plan, "cfl_limit")),
-        text(plan, "dt_limiting_layer")
+        sig3(num(plan.courant)),
+        sig3(num(plan.cfl_limit)),
+        plan.dt_limiting_layer.as_deref().unwrap_or("")
     );
     let _ = writeln!(
         s,
         "- points per wavelength: minimum {} in {} (required {})",
-        one_decimal(num(plan, "min_points_per_wavelength")),
-        text(plan, "ppw_limiting_layer"),
-        given(num(plan, "required_points_per_wavelength"))
+        one_decimal(num(plan.min_points_per_wavelength)),
+        plan.ppw_limiting_layer.as_deref().unwrap_or(""),
+        given(num(plan.required_points_per_wavelength))
     );
-    let layers = plan
-        .get("layers")
-        .and_then(Value::as_array)
-        .map_or(&[][..], Vec::as_slice);
+    let layers = &plan.layers;
     if !layers.is_empty() {
         let _ = writeln!(
             s,
@@ -251,11 +249,11 @@ fn solver_section(s: &mut String, summary: &RunSummary) {
             let _ = writeln!(
                 s,
                 "| {} | {:.1} | {:.1} | {:.0} | {:.1} |",
-                text(l, "name"),
-                num(l, "vp_m_s"),
-                num(l, "vs_m_s"),
-                num(l, "density_kg_m3"),
-                num(l, "points_per_wavelength")
+                l.name,
+                num(l.vp_m_s),
+                num(l.vs_m_s),
+                num(l.density_kg_m3),
+                num(l.points_per_wavelength)
             );
         }
     }

@@ -12,6 +12,7 @@
 //! [`compare`] puts the PPVs of two or more runs side by side.
 
 mod compare;
+pub mod config;
 mod markdown;
 mod pass;
 pub mod summary;
@@ -19,7 +20,6 @@ pub mod summary;
 pub use compare::{Comparison, compare};
 pub use summary::{RunSummary, Summary, SummaryError};
 
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// Why the results of a run could not be built (a missing or malformed input
@@ -29,6 +29,15 @@ pub enum ResultsError {
     /// `summary.json` could not be read or is malformed.
     #[error(transparent)]
     Summary(#[from] SummaryError),
+    /// The configuration or the soil plan in `summary.json` does not
+    /// read.
+    #[error("{}: {source}", path.display())]
+    Record {
+        /// The run's `summary.json`.
+        path: PathBuf,
+        /// Which record and why.
+        source: config::RecordError,
+    },
     /// A CSV file could not be read.
     #[error("{}: {source}", path.display())]
     Csv {
@@ -112,6 +121,14 @@ pub enum AnalysisError {
 }
 
 impl ResultsError {
+    /// The `summary.json` of run folder `dir` records `source`'s problem.
+    pub(crate) fn record(dir: &Path, source: config::RecordError) -> Self {
+        Self::Record {
+            path: dir.join(summary::FILE),
+            source,
+        }
+    }
+
     /// `path` lacks what the results need.
     pub(crate) fn table(path: &Path, problem: TableProblem) -> Self {
         Self::Table {
@@ -220,18 +237,6 @@ pub(crate) fn write_text(
     })?;
     written.push(path);
     Ok(())
-}
-
-/// `v[key]` as f64 (NaN when missing or not a number), for the parts of
-/// the summary kept as JSON (the configuration, the soil plan).
-pub(crate) fn num(v: &Value, key: &str) -> f64 {
-    v.get(key).and_then(Value::as_f64).unwrap_or(f64::NAN)
-}
-
-/// `v[key]` as a string ("" when missing), for the parts of the summary
-/// kept as JSON.
-pub(crate) fn text<'a>(v: &'a Value, key: &str) -> &'a str {
-    v.get(key).and_then(Value::as_str).unwrap_or("")
 }
 
 /// Builds every result file of the finished run in `dir` from its files

@@ -1,7 +1,8 @@
 //! The result files of one pass.
 
+use super::config::{ConfigRecord, ScenarioRecord, obstacle_kind};
 use super::summary::{PassSummary, RunSummary};
-use super::{ResultsError, Table, TableProblem, text, write_text};
+use super::{ResultsError, Table, TableProblem, write_text};
 use crate::analysis::octave::{BAND_DESCRIPTION, V_REF_M_S};
 use crate::analysis::{
     self, AssessError, Assessment, BuildingClass, ExpFit, FitError, MM_PER_M, PowerFit, Window,
@@ -83,7 +84,9 @@ pub(crate) fn process(
     p: &PassSummary,
     written: &mut Vec<PathBuf>,
 ) -> Result<PassReport, ResultsError> {
-    let config = &summary.configuration;
+    let config = &ConfigRecord::of(summary)
+        .map_err(|source| ResultsError::record(dir, source))?
+        .scenario;
     let name = p.name.clone();
     let pdir = dir.join(&name);
     let rpath = pdir.join("receivers.csv");
@@ -463,16 +466,11 @@ struct Assessed {
 }
 
 impl Assessed {
-    fn of(config: &Value, receivers: &[ReceiverPpv]) -> Self {
-        let cfg = config
-            .pointer("/scenario/assessment")
-            .cloned()
-            .unwrap_or(Value::Null);
-        let line = cfg.get("din4150_class").and_then(Value::as_u64);
-        let class = line
-            .and_then(|l| u8::try_from(l).ok())
-            .and_then(BuildingClass::from_line);
-        let user_limit_mm_s = cfg.get("user_limit_mm_s").and_then(Value::as_f64);
+    fn of(config: &ScenarioRecord, receivers: &[ReceiverPpv]) -> Self {
+        let cfg = config.assessment.as_ref();
+        let line = cfg.map(|a| u64::from(a.din4150_class));
+        let class = cfg.and_then(|a| BuildingClass::from_line(a.din4150_class));
+        let user_limit_mm_s = cfg.and_then(|a| a.user_limit_mm_s);
         let note = match (class, user_limit_mm_s) {
             (None, None) => Some(format!(
                 "no DIN 4150-3 class (din4150_class = {:?}) and no user limit in the configuration",
@@ -532,7 +530,7 @@ impl Assessed {
 struct PassPlots<'a> {
     pdir: &'a Path,
     name: &'a str,
-    config: &'a Value,
+    config: &'a ScenarioRecord,
     p: &'a PassSummary,
     rec: &'a Receivers,
     axles: &'a Axles,
@@ -612,8 +610,9 @@ impl PassPlots<'_> {
     fn axle_spectra(&self) -> Result<(), plot::PlotError> {
         let f_max_soil = self
             .config
-            .pointer("/scenario/soil/f_max_hz")
-            .and_then(Value::as_f64)
+            .soil
+            .as_ref()
+            .and_then(|s| s.f_max_hz)
             .unwrap_or(25.0);
         let mut marker_labels = Vec::new();
         for v in &self.p.vehicles {
@@ -721,17 +720,6 @@ fn distinct(v: &[f64]) -> Vec<f64> {
     d
 }
 
-/// Length along the road of an obstacle of the configuration, if known.
-fn obstacle_length_m(o: &Value) -> Option<f64> {
-    let g = |k: &str| o.get(k).and_then(Value::as_f64);
-    match text(o, "kind") {
-        "plateau" => Some(g("up_ramp_m")? + g("top_m")? + g("down_ramp_m")?),
-        "sine-hump" => g("length_m"),
-        "circular-hump" => g("chord_m"),
-        _ => None,
-    }
-}
-
 /// A field on the surface grid read from columns of a CSV table.
 struct SurfaceGrid {
     x_m: Vec<f64>,
@@ -770,7 +758,7 @@ impl SurfaceGrid {
         title: &str,
         value_label: &str,
         signed: bool,
-        config: &Value,
+        config: &ScenarioRecord,
     ) -> Result<(), plot::PlotError> {
         let (xs, ys) = (&self.x_m, &self.y_m);
         let (Some(&xmin), Some(&xmax), Some(&ymin), Some(&ymax)) =
@@ -815,14 +803,15 @@ impl SurfaceGrid {
 /// clipped to the map's x range, from the run's configuration (as in the
 /// summary) of `pass`.
 fn road_outlines(
-    config: &Value,
+    config: &ScenarioRecord,
     pass: &str,
     (xmin, xmax): (f64, f64),
     (ymin, ymax): (f64, f64),
 ) -> Vec<(String, f64, f64, f64, f64)> {
     let half = config
-        .pointer("/scenario/soil/pavement/width_m")
-        .and_then(Value::as_f64)
+        .soil
+        .as_ref()
+        .and_then(|s| s.pavement.as_ref()?.width_m)
         .map(|w| w / 2.0);
     let mut rects = Vec::new();
     let Some(h) = half else {
@@ -833,39 +822,26 @@ fn road_outlines(
         return rects;
     }
     rects.push((format!("road |x| <= {h} m"), x0, x1, ymin, ymax));
-    let empty = Vec::new();
-    // The pass's own road if it has one, else the scenario's.
-    let own = config
-        .pointer("/scenario/pass")
-        .and_then(Value::as_array)
-        .and_then(|ps| ps.iter().find(|p| text(p, "name") == pass))
-        .and_then(|p| p.get("road"))
-        .filter(|r| !r.is_null());
-    let obstacles = match own {
-        Some(r) => r.get("obstacle"),
-        None => config.pointer("/scenario/road/obstacle"),
-    }
-    .and_then(Value::as_array)
-    .unwrap_or(&empty);
-    for (k, o) in obstacles.iter().enumerate() {
-        let (Some(s), Some(len)) = (
-            o.get("start_m").and_then(Value::as_f64),
-            obstacle_length_m(o),
-        ) else {
+    for (k, o) in config.road_of(pass).obstacles.iter().enumerate() {
+        let Some((s0, s1)) = o.analytic_extent_m() else {
             continue;
         };
         rects.push((
-            format!("obstacle {} ({})", k + 1, text(o, "kind")),
+            format!("obstacle {} ({})", k + 1, obstacle_kind(o)),
             x0,
             x1,
-            s,
-            s + len,
+            s0,
+            s1,
         ));
     }
     rects
 }
 
-fn surface_peaks_plot(pdir: &Path, name: &str, config: &Value) -> Result<(), plot::PlotError> {
+fn surface_peaks_plot(
+    pdir: &Path,
+    name: &str,
+    config: &ScenarioRecord,
+) -> Result<(), plot::PlotError> {
     let path = pdir.join("surface_peaks.csv");
     let t = Table::read(&path).map_err(|e| plot::PlotError::Draw(e.to_string()))?;
     let (Some(x), Some(y), Some(v)) = (t.col("x_m"), t.col("y_m"), t.col("peak_speed_mm_s")) else {
@@ -890,7 +866,7 @@ fn surface_peaks_plot(pdir: &Path, name: &str, config: &Value) -> Result<(), plo
 fn snapshot_plots(
     pdir: &Path,
     name: &str,
-    config: &Value,
+    config: &ScenarioRecord,
 ) -> Result<Vec<(String, Result<(), plot::PlotError>)>, plot::PlotError> {
     let path = pdir.join("surface_snapshots.csv");
     let t = Table::read(&path).map_err(|e| plot::PlotError::Draw(e.to_string()))?;

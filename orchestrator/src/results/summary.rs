@@ -36,7 +36,8 @@ pub struct RunSummary {
     /// The resolved configuration: the scenario as parsed (defaults filled
     /// in) and each vehicle and FMU file with its hash. Kept as JSON: it
     /// mirrors the scenario and vehicle files, whose schemas have their own
-    /// types and grow over time.
+    /// types and grow over time; what is derived from a run reads it as
+    /// [`super::config::ConfigRecord`].
     pub configuration: Value,
     /// Scenario name.
     pub scenario: String,
@@ -85,7 +86,8 @@ pub struct Solver {
     /// Which part of the tyre force the ground receives.
     pub soil_load: SoilLoad,
     /// The soil crate's plan of the FD grid (null for the layered engine).
-    /// Kept as JSON: it is that crate's record, with its own fields.
+    /// Kept as JSON: it is that crate's record, with its own fields; what is
+    /// derived from a run reads it as [`super::config::PlanRecord`].
     pub plan: Value,
 }
 

@@ -6,6 +6,7 @@ use super::super::plan::{Engine, HUMP_PASS, Role};
 use super::doc::Doc;
 use super::format::g;
 use super::{DEFAULT_GRID_VX_REL, DEFAULT_GRID_VZ_REL, GRID_REL, ReportError, first_pass, one};
+use roadvib::results::config::PlanRecord;
 use std::fmt::Write as _;
 
 /// The PPV table of pass `b` (labelled `lb`) against pass `a` (`la`) at
@@ -218,8 +219,8 @@ pub(super) fn default_grid(doc: &mut Doc, st: &[StudyResult]) -> Result<(), Repo
         }
         // the check means something only if the two ran on different grids
         let grids = (
-            has_blocks_or_own_steps(study),
-            has_blocks_or_own_steps(reference),
+            has_blocks_or_own_steps(study)?,
+            has_blocks_or_own_steps(reference)?,
         );
         let ok = missing.is_empty()
             && finite
@@ -261,9 +262,11 @@ fn default_grid_check(what: &str) -> String {
 
 /// Whether a study's FD grid had more than one block or a part at its
 /// own time step (from the soil plan in its `summary.json`).
-fn has_blocks_or_own_steps(s: &StudyResult) -> bool {
-    let plan = &s.summary.solver.plan;
-    let blocks = plan["blocks"].as_array().map_or(0, Vec::len);
-    let lower = plan["lower_substeps"].as_u64().unwrap_or(1);
-    blocks > 1 || !plan["lts"].is_null() || lower > 1
+fn has_blocks_or_own_steps(s: &StudyResult) -> Result<bool, ReportError> {
+    PlanRecord::of(&s.summary)
+        .map(|p| p.has_blocks_or_own_steps())
+        .map_err(|source| ReportError::Record {
+            study: s.study.id.to_string(),
+            source,
+        })
 }

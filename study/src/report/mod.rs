@@ -69,6 +69,15 @@ pub const R2_LIMIT: f64 = 0.9;
 /// Why the report could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// A study's `summary.json` records a configuration or a soil plan
+    /// that does not read.
+    #[error("study {study}: summary.json: {source}")]
+    Record {
+        /// The study's id.
+        study: String,
+        /// Which record and why.
+        source: roadvib::results::config::RecordError,
+    },
     /// No finished study plays a role the report needs.
     #[error("no study with role {0:?}")]
     NoStudy(Role),
