@@ -111,10 +111,13 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         let mut found = None;
         if !opts.rerun {
             let here = runner::reusable(&files, text, &base).map(|s| (s, Source::Reused));
+            // a run judged out of date here is not judged (and said) again
+            // when the archive holds the same commit's
+            let judged = here.as_ref().map(|f| f.0.commit.clone());
             let kept = || {
                 archive
                     .and_then(|a| archive::stamp(a, &study.id))
-                    .filter(|s| s.is_of(text, &base))
+                    .filter(|s| s.is_of(text, &base) && Some(&s.commit) != judged.as_ref())
                     .map(|s| (s, Source::Archive))
             };
             let stands = |f: &(Stamp, Source)| still_stands(&tag(k), &f.0, &build);
