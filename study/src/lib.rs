@@ -82,124 +82,13 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
             return Err(ValidateError::UnknownStudy(id.clone(), ids.join(", ")));
         }
     }
-    let selected: Vec<_> = all
+    let batch = Batch::new(opts, &all)?;
+    let (mut done, pending) = batch.standing()?;
+    batch.run(&exe, batch.longest_first(pending), &mut done)?;
+    let finished: Vec<_> = batch
+        .selected
         .iter()
-        .filter(|s| opts.only.is_empty() || opts.only.contains(&s.id))
-        .collect();
-    // derive every scenario first: a broken shipped file fails before hours of runs
-    let texts = selected
-        .iter()
-        .map(|s| plan::scenario_text(s, &opts.scenarios, opts.grid))
-        .collect::<Result<Vec<_>, _>>()?;
-    let base =
-        plan::scenarios_base(&opts.scenarios).map_err(|source| runner::StudyRunError::Io {
-            path: opts.scenarios.clone(),
-            source,
-        })?;
-    let build = runner::build_commit();
-    // the archive holds results, not smoke tests
-    let archive = opts
-        .archive
-        .as_deref()
-        .filter(|_| opts.grid == StudyGrid::Shipped);
-    let tag = |k: usize| format!("study {}/{} {}", k + 1, selected.len(), selected[k].id);
-    // the studies that stand as they are, restored or reused; the others run
-    let mut done: Vec<Option<(Stamp, Source)>> = vec![None; selected.len()];
-    let mut pending = Vec::new();
-    for (k, (study, text)) in selected.iter().zip(&texts).enumerate() {
-        let files = runner::StudyFiles::of(&opts.out, &study.id);
-        let mut found = None;
-        if !opts.rerun {
-            let here = runner::reusable(&files, text, &base).map(|s| (s, Source::Reused));
-            // a run judged out of date here is not judged (and said) again
-            // when the archive holds the same commit's
-            let judged = here.as_ref().map(|f| f.0.commit.clone());
-            let kept = || {
-                archive
-                    .and_then(|a| archive::stamp(a, &study.id))
-                    .filter(|s| s.is_of(text, &base) && Some(&s.commit) != judged.as_ref())
-                    .map(|s| (s, Source::Archive))
-            };
-            let stands = |f: &(Stamp, Source)| still_stands(&tag(k), &f.0, &build);
-            found = here.filter(stands).or_else(|| kept().filter(stands));
-        }
-        match found {
-            Some((stamp, source)) => {
-                if source == Source::Archive
-                    && let Some(a) = archive
-                {
-                    archive::restore(a, &files, &stamp, text)?;
-                }
-                finish(&tag(k), archive, &files, &stamp, source, text, &base);
-                done[k] = Some((stamp, source));
-            }
-            None => pending.push(k),
-        }
-    }
-    // with several at once the longest start first (by their last wall
-    // time, unknown ones first), so that no long one is left for the end
-    if opts.jobs > 1 {
-        // each stamp read once, not at every comparison
-        let mut last: Vec<(f64, usize)> = pending
-            .iter()
-            .map(|&k| {
-                let wall = archive
-                    .and_then(|a| archive::stamp(a, &selected[k].id))
-                    .map_or(f64::INFINITY, |s| s.wall_s);
-                (wall, k)
-            })
-            .collect();
-        last.sort_by(|a, b| b.0.total_cmp(&a.0));
-        pending = last.into_iter().map(|(_, k)| k).collect();
-    }
-    let queue = std::sync::Mutex::new(std::collections::VecDeque::from(pending));
-    let failed = std::sync::Mutex::new(None::<runner::StudyRunError>);
-    let done = std::sync::Mutex::new(done);
-    std::thread::scope(|scope| {
-        for _ in 0..opts.jobs.max(1) {
-            scope.spawn(|| {
-                loop {
-                    if failed.lock().expect("no worker panics").is_some() {
-                        return;
-                    }
-                    let Some(k) = queue.lock().expect("no worker panics").pop_front() else {
-                        return;
-                    };
-                    let (study, text) = (selected[k], &texts[k]);
-                    let files = runner::StudyFiles::of(&opts.out, &study.id);
-                    eprintln!(
-                        "{} ({}, {} engine): running, log {}",
-                        tag(k),
-                        study.what,
-                        study.engine.as_str(),
-                        files.log.display()
-                    );
-                    match runner::run_study(&exe, &opts.out, study, text, &base) {
-                        Ok(stamp) => {
-                            finish(&tag(k), archive, &files, &stamp, Source::Ran, text, &base);
-                            done.lock().expect("no worker panics")[k] = Some((stamp, Source::Ran));
-                        }
-                        Err(e) => {
-                            // the other running studies finish: they are
-                            // archived and reused by the next validate (the
-                            // error itself is the command's to report)
-                            if opts.jobs > 1 {
-                                eprintln!("{}: failed; the running studies finish first", tag(k));
-                            }
-                            failed.lock().expect("no worker panics").get_or_insert(e);
-                            return;
-                        }
-                    }
-                }
-            });
-        }
-    });
-    if let Some(e) = failed.into_inner().expect("no worker panics") {
-        return Err(e.into());
-    }
-    let finished: Vec<_> = selected
-        .iter()
-        .zip(done.into_inner().expect("no worker panics"))
+        .zip(done)
         .map(|(study, d)| {
             let (stamp, source) = d.expect("every study stands, was restored or ran");
             (*study, stamp, source)
@@ -224,6 +113,207 @@ pub fn validate(opts: &Options) -> Result<Vec<PathBuf>, ValidateError> {
         date_utc: runner::utc_now(),
     };
     Ok(report::write(&inputs, &opts.docs)?)
+}
+
+/// Each selected study's finished run and where it came from (None: not yet).
+type Finished = Vec<Option<(Stamp, Source)>>;
+
+/// The studies one `validate` runs, with their derived scenarios.
+struct Batch<'a> {
+    opts: &'a Options,
+    /// The studies `--only` selects, in plan order.
+    selected: Vec<&'a plan::Study>,
+    /// Each selected study's derived scenario text.
+    texts: Vec<String>,
+    /// What the derived scenarios' relative paths lean on (see
+    /// [`plan::scenarios_base`]).
+    base: String,
+    /// The archive, for shipped-grid studies only.
+    archive: Option<&'a std::path::Path>,
+}
+
+impl<'a> Batch<'a> {
+    /// The selected studies of `all`, every scenario derived first: a broken
+    /// shipped file fails before hours of runs.
+    fn new(opts: &'a Options, all: &'a [plan::Study]) -> Result<Self, ValidateError> {
+        let selected: Vec<_> = all
+            .iter()
+            .filter(|s| opts.only.is_empty() || opts.only.contains(&s.id))
+            .collect();
+        let texts = selected
+            .iter()
+            .map(|s| plan::scenario_text(s, &opts.scenarios, opts.grid))
+            .collect::<Result<Vec<_>, _>>()?;
+        let base =
+            plan::scenarios_base(&opts.scenarios).map_err(|source| runner::StudyRunError::Io {
+                path: opts.scenarios.clone(),
+                source,
+            })?;
+        // the archive holds results, not smoke tests
+        let archive = opts
+            .archive
+            .as_deref()
+            .filter(|_| opts.grid == StudyGrid::Shipped);
+        Ok(Batch {
+            opts,
+            selected,
+            texts,
+            base,
+            archive,
+        })
+    }
+
+    /// How study `k` is named in what `validate` prints.
+    fn tag(&self, k: usize) -> String {
+        format!(
+            "study {}/{} {}",
+            k + 1,
+            self.selected.len(),
+            self.selected[k].id
+        )
+    }
+
+    /// The studies that stand as they are, reused from the study folder or
+    /// restored from the archive, and the indices of the others, which run.
+    fn standing(&self) -> Result<(Finished, Vec<usize>), ValidateError> {
+        let build = runner::build_commit();
+        let mut done: Finished = vec![None; self.selected.len()];
+        let mut pending = Vec::new();
+        for (k, (study, text)) in self.selected.iter().zip(&self.texts).enumerate() {
+            let files = runner::StudyFiles::of(&self.opts.out, &study.id);
+            let mut found = None;
+            if !self.opts.rerun {
+                let here = runner::reusable(&files, text, &self.base).map(|s| (s, Source::Reused));
+                // a run judged out of date here is not judged (and said)
+                // again when the archive holds the same commit's
+                let judged = here.as_ref().map(|f| f.0.commit.clone());
+                let kept = || {
+                    self.archive
+                        .and_then(|a| archive::stamp(a, &study.id))
+                        .filter(|s| s.is_of(text, &self.base) && Some(&s.commit) != judged.as_ref())
+                        .map(|s| (s, Source::Archive))
+                };
+                let stands = |f: &(Stamp, Source)| still_stands(&self.tag(k), &f.0, &build);
+                found = here.filter(stands).or_else(|| kept().filter(stands));
+            }
+            match found {
+                Some((stamp, source)) => {
+                    if source == Source::Archive
+                        && let Some(a) = self.archive
+                    {
+                        archive::restore(a, &files, &stamp, text)?;
+                    }
+                    finish(
+                        &self.tag(k),
+                        self.archive,
+                        &files,
+                        &stamp,
+                        source,
+                        text,
+                        &self.base,
+                    );
+                    done[k] = Some((stamp, source));
+                }
+                None => pending.push(k),
+            }
+        }
+        Ok((done, pending))
+    }
+
+    /// `pending` in the order to start them: with several at once the
+    /// longest first (by their last wall time, unknown ones first), so that
+    /// no long one is left for the end.
+    fn longest_first(&self, pending: Vec<usize>) -> Vec<usize> {
+        if self.opts.jobs <= 1 {
+            return pending;
+        }
+        // each stamp read once, not at every comparison
+        let mut last: Vec<(f64, usize)> = pending
+            .iter()
+            .map(|&k| {
+                let wall = self
+                    .archive
+                    .and_then(|a| archive::stamp(a, &self.selected[k].id))
+                    .map_or(f64::INFINITY, |s| s.wall_s);
+                (wall, k)
+            })
+            .collect();
+        last.sort_by(|a, b| b.0.total_cmp(&a.0));
+        last.into_iter().map(|(_, k)| k).collect()
+    }
+
+    /// Runs the `pending` studies, up to `--jobs` at once, each through
+    /// `exe run`, and records each in `done`. After a failure no study
+    /// starts; the running ones finish (and are archived).
+    fn run(
+        &self,
+        exe: &std::path::Path,
+        pending: Vec<usize>,
+        done: &mut Finished,
+    ) -> Result<(), runner::StudyRunError> {
+        let queue = std::sync::Mutex::new(std::collections::VecDeque::from(pending));
+        let failed = std::sync::Mutex::new(None::<runner::StudyRunError>);
+        let done = std::sync::Mutex::new(done);
+        std::thread::scope(|scope| {
+            for _ in 0..self.opts.jobs.max(1) {
+                scope.spawn(|| {
+                    while failed.lock().expect("no worker panics").is_none() {
+                        let Some(k) = queue.lock().expect("no worker panics").pop_front() else {
+                            return;
+                        };
+                        match self.run_one(exe, k) {
+                            Ok(stamp) => {
+                                done.lock().expect("no worker panics")[k] =
+                                    Some((stamp, Source::Ran));
+                            }
+                            Err(e) => {
+                                // the other running studies finish: they
+                                // are archived and reused by the next
+                                // validate (the error itself is the
+                                // command's to report)
+                                if self.opts.jobs > 1 {
+                                    eprintln!(
+                                        "{}: failed; the running studies finish first",
+                                        self.tag(k)
+                                    );
+                                }
+                                failed.lock().expect("no worker panics").get_or_insert(e);
+                                return;
+                            }
+                        }
+                    }
+                });
+            }
+        });
+        match failed.into_inner().expect("no worker panics") {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs study `k` and archives it.
+    fn run_one(&self, exe: &std::path::Path, k: usize) -> Result<Stamp, runner::StudyRunError> {
+        let (study, text) = (self.selected[k], &self.texts[k]);
+        let files = runner::StudyFiles::of(&self.opts.out, &study.id);
+        eprintln!(
+            "{} ({}, {} engine): running, log {}",
+            self.tag(k),
+            study.what,
+            study.engine.as_str(),
+            files.log.display()
+        );
+        let stamp = runner::run_study(exe, &self.opts.out, study, text, &self.base)?;
+        finish(
+            &self.tag(k),
+            self.archive,
+            &files,
+            &stamp,
+            Source::Ran,
+            text,
+            &self.base,
+        );
+        Ok(stamp)
+    }
 }
 
 /// Whether the run of `stamp` still stands for this build's code (see
