@@ -5,6 +5,7 @@
 use super::plan::Study;
 use super::runner::{Source, Stamp, StudyFiles};
 use roadvib::input::InputError;
+use roadvib::io::axle_loads::{AxleLoads, ReadAxleLoadsError};
 use roadvib::passes::{PassLoads, SimulatePassError, simulate_pass};
 use roadvib::results::summary::PassStatus;
 use roadvib::results::{ResultsError, RunSummary, SummaryError};
@@ -44,6 +45,9 @@ pub enum DataError {
     /// A CSV table (`axle_loads.csv`, Table 4) could not be read.
     #[error(transparent)]
     Table(#[from] ResultsError),
+    /// A pass's `axle_loads.csv` could not be read.
+    #[error(transparent)]
+    AxleLoads(#[from] ReadAxleLoadsError),
     /// `axle_loads.csv` lacks an axle's column.
     #[error("{}: no column {column}", path.display())]
     NoColumn {
@@ -211,17 +215,20 @@ pub fn load(
 /// Largest |csv - model| over all axles and samples the two share, relative
 /// to the largest |model| load.
 fn csv_difference(path: &Path, loads: &PassLoads) -> Result<f64, DataError> {
-    let table = roadvib::results::Table::read(path)?;
+    let file = AxleLoads::read(path)?;
     let mut worst = 0.0f64;
     let mut scale = 0.0f64;
     for v in &loads.vehicles {
         for (k, a) in v.result.axles.iter().enumerate() {
-            let key = format!("{}_axle{}_n", v.name, k + 1);
-            let col = table.col(&key).ok_or_else(|| DataError::NoColumn {
-                path: path.to_path_buf(),
-                column: key.clone(),
-            })?;
-            for (c, m) in col.iter().zip(&a.load_n) {
+            let col = file
+                .columns
+                .iter()
+                .find(|c| c.vehicle == v.name && c.axle == k + 1)
+                .ok_or_else(|| DataError::NoColumn {
+                    path: path.to_path_buf(),
+                    column: format!("{}_axle{}_n", v.name, k + 1),
+                })?;
+            for (c, m) in col.load_n.iter().zip(&a.load_n) {
                 worst = worst.max((c - m).abs());
                 scale = scale.max(m.abs());
             }

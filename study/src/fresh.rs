@@ -51,6 +51,7 @@ pub const RUN_CODE: &[&str] = &[
     // cannot change an archived run; `summary.json`'s own types stay
     ":(exclude)orchestrator/src/results/mod.rs",
     ":(exclude)orchestrator/src/results/pass.rs",
+    ":(exclude)orchestrator/src/results/pass",
     ":(exclude)orchestrator/src/results/markdown.rs",
     ":(exclude)orchestrator/src/results/config.rs",
     ":(exclude)orchestrator/src/results/compare.rs",

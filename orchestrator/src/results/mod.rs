@@ -38,6 +38,9 @@ pub enum ResultsError {
         /// Which record and why.
         source: config::RecordError,
     },
+    /// An `axle_loads.csv` could not be read.
+    #[error(transparent)]
+    AxleLoads(crate::io::axle_loads::ReadAxleLoadsError),
     /// A CSV file could not be read.
     #[error("{}: {source}", path.display())]
     Csv {
@@ -214,15 +217,20 @@ impl Table {
             .cols
             .first()
             .ok_or_else(|| ResultsError::table(path, TableProblem::NoColumns))?;
-        if t.len() < 2 {
-            return Err(ResultsError::table(path, TableProblem::TooFewRows));
-        }
-        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(ResultsError::table(path, TableProblem::BadTimeStep(dt)));
-        }
-        Ok(dt)
+        time_step(path, t)
     }
+}
+
+/// Mean sample interval (s) of the times `t` (s) of the file `path`.
+pub(crate) fn time_step(path: &Path, t: &[f64]) -> Result<f64, ResultsError> {
+    if t.len() < 2 {
+        return Err(ResultsError::table(path, TableProblem::TooFewRows));
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ResultsError::table(path, TableProblem::BadTimeStep(dt)));
+    }
+    Ok(dt)
 }
 
 /// Writes `text` to `path` and records it in `written`.
