@@ -8,8 +8,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_log10_tick,
-    fmt_tick, pad_linear, pad_log, round_log_ticks, same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range,
+    fmt_log10_tick, fmt_tick, pad_linear, pad_log, round_log_ticks, same_len, titled_chart,
 };
 
 /// An exponential attenuation curve `ln(PPV) = a X + b` (PPV in mm/s, X in m).
@@ -72,13 +72,8 @@ pub fn ppv_vs_distance(
         .map(f64::log10)
         .collect();
 
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 26))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
+    let root = canvas(path, (1000, 650))?;
+    let mut chart = titled_chart(&root, title, 26, 80)
         .build_cartesian_2d(x0..x1, y0.log10()..y1.log10())
         .map_err(draw_err)?;
     // The PPV axis gets its round ticks drawn by hand: plotters places log10

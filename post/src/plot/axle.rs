@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, pad_linear,
-    same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range,
+    pad_linear, same_len, titled_chart,
 };
 
 /// One axle's load history.
@@ -67,13 +67,8 @@ pub fn axle_load_history(
     let (x0, x1) = pad_linear(xr, 0.0);
     let (y0, y1) = pad_linear(yr, 0.08);
 
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 26))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
+    let root = canvas(path, (1000, 600))?;
+    let mut chart = titled_chart(&root, title, 26, 70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(draw_err)?;
     chart
@@ -147,13 +142,8 @@ pub fn axle_load_spectrum(
     let y1 = if yr.1 > 0.0 { yr.1 * 1.15 } else { 1.0 };
     let y0 = yr.0.min(0.0);
 
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 26))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
+    let root = canvas(path, (1000, 600))?;
+    let mut chart = titled_chart(&root, title, 26, 70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(draw_err)?;
     chart

@@ -1,9 +1,13 @@
 //! Shared plot helpers: font registration, colours, ranges, errors.
 
+use std::path::Path;
 use std::sync::OnceLock;
 
-use plotters::coord::CoordTranslate;
-use plotters::prelude::{BLACK, ChartContext, Color, DrawingBackend, SeriesLabelPosition, WHITE};
+use plotters::coord::{CoordTranslate, Shift};
+use plotters::prelude::{
+    BLACK, BitMapBackend, ChartBuilder, ChartContext, Color, DrawingArea, DrawingBackend,
+    IntoDrawingArea, SeriesLabelPosition, WHITE,
+};
 use plotters::style::{FontStyle, RGBColor, register_font};
 
 /// Errors of the plot functions (one enum for the module: the failure modes
@@ -36,6 +40,34 @@ static REGISTERED: OnceLock<bool> = OnceLock::new();
 
 /// Font family name used by all plots.
 pub(crate) const FAMILY: &str = "sans-serif";
+
+/// A white canvas of `size` pixels (width, height) for the PNG at `path`.
+pub(crate) fn canvas(
+    path: &Path,
+    size: (u32, u32),
+) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, PlotError> {
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err)?;
+    Ok(root)
+}
+
+/// The layout of a one-chart plot: `title` at `caption_px` pixels, 15-pixel
+/// margins, 50 pixels for the x axis's labels and `y_labels_px` for the y
+/// axis's.
+pub(crate) fn titled_chart<'a, 'b, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    caption_px: u32,
+    y_labels_px: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(title, (FAMILY, caption_px))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(y_labels_px);
+    builder
+}
 
 /// Registers the embedded font (once per process).
 pub(crate) fn ensure_font() -> Result<(), PlotError> {

@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
-    pad_linear, same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
+    pad_linear, same_len, titled_chart,
 };
 
 /// One mode over the frequencies where it exists.
@@ -59,13 +59,8 @@ pub fn dispersion_curves(
     let c0 = c0.max(0.0);
     let (f0, f1) = (0.0, fr.1 * 1.02);
 
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
+    let root = canvas(path, (1000, 700))?;
+    let mut chart = titled_chart(&root, title, 24, 80)
         .build_cartesian_2d(f0..f1, c0..c1)
         .map_err(draw_err)?;
     chart

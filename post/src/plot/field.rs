@@ -5,7 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colormap, colormap_diverging, colour, draw_err, ensure_font, finite_range,
+    FAMILY, PlotError, canvas, colormap, colormap_diverging, colour, draw_err, ensure_font,
+    finite_range,
 };
 
 /// A field sampled on a rectilinear grid: `values[j * x_m.len() + i]` is the
@@ -78,8 +79,7 @@ pub fn field_map(
     let (x0, x1) = (ex[0], ex[nx]);
     let (y0, y1) = (ey[0], ey[ny]);
 
-    let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
+    let root = canvas(path, (1100, 750))?;
     let root = root.titled(title, (FAMILY, 26)).map_err(draw_err)?;
     let (main, bar) = root.split_horizontally(950);
 

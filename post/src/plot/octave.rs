@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
-    pad_linear, same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
+    pad_linear, same_len, titled_chart,
 };
 
 /// Band values of one receiver (or the assessment curve).
@@ -53,13 +53,8 @@ pub fn third_octave_plot(
     let (x0, x1) = (fr.0 / g, fr.1 * g);
     let (y0, y1) = pad_linear(yr, 0.1);
 
-    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 26))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
+    let root = canvas(path, (1000, 620))?;
+    let mut chart = titled_chart(&root, title, 26, 80)
         .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
         .map_err(draw_err)?;
     chart

@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, colour, draw_err, draw_legend, ensure_font, finite_range, pad_linear,
-    same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range,
+    pad_linear, same_len,
 };
 
 /// Velocity components recorded at one surface receiver.
@@ -43,8 +43,7 @@ pub fn velocity_histories(
 
     let panel_h = 220u32;
     let height = 60 + panel_h * receivers.len() as u32;
-    let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
+    let root = canvas(path, (1000, height))?;
     let root = root.titled(title, (FAMILY, 26)).map_err(draw_err)?;
     let panels = root.split_evenly((receivers.len(), 1));
     let last = receivers.len() - 1;
