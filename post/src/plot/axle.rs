@@ -2,6 +2,8 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::common::{
@@ -68,29 +70,11 @@ pub fn axle_load_history(
     let (y0, y1) = pad_linear(yr, 0.08);
 
     let root = canvas(path, (1000, 600))?;
-    let mut chart = titled_chart(&root, title, 26, 70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time t (s)")
-        .y_desc("axle load (kN)")
-        .label_style((FAMILY, 16))
-        .axis_desc_style((FAMILY, 18))
-        .draw()
-        .map_err(draw_err)?;
+    let axes = ((x0, x1), (y0, y1));
+    let mut chart = axle_chart(&root, title, axes, ("time t (s)", "axle load (kN)"))?;
     for (i, a) in axles.iter().enumerate() {
         let c = colour(i);
-        let pts = time_s
-            .iter()
-            .zip(a.load_kn)
-            .filter(|(t, v)| t.is_finite() && v.is_finite())
-            .map(|(t, v)| (*t, *v));
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(a.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        axle_line(&mut chart, time_s, a.load_kn, c, a.label)?;
         if a.static_kn.is_finite() {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -143,30 +127,11 @@ pub fn axle_load_spectrum(
     let y0 = yr.0.min(0.0);
 
     let root = canvas(path, (1000, 600))?;
-    let mut chart = titled_chart(&root, title, 26, 70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency f (Hz)")
-        .y_desc("dynamic axle load amplitude (kN)")
-        .label_style((FAMILY, 16))
-        .axis_desc_style((FAMILY, 18))
-        .draw()
-        .map_err(draw_err)?;
+    let axes = ((x0, x1), (y0, y1));
+    let desc = ("frequency f (Hz)", "dynamic axle load amplitude (kN)");
+    let mut chart = axle_chart(&root, title, axes, desc)?;
     for (i, a) in axles.iter().enumerate() {
-        let c = colour(i);
-        let pts = a
-            .freq_hz
-            .iter()
-            .zip(a.amplitude_kn)
-            .filter(|(f, v)| f.is_finite() && v.is_finite())
-            .map(|(f, v)| (*f, *v));
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(a.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        axle_line(&mut chart, a.freq_hz, a.amplitude_kn, colour(i), a.label)?;
     }
     for (j, m) in eigenfrequencies.iter().enumerate() {
         if !m.f_hz.is_finite() {
@@ -193,5 +158,53 @@ pub fn axle_load_spectrum(
     }
     draw_legend(&mut chart, 15, SeriesLabelPosition::MiddleRight)?;
     root.present().map_err(draw_err)?;
+    Ok(())
+}
+
+/// The chart of an axle plot: `title`, the axes' ranges ((x0, x1), (y0, y1))
+/// and descriptions (x, y).
+fn axle_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    title: &str,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<AxleChart<'a, 'b>, PlotError> {
+    let mut chart = titled_chart(root, title, 26, 70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FAMILY, 16))
+        .axis_desc_style((FAMILY, 18))
+        .draw()
+        .map_err(draw_err)?;
+    Ok(chart)
+}
+
+/// An axle plot's chart.
+type AxleChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// One axle's line of `y` against `x` (finite pairs only) in colour `c`,
+/// with its legend entry `label`.
+fn axle_line(
+    chart: &mut AxleChart<'_, '_>,
+    x: &[f64],
+    y: &[f64],
+    c: RGBColor,
+    label: &str,
+) -> Result<(), PlotError> {
+    let pts = x
+        .iter()
+        .zip(y)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (*x, *y));
+    chart
+        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+        .map_err(draw_err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     Ok(())
 }
