@@ -51,7 +51,9 @@ pub const RUN_CODE: &[&str] = &[
     // cannot change an archived run; `summary.json`'s own types stay
     ":(exclude)orchestrator/src/results/mod.rs",
     ":(exclude)orchestrator/src/results/pass.rs",
+    ":(exclude)orchestrator/src/results/pass",
     ":(exclude)orchestrator/src/results/markdown.rs",
+    ":(exclude)orchestrator/src/results/config.rs",
     ":(exclude)orchestrator/src/results/compare.rs",
     // (and `post/`, the plot and analysis modules since they moved there,
     // with the plots' font)
