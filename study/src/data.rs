@@ -42,7 +42,7 @@ pub enum DataError {
     /// The vehicles of a pass could not be simulated.
     #[error(transparent)]
     Simulate(#[from] SimulatePassError),
-    /// A CSV table (`axle_loads.csv`, Table 4) could not be read.
+    /// A CSV table (the paper's Table 4) could not be read.
     #[error(transparent)]
     Table(#[from] ResultsError),
     /// A pass's `axle_loads.csv` could not be read.

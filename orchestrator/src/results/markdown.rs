@@ -5,7 +5,7 @@
 //! scenario gave them, PPV and other velocities to 3 significant figures,
 //! frequencies to 0.1 Hz, times to 0.1 s.
 
-use super::config::{ConfigRecord, PlanRecord, ScenarioRecord};
+use super::config::{PlanRecord, ScenarioRecord};
 use super::pass::{COMPONENTS, CompFit, PassReport};
 use super::summary::{IncompleteRun, PassStatus, RunSummary, Summary};
 use super::{ResultsError, write_text};
@@ -66,20 +66,20 @@ fn sci3(v: f64) -> String {
     }
 }
 
-/// Writes `DIR/report.md` from the summary and the pass results.
+/// Writes `DIR/report.md` from the summary, its recorded scenario
+/// `config` and the pass results.
 pub(crate) fn write(
     dir: &Path,
     summary: &Summary,
+    config: &ScenarioRecord,
     passes: &[PassReport],
     ppv_plot_note: Option<&str>,
     written: &mut Vec<PathBuf>,
 ) -> Result<(), ResultsError> {
     let mut s = match summary {
         Summary::Complete(run) => {
-            let record = |e| ResultsError::record(dir, e);
-            let config = ConfigRecord::of(run).map_err(record)?;
-            let plan = PlanRecord::of(run).map_err(record)?;
-            run_sections(run, &config.scenario, &plan)
+            let plan = PlanRecord::of(run).map_err(|e| ResultsError::record(dir, e))?;
+            run_sections(run, config, &plan)
         }
         Summary::Incomplete(stop) => stopped_sections(stop),
     };

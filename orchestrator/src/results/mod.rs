@@ -255,13 +255,30 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>, ResultsError> {
     let summary = Summary::read(dir)?;
     let mut written = Vec::new();
     let mut passes = Vec::new();
+    // the recorded scenario, read once for every pass and the report (a
+    // run that stopped has no passes to build)
+    let config = match &summary {
+        Summary::Complete(s) => {
+            config::ConfigRecord::of(s)
+                .map_err(|e| ResultsError::record(dir, e))?
+                .scenario
+        }
+        Summary::Incomplete(_) => config::ScenarioRecord::default(),
+    };
     if let Summary::Complete(s) = &summary {
         for p in s.ok_passes() {
-            passes.push(pass::process(dir, s, p, &mut written)?);
+            passes.push(pass::process(dir, &config, p, &mut written)?);
         }
     }
     let plot_note = pass::ppv_vs_distance_plot(dir, summary.scenario(), &passes, &mut written);
-    markdown::write(dir, &summary, &passes, plot_note.as_deref(), &mut written)?;
+    markdown::write(
+        dir,
+        &summary,
+        &config,
+        &passes,
+        plot_note.as_deref(),
+        &mut written,
+    )?;
     Ok(written)
 }
 

@@ -20,8 +20,8 @@ use plots::PassPlots;
 use ppv::{ppv_csv, receiver_peaks};
 use spectra::spectra_csv;
 
-use super::config::{ConfigRecord, ScenarioRecord, obstacle_kind};
-use super::summary::{PassSummary, RunSummary};
+use super::config::{ScenarioRecord, obstacle_kind};
+use super::summary::PassSummary;
 use super::{ResultsError, Table, TableProblem, time_step, write_text};
 use crate::analysis::octave::{BAND_DESCRIPTION, V_REF_M_S};
 use crate::analysis::{
@@ -70,18 +70,15 @@ fn f(v: f64) -> String {
     format!("{}", v + 0.0)
 }
 
-/// Builds the files of pass `p` in `dir/<pass>/`: its peaks, attenuation
-/// fits, spectra, one-third-octave levels, assessment and plots, in that
-/// order.
+/// Builds the files of pass `p` of the run in `dir` (whose recorded
+/// scenario is `config`) in `dir/<pass>/`: its peaks, attenuation fits,
+/// spectra, one-third-octave levels, assessment and plots, in that order.
 pub(crate) fn process(
     dir: &Path,
-    summary: &RunSummary,
+    config: &ScenarioRecord,
     p: &PassSummary,
     written: &mut Vec<PathBuf>,
 ) -> Result<PassReport, ResultsError> {
-    let config = &ConfigRecord::of(summary)
-        .map_err(|source| ResultsError::record(dir, source))?
-        .scenario;
     let name = p.name.clone();
     let pdir = dir.join(&name);
     let rpath = pdir.join("receivers.csv");
