@@ -7,8 +7,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range,
-    pad_linear, same_len, titled_chart,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_pairs,
+    finite_range, legend_line, pad_linear, same_len, titled_chart,
 };
 
 /// One axle's load history.
@@ -74,7 +74,7 @@ pub fn axle_load_history(
     let mut chart = axle_chart(&root, title, axes, ("time t (s)", "axle load (kN)"))?;
     for (i, a) in axles.iter().enumerate() {
         let c = colour(i);
-        axle_line(&mut chart, time_s, a.load_kn, c, a.label)?;
+        legend_line(&mut chart, finite_pairs(time_s, a.load_kn), c, 2, a.label)?;
         if a.static_kn.is_finite() {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -131,7 +131,13 @@ pub fn axle_load_spectrum(
     let desc = ("frequency f (Hz)", "dynamic axle load amplitude (kN)");
     let mut chart = axle_chart(&root, title, axes, desc)?;
     for (i, a) in axles.iter().enumerate() {
-        axle_line(&mut chart, a.freq_hz, a.amplitude_kn, colour(i), a.label)?;
+        legend_line(
+            &mut chart,
+            finite_pairs(a.freq_hz, a.amplitude_kn),
+            colour(i),
+            2,
+            a.label,
+        )?;
     }
     for (j, m) in eigenfrequencies.iter().enumerate() {
         if !m.f_hz.is_finite() {
@@ -186,25 +192,3 @@ fn axle_chart<'a, 'b>(
 /// An axle plot's chart.
 type AxleChart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// One axle's line of `y` against `x` (finite pairs only) in colour `c`,
-/// with its legend entry `label`.
-fn axle_line(
-    chart: &mut AxleChart<'_, '_>,
-    x: &[f64],
-    y: &[f64],
-    c: RGBColor,
-    label: &str,
-) -> Result<(), PlotError> {
-    let pts = x
-        .iter()
-        .zip(y)
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .map(|(x, y)| (*x, *y));
-    chart
-        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-        .map_err(draw_err)?
-        .label(label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    Ok(())
-}

@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::{
     BLACK, BitMapBackend, ChartBuilder, ChartContext, Color, DrawingArea, DrawingBackend,
-    IntoDrawingArea, SeriesLabelPosition, WHITE,
+    IntoDrawingArea, LineSeries, PathElement, SeriesLabelPosition, WHITE,
 };
 use plotters::style::{FontStyle, RGBColor, register_font};
 
@@ -103,6 +103,40 @@ where
         .position(at)
         .draw()
         .map_err(draw_err)
+}
+
+/// Draws the line through `pts` in colour `c`, `line_px` wide, with its
+/// legend entry `label` (a 20-pixel stroke, 2 wide, in every line plot).
+pub(crate) fn legend_line<'a, DB, CT, P>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    pts: P,
+    c: RGBColor,
+    line_px: u32,
+    label: &str,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+    P: IntoIterator<Item = CT::From>,
+    CT::From: Clone + 'static,
+{
+    chart
+        .draw_series(LineSeries::new(pts, c.stroke_width(line_px)))
+        .map_err(draw_err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    Ok(())
+}
+
+/// The pairs of `x` and `y` where both are finite.
+pub(crate) fn finite_pairs<'a>(
+    x: &'a [f64],
+    y: &'a [f64],
+) -> impl Iterator<Item = (f64, f64)> + 'a {
+    x.iter()
+        .zip(y)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (*x, *y))
 }
 
 /// Distinct line colours (Tableau 10).

@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
-    pad_linear, same_len, titled_chart,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_pairs,
+    finite_range, fmt_tick, legend_line, pad_linear, same_len, titled_chart,
 };
 
 /// One mode over the frequencies where it exists.
@@ -98,18 +98,8 @@ pub fn dispersion_curves(
     }
     for (i, m) in modes.iter().enumerate() {
         let col = colour(i);
-        let pts: Vec<(f64, f64)> = m
-            .freq_hz
-            .iter()
-            .zip(m.phase_velocity_m_s)
-            .filter(|(f, c)| f.is_finite() && c.is_finite())
-            .map(|(f, c)| (*f, *c))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(m.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        let pts: Vec<(f64, f64)> = finite_pairs(m.freq_hz, m.phase_velocity_m_s).collect();
+        legend_line(&mut chart, pts.clone(), col, 2, m.label)?;
         chart
             .draw_series(pts.into_iter().map(|p| Circle::new(p, 2, col.filled())))
             .map_err(draw_err)?;

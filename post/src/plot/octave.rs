@@ -6,7 +6,7 @@ use plotters::prelude::*;
 
 use super::common::{
     FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range, fmt_tick,
-    pad_linear, same_len, titled_chart,
+    legend_line, pad_linear, same_len, titled_chart,
 };
 
 /// Band values of one receiver (or the assessment curve).
@@ -77,11 +77,7 @@ pub fn third_octave_plot(
     for (i, r) in receivers.iter().enumerate() {
         let c = colour(i);
         let pts = points(r.values);
-        chart
-            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(r.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        legend_line(&mut chart, pts.clone(), c, 2, r.label)?;
         chart
             .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
             .map_err(draw_err)?;

@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::common::{
-    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_range,
-    pad_linear, same_len,
+    FAMILY, PlotError, canvas, colour, draw_err, draw_legend, ensure_font, finite_pairs,
+    finite_range, legend_line, pad_linear, same_len,
 };
 
 /// Velocity components recorded at one surface receiver.
@@ -72,19 +72,7 @@ pub fn velocity_histories(
             .into_iter()
             .enumerate()
         {
-            let c = colour(j);
-            let pts = time_s
-                .iter()
-                .zip(v)
-                .filter(|(t, v)| t.is_finite() && v.is_finite())
-                .map(|(t, v)| (*t, *v));
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(1)))
-                .map_err(draw_err)?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+            legend_line(&mut chart, finite_pairs(time_s, v), colour(j), 1, name)?;
         }
         draw_legend(&mut chart, 13, SeriesLabelPosition::UpperRight)?;
     }
