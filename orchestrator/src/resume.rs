@@ -12,11 +12,46 @@
 //! process is gone).
 
 use crate::scenario::Scenario;
-use serde_json::{Value, json};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// File name of a finished pass's completion marker.
 pub const MARKER: &str = "PASS_COMPLETE.json";
+
+/// A finished pass's [`MARKER`]. The fields are the file's keys, in the
+/// file's (alphabetical) order; a marker that does not read as one marks
+/// no finished pass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PassMarker {
+    /// Every file the pass wrote, in path order.
+    files: Vec<FileDigest>,
+    /// Commit of the `roadvib` that ran the pass (informative: not checked).
+    #[serde(default)]
+    git_commit: String,
+    /// SHA-256 (hex) of the run's inputs ([`inputs_sha256`]).
+    inputs_sha256: String,
+    /// Pass name.
+    pass: String,
+    /// Index of the pass in the scenario, from 0.
+    pass_index: usize,
+    /// Version of the `roadvib` that ran the pass (informative).
+    #[serde(default)]
+    roadvib_version: String,
+    /// Wall time of the pass, s (0 if not recorded).
+    #[serde(default)]
+    wall_s: f64,
+}
+
+/// One file of a [`PassMarker`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+struct FileDigest {
+    /// Size, bytes.
+    bytes: u64,
+    /// Path relative to the pass folder.
+    path: String,
+    /// SHA-256 (hex) of its bytes.
+    sha256: String,
+}
 
 /// Why an interrupted run cannot be resumed.
 #[derive(Debug, thiserror::Error)]
@@ -148,19 +183,27 @@ pub fn write_marker(
     let mut files = Vec::new();
     for rel in files_under(pdir)? {
         let (bytes, sha256) = file_digest(&pdir.join(&rel))?;
-        files.push(json!({"path": rel.to_string_lossy(), "bytes": bytes, "sha256": sha256}));
+        files.push(FileDigest {
+            path: rel.to_string_lossy().into_owned(),
+            bytes,
+            sha256,
+        });
     }
-    let marker = json!({
-        "pass_index": index,
-        "pass": name,
-        "inputs_sha256": inputs,
-        "roadvib_version": env!("CARGO_PKG_VERSION"),
-        "git_commit": env!("ROADVIB_GIT_COMMIT"),
-        "wall_s": wall_s,
-        "files": files,
-    });
+    let marker = PassMarker {
+        files,
+        git_commit: env!("ROADVIB_GIT_COMMIT").into(),
+        inputs_sha256: inputs.into(),
+        pass: name.into(),
+        pass_index: index,
+        roadvib_version: env!("CARGO_PKG_VERSION").into(),
+        wall_s,
+    };
+    let text = serde_json::to_string_pretty(&marker).map_err(|e| ResumeError::Io {
+        path: pdir.join(MARKER),
+        source: e.into(),
+    })?;
     let tmp = pdir.join(format!("{MARKER}.tmp"));
-    std::fs::write(&tmp, format!("{marker:#}\n")).map_err(io(&tmp))?;
+    std::fs::write(&tmp, text + "\n").map_err(io(&tmp))?;
     let dest = pdir.join(MARKER);
     std::fs::rename(&tmp, &dest).map_err(io(&dest))
 }
@@ -186,35 +229,25 @@ pub fn finished_pass(
 ) -> Result<Option<(f64, String)>, OtherInputs> {
     let Some(m) = std::fs::read_to_string(pdir.join(MARKER))
         .ok()
-        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|t| serde_json::from_str::<PassMarker>(&t).ok())
     else {
         return Ok(None);
     };
-    if m["pass"] != name || m["pass_index"].as_u64() != Some(index as u64) {
+    if m.pass != name || m.pass_index != index {
         return Ok(None);
     }
-    let was = m["inputs_sha256"].as_str().unwrap_or("").to_string();
-    if was != inputs {
-        return Err(OtherInputs { was });
+    if m.inputs_sha256 != inputs {
+        return Err(OtherInputs {
+            was: m.inputs_sha256,
+        });
     }
-    let Some(files) = m["files"].as_array() else {
-        return Ok(None);
-    };
-    for f in files {
-        let (Some(rel), Some(bytes), Some(sha)) = (
-            f["path"].as_str(),
-            f["bytes"].as_u64(),
-            f["sha256"].as_str(),
-        ) else {
-            return Ok(None);
-        };
-        match file_digest(&pdir.join(rel)) {
-            Ok((n, h)) if n == bytes && h == sha => {}
+    for f in &m.files {
+        match file_digest(&pdir.join(&f.path)) {
+            Ok((n, h)) if n == f.bytes && h == f.sha256 => {}
             _ => return Ok(None),
         }
     }
-    let wall = m["wall_s"].as_f64().unwrap_or(0.0);
-    Ok(Some((wall, was)))
+    Ok(Some((m.wall_s, m.inputs_sha256)))
 }
 
 /// The passes of an attempt that a resumed run keeps.
@@ -339,4 +372,56 @@ pub fn prune(work: &Path, scn: &Scenario, first: usize) -> Result<(), ResumeErro
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A marker names every file with its size and hash (sha256 of "a" is
+    /// FIPS 180-2's test vector), keys in alphabetical order; it marks the
+    /// pass finished until a file changes, and other inputs are refused.
+    #[test]
+    fn a_marker_vouches_for_its_files_and_inputs_only() {
+        let dir = std::env::temp_dir().join(format!("roadvib-marker-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        std::fs::write(dir.join("receivers.csv"), "a").unwrap();
+        std::fs::write(dir.join("sub/b.csv"), "bc").unwrap();
+        write_marker(&dir, 1, "second", "cafe", 2.5).unwrap();
+        let text = std::fs::read_to_string(dir.join(MARKER)).unwrap();
+        let keys: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("  \""))
+            .map(|l| l.trim().split('"').nth(1).unwrap())
+            .collect();
+        let order = [
+            "files",
+            "git_commit",
+            "inputs_sha256",
+            "pass",
+            "pass_index",
+            "roadvib_version",
+            "wall_s",
+        ];
+        assert_eq!(keys, order);
+        assert!(text.contains(
+            "\"bytes\": 1,\n      \"path\": \"receivers.csv\",\n      \"sha256\": \
+             \"ca978112ca1bbdcafac231b39a23dc4da786eff8147c4e72b9807785afee48bb\""
+        ));
+        assert!(text.ends_with("}\n"));
+        let finished = finished_pass(&dir, 1, "second", "cafe");
+        assert_eq!(finished, Ok(Some((2.5, "cafe".to_string()))));
+        assert_eq!(finished_pass(&dir, 0, "second", "cafe"), Ok(None));
+        assert_eq!(finished_pass(&dir, 1, "first", "cafe"), Ok(None));
+        assert_eq!(
+            finished_pass(&dir, 1, "second", "beef"),
+            Err(OtherInputs { was: "cafe".into() })
+        );
+        std::fs::write(dir.join("sub/b.csv"), "bd").unwrap();
+        assert_eq!(finished_pass(&dir, 1, "second", "cafe"), Ok(None));
+        std::fs::write(dir.join(MARKER), "{\"pass\": \"second\"}").unwrap();
+        assert_eq!(finished_pass(&dir, 1, "second", "cafe"), Ok(None));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

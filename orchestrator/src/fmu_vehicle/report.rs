@@ -57,24 +57,23 @@ pub fn fmu_vehicles(scn: &Scenario) -> (Vec<Value>, Vec<String>) {
                            "force_output": w.force_output.0})
                 })
                 .collect();
-            let (statics, settle) = match settle_static_loads(&fv, dt) {
-                Ok((loads, t)) => (json!(loads), json!(t)),
+            let (statics, static_axles, settle) = match settle_static_loads(&fv, dt) {
+                Ok((loads, t)) => {
+                    let mut axles = vec![0.0; fv.axle_names.len()];
+                    for (w, l) in fv.wheels.iter().zip(&loads) {
+                        axles[w.geometry.axle] += l;
+                    }
+                    (json!(loads), json!(axles), json!(t))
+                }
                 Err(e) => {
                     errors.push(format!(
                         "pass {:?}: FMU vehicle {name:?} ({}): {e}",
                         pass.name,
                         fv.path.display()
                     ));
-                    (Value::Null, Value::Null)
+                    (Value::Null, Value::Null, Value::Null)
                 }
             };
-            let static_axles: Value = statics.as_array().map_or(Value::Null, |loads| {
-                let mut axles = vec![0.0; fv.axle_names.len()];
-                for (w, l) in fv.wheels.iter().zip(loads) {
-                    axles[w.geometry.axle] += l.as_f64().unwrap_or(f64::NAN);
-                }
-                json!(axles)
-            });
             out.push(json!({
                 "name": name, "fmu": fv.path.display().to_string(),
                 "model_name": fv.description.model_name, "fmi_version": fv.description.fmi_version,
