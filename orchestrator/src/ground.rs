@@ -6,7 +6,7 @@
 //! from the FD engine only (the layered engine computes the receivers
 //! alone).
 
-use crate::cosim::WriteCsvError;
+use crate::io::WriteCsvError;
 use crate::memory::MemoryError;
 use serde_json::{Value, json};
 use soil::layered::LayeredEngine;
@@ -125,9 +125,9 @@ impl Ground {
         // The peaks are taken first: the traces borrow the engine.
         let peaks = self.0.surface_peaks();
         let traces = self.0.finish_traces().map_err(GroundError::Traces)?;
-        crate::cosim::write_receivers_csv(&dir.join("receivers.csv"), traces)?;
+        crate::io::receivers::write(&dir.join(crate::io::receivers::FILE), traces)?;
         if let Some(p) = peaks {
-            crate::cosim::write_surface_peaks_csv(&dir.join("surface_peaks.csv"), &p)?;
+            crate::io::surface_peaks::write(&dir.join(crate::io::surface_peaks::FILE), &p)?;
         }
         Ok(traces)
     }

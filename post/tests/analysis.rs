@@ -5,7 +5,8 @@ use std::f64::consts::PI;
 use roadvib_post::analysis::{
     self, BuildingClass, Window, amplitude_spectrum, assess, band_mean_squares,
     din4150_3_limit_mm_s, dominant_frequency_hz, fit_exponential, fit_power, parseval_check, peak,
-    peak_vector_sum, third_octave_bands, third_octave_bands_1_to_80_hz, third_octave_levels,
+    peak_index, peak_vector_sum, third_octave_bands, third_octave_bands_1_to_80_hz,
+    third_octave_levels,
 };
 
 fn sine(a: f64, f_hz: f64, dt_s: f64, n: usize, phase: f64) -> Vec<f64> {
@@ -33,6 +34,19 @@ fn peak_of_sine_and_its_time() {
     let p2 = peak(&s2, dt).unwrap();
     assert!(rel(p2.value_mm_s, 10.0) < 1e-12);
     assert!((p2.time_s - 0.7).abs() < 1e-12);
+}
+
+/// The PPV's index: the largest magnitude, the first of a tie, never a
+/// NaN, none for an empty or all-NaN signal.
+#[test]
+fn peak_index_is_the_first_largest_magnitude_and_never_nan() {
+    assert_eq!(peak_index(&[0.1, -0.3, 0.2]), Some(1));
+    assert_eq!(peak_index(&[0.3, -0.3, 0.2]), Some(0));
+    assert_eq!(peak_index(&[f64::NAN, 0.1, -0.2]), Some(2));
+    assert_eq!(peak_index(&[0.1, f64::NAN, 0.05]), Some(0));
+    assert_eq!(peak_index(&[-0.0, 0.0]), Some(0));
+    assert_eq!(peak_index(&[]), None);
+    assert_eq!(peak_index(&[f64::NAN]), None);
 }
 
 #[test]

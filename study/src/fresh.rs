@@ -25,6 +25,8 @@ pub const RUN_CODE: &[&str] = &[
     "orchestrator",
     // the command line: parses and dispatches `run`, `soil` and `vehicle`
     "cli",
+    // the PPV's definition, which the summary's peaks use too
+    "post/src/analysis/peak.rs",
     "Cargo.toml",
     "Cargo.lock",
     "scenarios/vehicles",

@@ -84,13 +84,8 @@ enum PassError {
     #[error(transparent)]
     Flush(#[from] FlushError),
     /// `soil_timing.json` could not be written.
-    #[error("{}: {source}", path.display())]
-    Timing {
-        /// The file.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Timing(crate::io::soil_timing::SoilTimingError),
 }
 
 /// The soil server's state.
@@ -292,37 +287,9 @@ impl Server {
         let (substeps, cells) = self.soil.ground().fd().map_or((1, 0), |fd| {
             (fd.plan().substeps_per_window, fd.plan().cells)
         });
-        let per_window = |s: f64| {
-            if t.windows > 0 {
-                s / t.windows as f64
-            } else {
-                0.0
-            }
-        };
-        let timing = serde_json::json!({
-            "windows": t.windows,
-            "substeps_per_window": substeps,
-            "cells": cells,
-            "soil_compute_s": t.compute_s,
-            "soil_wait_s": t.wait_s,
-            "compute_per_window_ms": 1e3 * per_window(t.compute_s),
-            "wait_per_window_us": 1e6 * per_window(t.wait_s),
-            "coupling_share": if t.compute_s + t.wait_s > 0.0 {
-                t.wait_s / (t.compute_s + t.wait_s)
-            } else {
-                0.0
-            },
-            "mcell_per_s": if t.compute_s > 0.0 {
-                (t.windows * substeps as u64) as f64 * cells as f64
-                    / t.compute_s
-                    / 1e6
-            } else {
-                0.0
-            },
-        });
-        let path = dir.join("soil_timing.json");
-        std::fs::write(&path, format!("{timing:#}\n"))
-            .map_err(|source| PassError::Timing { path, source })
+        crate::io::soil_timing::SoilTiming::of(t.windows, substeps, cells, t.compute_s, t.wait_s)
+            .write(&dir.join(crate::io::soil_timing::FILE))
+            .map_err(PassError::Timing)
     }
 
     /// Advances the ground by the window of `round` (the loads of every

@@ -2,5 +2,34 @@
 //! its writer, and the typed rows between them.
 //!
 //! - [`axle_loads`]: `axle_loads.csv`, the axle loads of a pass.
+//! - [`receivers`]: `receivers.csv`, the ground velocity at the receivers.
+//! - [`surface_peaks`]: `surface_peaks.csv`, the peak ground speed over
+//!   the surface.
+//! - [`soil_timing`]: `soil_timing.json`, where the soil server's time of a
+//!   co-simulated pass went.
 
 pub mod axle_loads;
+pub mod receivers;
+pub mod soil_timing;
+pub mod surface_peaks;
+
+use std::path::{Path, PathBuf};
+
+/// A table of a pass (`receivers.csv`, `surface_peaks.csv`) that could not
+/// be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct WriteCsvError {
+    /// The file.
+    pub path: PathBuf,
+    /// The file system's or the CSV writer's reason.
+    pub source: csv::Error,
+}
+
+/// The error of writing `path` from a CSV writer's error.
+fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> WriteCsvError + Copy + '_ {
+    move |source| WriteCsvError {
+        path: path.to_path_buf(),
+        source,
+    }
+}

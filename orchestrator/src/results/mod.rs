@@ -41,6 +41,9 @@ pub enum ResultsError {
     /// An `axle_loads.csv` could not be read.
     #[error(transparent)]
     AxleLoads(crate::io::axle_loads::ReadAxleLoadsError),
+    /// A `receivers.csv` could not be read.
+    #[error(transparent)]
+    Receivers(crate::io::receivers::ReadReceiversError),
     /// A CSV file could not be read.
     #[error("{}: {source}", path.display())]
     Csv {

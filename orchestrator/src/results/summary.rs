@@ -144,7 +144,7 @@ pub struct PassSummary {
     /// The soil server's `soil_timing.json` of the pass (co-simulation
     /// only): kernel time against time spent waiting for the vehicles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub timing: Option<Value>,
+    pub timing: Option<crate::io::soil_timing::SoilTiming>,
 }
 
 /// One vehicle of a pass.
@@ -385,7 +385,9 @@ pub(crate) fn example() -> RunSummary {
         }],
         wall_s: 12.5,
         soil_pid: Some(4242),
-        timing: Some(serde_json::json!({"windows": 10})),
+        timing: Some(crate::io::soil_timing::SoilTiming::of(
+            10, 13, 1000, 0.5, 0.1,
+        )),
     };
     let failed = PassSummary {
         name: "60kmh".into(),

@@ -7,6 +7,7 @@
 
 use crate::cosim::external;
 use crate::cosim::orchestrate::{self, CosimError, CosimSession, command};
+use crate::io::soil_timing::SoilTiming;
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
@@ -15,7 +16,6 @@ use crate::run::soil_pass::PassStart;
 use crate::run::summary::PassOutcome;
 use crate::scenario::Scenario;
 use protocol::transport::{RunConfig, cleanup_run};
-use serde_json::Value;
 use std::path::Path;
 
 /// The processes of a co-simulated run, stopped and their shared memory
@@ -117,7 +117,9 @@ impl Backend for Cosim<'_> {
             Some(failure) => PassOutcome::Failed(failure),
             // The traces are the soil server's: its receivers.csv is all
             // this process sees of them.
-            None => PassOutcome::Done(ReceiverPeaks::read_csv(&ctx.dir.join("receivers.csv"))?),
+            None => PassOutcome::Done(ReceiverPeaks::read_csv(
+                &ctx.dir.join(crate::io::receivers::FILE),
+            )?),
         })
     }
 
@@ -125,8 +127,6 @@ impl Backend for Cosim<'_> {
         summary.soil_pid = Some(self.soil_pid);
         // The soil server's account of the pass: kernel time against the
         // time it waited for the vehicles' next windows (the coupling cost).
-        summary.timing = std::fs::read_to_string(dir.join("soil_timing.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+        summary.timing = SoilTiming::read(&dir.join(crate::io::soil_timing::FILE));
     }
 }

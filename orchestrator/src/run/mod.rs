@@ -48,7 +48,7 @@ pub enum RunError {
     },
     /// The peaks of a pass could not be read back from its receivers.
     #[error(transparent)]
-    Peaks(#[from] peaks::ReadPeaksError),
+    Peaks(#[from] crate::io::receivers::ReadReceiversError),
     /// The completion marker of a pass could not be written.
     #[error(transparent)]
     Marker(#[from] ResumeError),

@@ -4,30 +4,10 @@
 //! does not (a co-simulated pass, whose traces stay in the soil server; a
 //! pass kept by `--resume`).
 
-use crate::cosim::receivers_csv_value;
+use crate::analysis::peak_index;
+use crate::io::receivers::{self, ReadReceiversError, Receivers};
 use soil::Trace;
-use std::path::{Path, PathBuf};
-
-/// Why the peaks could not be read back from a `receivers.csv`.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadPeaksError {
-    /// The file could not be read or is not CSV.
-    #[error("{}: {source}", path.display())]
-    Csv {
-        /// The file.
-        path: PathBuf,
-        /// The reader's reason.
-        source: csv::Error,
-    },
-    /// A cell is not a number.
-    #[error("{}: {source}", path.display())]
-    Number {
-        /// The file.
-        path: PathBuf,
-        /// The parser's reason.
-        source: std::num::ParseFloatError,
-    },
-}
+use std::path::Path;
 
 /// The peak |velocity| (mm/s) of each column of a pass's `receivers.csv`
 /// (`<receiver>_v<x|y|z>_mm_s`), in the file's column order.
@@ -45,49 +25,34 @@ impl ReceiverPeaks {
         let mut peaks = Vec::with_capacity(3 * traces.len());
         for t in traces {
             for (c, v) in [("x", &t.vx), ("y", &t.vy), ("z", &t.vz)] {
-                let largest = v.iter().map(|x| (x * 1e3).abs()).fold(0.0_f64, f64::max);
+                let largest = peak_index(v).map_or(0.0, |k| (v[k] * 1e3).abs());
                 // The file's text of the value, read back as the file's reader does.
-                let rounded = receivers_csv_value(largest)
+                let rounded = receivers::value_text(largest)
                     .parse::<f64>()
                     .unwrap_or(largest);
-                peaks.push((format!("{}_v{c}_mm_s", t.name), rounded));
+                peaks.push((receivers::column(&t.name, c), rounded));
             }
         }
         ReceiverPeaks(peaks)
     }
 
     /// The peaks of the velocity columns of the `receivers.csv` at `path`.
-    pub fn read_csv(path: &Path) -> Result<ReceiverPeaks, ReadPeaksError> {
-        let csv_fail = |source| ReadPeaksError::Csv {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut r = csv::Reader::from_path(path).map_err(csv_fail)?;
-        let header: Vec<String> = r
-            .headers()
-            .map_err(csv_fail)?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut peaks = vec![0.0_f64; header.len()];
-        for rec in r.records() {
-            let rec = rec.map_err(csv_fail)?;
-            for (c, x) in rec.iter().enumerate().skip(1) {
-                let v: f64 = x.parse().map_err(|source| ReadPeaksError::Number {
-                    path: path.to_path_buf(),
-                    source,
-                })?;
-                peaks[c] = peaks[c].max(v.abs());
-            }
-        }
+    pub fn read_csv(path: &Path) -> Result<ReceiverPeaks, ReadReceiversError> {
+        let file = Receivers::read(path)?;
         Ok(ReceiverPeaks(
-            header.into_iter().zip(peaks).skip(1).collect(),
+            file.columns
+                .into_iter()
+                .map(|(name, v)| {
+                    let peak = peak_index(&v).map_or(0.0, |k| v[k].abs());
+                    (name, peak)
+                })
+                .collect(),
         ))
     }
 
     /// The peak (mm/s) of component `c` (`x`, `y` or `z`) of `receiver`.
     pub fn get(&self, receiver: &str, c: &str) -> Option<f64> {
-        let column = format!("{receiver}_v{c}_mm_s");
+        let column = receivers::column(receiver, c);
         self.0.iter().find(|(n, _)| *n == column).map(|x| x.1)
     }
 }
@@ -123,7 +88,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("roadvib-peaks-{tag}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("receivers.csv");
-        crate::cosim::write_receivers_csv(&path, traces).unwrap();
+        crate::io::receivers::write(&path, traces).unwrap();
         let read = ReceiverPeaks::read_csv(&path).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         let of = ReceiverPeaks::of_traces(traces);

@@ -84,7 +84,7 @@ pub fn run_passes(
         let dir = out.join(&pass.name);
         let (result, wall_s) = match kept.get(p) {
             Some(&wall_s) => {
-                let peaks = ReceiverPeaks::read_csv(&dir.join("receivers.csv"))?;
+                let peaks = ReceiverPeaks::read_csv(&dir.join(crate::io::receivers::FILE))?;
                 (PassOutcome::Done(peaks), wall_s)
             }
             None => {
@@ -154,12 +154,12 @@ mod tests {
                 return Ok(PassOutcome::Failed("broken".into()));
             }
             std::fs::write(
-                ctx.dir.join("receivers.csv"),
+                ctx.dir.join(crate::io::receivers::FILE),
                 "time_s,x4_vx_mm_s,x4_vy_mm_s,x4_vz_mm_s\n0.0,1.0,-2.0,3.0\n",
             )
             .unwrap();
             Ok(PassOutcome::Done(ReceiverPeaks::read_csv(
-                &ctx.dir.join("receivers.csv"),
+                &ctx.dir.join(crate::io::receivers::FILE),
             )?))
         }
         fn annotate(&self, summary: &mut PassSummary, _dir: &Path) {

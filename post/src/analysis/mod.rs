@@ -31,7 +31,7 @@ pub use octave::{
     third_octave_bands_1_to_80_hz, third_octave_levels,
 };
 pub use parseval::{ParsevalCheck, parseval_check};
-pub use peak::{Peak, PeakError, peak, peak_vector_sum};
+pub use peak::{Peak, PeakError, peak, peak_index, peak_vector_sum};
 pub use spectrum::{Spectrum, SpectrumError, Window, amplitude_spectrum, dominant_frequency_hz};
 
 /// Metres per second to millimetres per second.

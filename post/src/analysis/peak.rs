@@ -41,17 +41,26 @@ pub enum PeakError {
 /// Errors on an empty signal, a NaN/infinite sample or a bad `dt_s`.
 pub fn peak(signal_m_s: &[f64], dt_s: f64) -> Result<Peak, PeakError> {
     check_signal(signal_m_s, dt_s, 1)?;
-    let mut best = (0usize, signal_m_s[0].abs());
-    for (i, v) in signal_m_s.iter().enumerate().skip(1) {
-        if v.abs() > best.1 {
-            best = (i, v.abs());
+    let index = peak_index(signal_m_s).expect("a checked signal has a finite sample");
+    Ok(Peak {
+        value_mm_s: signal_m_s[index].abs() * MM_PER_M,
+        time_s: index as f64 * dt_s,
+        index,
+    })
+}
+
+/// Index of the largest |sample| of `signal`: the PPV's definition, shared
+/// by every PPV roadvib computes. The first of equal ones wins; a NaN
+/// sample never does; None when no sample is a number.
+pub fn peak_index(signal: &[f64]) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, v) in signal.iter().enumerate() {
+        let a = v.abs();
+        if best.is_none_or(|(_, b)| a > b) && !a.is_nan() {
+            best = Some((i, a));
         }
     }
-    Ok(Peak {
-        value_mm_s: best.1 * MM_PER_M,
-        time_s: best.0 as f64 * dt_s,
-        index: best.0,
-    })
+    best.map(|(i, _)| i)
 }
 
 /// Vector-sum peak particle velocity: max over t of sqrt(vx² + vy² + vz²).

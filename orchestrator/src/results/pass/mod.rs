@@ -27,6 +27,7 @@ use crate::analysis::octave::{BAND_DESCRIPTION, V_REF_M_S};
 use crate::analysis::{
     self, AssessError, Assessment, BuildingClass, ExpFit, FitError, MM_PER_M, PowerFit, Window,
 };
+use crate::io;
 use crate::plot;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -81,7 +82,7 @@ pub(crate) fn process(
 ) -> Result<PassReport, ResultsError> {
     let name = p.name.clone();
     let pdir = dir.join(&name);
-    let rpath = pdir.join("receivers.csv");
+    let rpath = pdir.join(crate::io::receivers::FILE);
     let rec = Receivers::read(rpath)?;
     let receivers = receiver_peaks(&rec, p)?;
     write_text(pdir.join("ppv.csv"), &ppv_csv(&receivers), written)?;
@@ -131,24 +132,24 @@ pub(crate) fn process(
 /// A pass's `receivers.csv`: its columns and their time step.
 struct Receivers {
     path: PathBuf,
-    table: Table,
+    file: io::receivers::Receivers,
     dt_s: f64,
 }
 
 impl Receivers {
     fn read(path: PathBuf) -> Result<Self, ResultsError> {
-        let table = Table::read(&path)?;
-        let dt_s = table.dt(&path)?;
-        Ok(Receivers { path, table, dt_s })
+        let file = io::receivers::Receivers::read(&path).map_err(ResultsError::Receivers)?;
+        let dt_s = time_step(&path, &file.time_s)?;
+        Ok(Receivers { path, file, dt_s })
     }
 
     /// The time column (s).
     fn time_s(&self) -> &[f64] {
-        &self.table.cols[0]
+        &self.file.time_s
     }
 
     /// Receiver `name`'s velocity component `c` (mm/s), if present.
     fn component(&self, name: &str, c: &str) -> Option<&[f64]> {
-        self.table.col(&format!("{name}_v{c}_mm_s"))
+        self.file.component(name, c)
     }
 }

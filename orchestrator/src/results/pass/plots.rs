@@ -41,7 +41,7 @@ impl PassPlots<'_> {
         draw("velocities.png", self.velocities());
         draw("third_octaves.png", self.third_octaves());
         // The layered engine writes no surface_peaks.csv.
-        if pdir.join("surface_peaks.csv").exists() {
+        if pdir.join(crate::io::surface_peaks::FILE).exists() {
             draw(
                 "surface_peaks.png",
                 surface_peaks_plot(pdir, self.name, self.config),
@@ -318,7 +318,7 @@ pub(super) fn surface_peaks_plot(
     name: &str,
     config: &ScenarioRecord,
 ) -> Result<(), plot::PlotError> {
-    let path = pdir.join("surface_peaks.csv");
+    let path = pdir.join(crate::io::surface_peaks::FILE);
     let t = Table::read(&path).map_err(|e| plot::PlotError::Draw(e.to_string()))?;
     let (Some(x), Some(y), Some(v)) = (t.col("x_m"), t.col("y_m"), t.col("peak_speed_mm_s")) else {
         return Err(plot::PlotError::Draw(format!(

@@ -1,0 +1,144 @@
+//! `receivers.csv`, the ground velocity at every receiver of a pass:
+//! `time_s`, then `<receiver>_v<x|y|z>_mm_s` for each receiver (mm/s,
+//! z up), seven significant digits.
+
+use super::WriteCsvError;
+use std::path::{Path, PathBuf};
+
+/// The file's name in a pass folder.
+pub const FILE: &str = "receivers.csv";
+
+/// The header of receiver `name`'s component `c` (`x`, `y` or `z`).
+pub fn column(name: &str, c: &str) -> String {
+    format!("{name}_v{c}_mm_s")
+}
+
+/// The text of one velocity (mm/s) in the file: seven significant
+/// digits, which is all a pass's summary and analyses see of it.
+pub fn value_text(v_mm_s: f64) -> String {
+    format!("{v_mm_s:.6e}")
+}
+
+/// Writes the file at `path` from the solver's `traces` (m/s).
+pub fn write(path: &Path, traces: &[soil::Trace]) -> Result<(), WriteCsvError> {
+    let fail = super::csv_fail(path);
+    let mut w = csv::Writer::from_path(path).map_err(fail)?;
+    let mut header = vec!["time_s".to_string()];
+    for t in traces {
+        for c in ["x", "y", "z"] {
+            header.push(column(&t.name, c));
+        }
+    }
+    w.write_record(&header).map_err(fail)?;
+    let n = traces.first().map(|t| t.time_s.len()).unwrap_or(0);
+    for i in 0..n {
+        let mut row = vec![format!("{:.6}", traces[0].time_s[i])];
+        for t in traces {
+            for v in [&t.vx, &t.vy, &t.vz] {
+                row.push(value_text(v[i] * 1e3));
+            }
+        }
+        w.write_record(&row).map_err(fail)?;
+    }
+    w.flush().map_err(|e| fail(e.into()))?;
+    Ok(())
+}
+
+/// Why a `receivers.csv` could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadReceiversError {
+    /// The file could not be read or is not CSV.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The reader's reason.
+        source: csv::Error,
+    },
+    /// The first column is not `time_s`.
+    #[error("{}: the first column is {found:?}, expected \"time_s\"", path.display())]
+    NoTime {
+        /// The file.
+        path: PathBuf,
+        /// The first column's header.
+        found: String,
+    },
+    /// A cell is not a number.
+    #[error("{}: line {line}, column {column}: {text:?} is not a number", path.display())]
+    Number {
+        /// The file.
+        path: PathBuf,
+        /// Line of the file (1 = the header).
+        line: usize,
+        /// The column's header.
+        column: String,
+        /// The cell.
+        text: String,
+    },
+}
+
+/// The contents of a `receivers.csv`: the times and every velocity
+/// column, in the file's order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Receivers {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// (header, velocity in mm/s at each time) of every other column.
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+impl Receivers {
+    /// Reads the file at `path`.
+    pub fn read(path: &Path) -> Result<Receivers, ReadReceiversError> {
+        let fail = |source| ReadReceiversError::Csv {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut r = csv::Reader::from_path(path).map_err(fail)?;
+        let header: Vec<String> = r
+            .headers()
+            .map_err(fail)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        match header.first() {
+            Some(h) if h == "time_s" => {}
+            other => {
+                return Err(ReadReceiversError::NoTime {
+                    path: path.to_path_buf(),
+                    found: other.cloned().unwrap_or_default(),
+                });
+            }
+        }
+        let mut time_s = Vec::new();
+        let mut values = vec![Vec::new(); header.len() - 1];
+        for (k, rec) in r.records().enumerate() {
+            let rec = rec.map_err(fail)?;
+            for (c, text) in rec.iter().enumerate().take(header.len()) {
+                let v: f64 = text.parse().map_err(|_| ReadReceiversError::Number {
+                    path: path.to_path_buf(),
+                    line: k + 2,
+                    column: header[c].clone(),
+                    text: text.to_string(),
+                })?;
+                match c {
+                    0 => time_s.push(v),
+                    _ => values[c - 1].push(v),
+                }
+            }
+        }
+        Ok(Receivers {
+            time_s,
+            columns: header.into_iter().skip(1).zip(values).collect(),
+        })
+    }
+
+    /// Receiver `name`'s component `c` (`x`, `y` or `z`), mm/s, if present.
+    pub fn component(&self, name: &str, c: &str) -> Option<&[f64]> {
+        let h = column(name, c);
+        self.columns
+            .iter()
+            .find(|(n, _)| *n == h)
+            .map(|(_, v)| v.as_slice())
+    }
+}
