@@ -56,13 +56,7 @@ impl OutputDir {
             std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
         }
         std::fs::create_dir_all(&work).map_err(io_err(&work))?;
-        let dir = OutputDir {
-            target: target.to_path_buf(),
-            work,
-            finished: false,
-        };
-        dir.mark_unfinished()?;
-        Ok(dir)
+        Self::begin(target, work)
     }
 
     /// Continues writing the result folder `target` in `attempt`, the
@@ -78,6 +72,11 @@ impl OutputDir {
             std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
         }
         std::fs::rename(attempt, &work).map_err(io_err(attempt))?;
+        Self::begin(target, work)
+    }
+
+    /// The result folder `target` written in `work`, marked unfinished.
+    fn begin(target: &Path, work: PathBuf) -> Result<OutputDir, OutputError> {
         let dir = OutputDir {
             target: target.to_path_buf(),
             work,

@@ -23,15 +23,7 @@ pub fn write_surface_scalar(
     name: &str,
     values: &[f64],
 ) -> std::io::Result<()> {
-    let (nx, ny) = (x_m.len(), y_m.len());
-    if nx * ny != values.len() || nx == 0 || ny == 0 {
-        return Err(std::io::Error::other(format!(
-            "{}: {nx} x {ny} grid but {} values",
-            path.display(),
-            values.len()
-        )));
-    }
-    let spacing = |c: &[f64]| if c.len() > 1 { c[1] - c[0] } else { 1.0 };
+    let (nx, ny) = surface_grid(path, x_m, y_m, values)?;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     header(
         &mut w,
@@ -129,15 +121,7 @@ pub fn write_surface_scalar_xml(
     values: &[f64],
     time_s: f64,
 ) -> std::io::Result<()> {
-    let (nx, ny) = (x_m.len(), y_m.len());
-    if nx * ny != values.len() || nx == 0 || ny == 0 {
-        return Err(std::io::Error::other(format!(
-            "{}: {nx} x {ny} grid but {} values",
-            path.display(),
-            values.len()
-        )));
-    }
-    let spacing = |c: &[f64]| if c.len() > 1 { c[1] - c[0] } else { 1.0 };
+    let (nx, ny) = surface_grid(path, x_m, y_m, values)?;
     let extent = format!("0 {} 0 {} 0 0", nx - 1, ny - 1);
     let name = xml_attr(name);
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
@@ -195,6 +179,30 @@ fn one_line(title: &str) -> String {
         .map(|c| if c.is_control() { ' ' } else { c })
         .take(255)
         .collect()
+}
+
+/// The nodes (nx, ny) of a surface grid of `values` over `x_m` by `y_m`,
+/// or an error naming `path` when they do not match.
+fn surface_grid(
+    path: &Path,
+    x_m: &[f64],
+    y_m: &[f64],
+    values: &[f64],
+) -> std::io::Result<(usize, usize)> {
+    let (nx, ny) = (x_m.len(), y_m.len());
+    if nx * ny != values.len() || nx == 0 || ny == 0 {
+        return Err(std::io::Error::other(format!(
+            "{}: {nx} x {ny} grid but {} values",
+            path.display(),
+            values.len()
+        )));
+    }
+    Ok((nx, ny))
+}
+
+/// The spacing of the regular coordinates `c` (1 for a single node), m.
+fn spacing(c: &[f64]) -> f64 {
+    if c.len() > 1 { c[1] - c[0] } else { 1.0 }
 }
 
 #[cfg(test)]

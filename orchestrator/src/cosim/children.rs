@@ -16,22 +16,11 @@ impl ChildGuard {
     /// Starts `roadvib <args>` (this same executable) with its standard error
     /// going to `log`.
     pub fn spawn(what: &str, args: &[String], log: &Path) -> std::io::Result<ChildGuard> {
-        use std::os::unix::process::CommandExt;
-        let exe = std::env::current_exe()?;
-        let err = std::fs::File::create(log)?;
-        let child = Command::new(exe)
-            .args(args)
+        let mut cmd = Command::new(std::env::current_exe()?);
+        cmd.args(args)
             .arg("--parent")
-            .arg(std::process::id().to_string())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(err)
-            .process_group(0)
-            .spawn()?;
-        Ok(ChildGuard {
-            what: what.to_string(),
-            child: Some(child),
-        })
+            .arg(std::process::id().to_string());
+        Self::start(what, &mut cmd, log)
     }
 
     /// Starts an external program `argv[0]` with arguments `argv[1..]` and
@@ -43,15 +32,22 @@ impl ChildGuard {
         env: &[(String, String)],
         log: &Path,
     ) -> std::io::Result<ChildGuard> {
-        use std::os::unix::process::CommandExt;
-        let err = std::fs::File::create(log)?;
         let (prog, args) = argv.split_first().ok_or_else(|| {
             std::io::Error::new(std::io::ErrorKind::InvalidInput, "empty command")
         })?;
-        let child = Command::new(prog)
-            .args(args)
+        let mut cmd = Command::new(prog);
+        cmd.args(args)
             .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-            .env("ROADVIB_PARENT_PID", std::process::id().to_string())
+            .env("ROADVIB_PARENT_PID", std::process::id().to_string());
+        Self::start(what, &mut cmd, log)
+    }
+
+    /// Starts `cmd` in a process group of its own, without standard input
+    /// and output, its standard error going to `log`.
+    fn start(what: &str, cmd: &mut Command, log: &Path) -> std::io::Result<ChildGuard> {
+        use std::os::unix::process::CommandExt;
+        let err = std::fs::File::create(log)?;
+        let child = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(err)

@@ -60,6 +60,17 @@ fn layered_err(e: LayeredError) -> SpecError {
     }
 }
 
+/// The ground the engine runs on: the pavement layers (if any) over the
+/// subgrade, at the spec's damping, on the default thin-layer grading.
+fn engine_ground(spec: &SoilSpec) -> Result<LayeredGround, SpecError> {
+    ground_of(
+        spec,
+        spec.pavement.is_some(),
+        damping_ratio(spec),
+        ThinLayerOptions::default(),
+    )
+}
+
 /// The layered ground of a (valid) spec: with `under_road` the pavement
 /// layers over the subgrade, else the subgrade alone; the last subgrade
 /// layer is the half-space. `damping_ratio` (constant Q) is the same in every layer.
@@ -149,12 +160,7 @@ pub fn layered_cost(
     duration_s: f64,
     calibrate_threads: Option<usize>,
 ) -> Result<LayeredCost, SpecError> {
-    let ground = ground_of(
-        spec,
-        spec.pavement.is_some(),
-        damping_ratio(spec),
-        ThinLayerOptions::default(),
-    )?;
+    let ground = engine_ground(spec)?;
     let vs_min = ground.min_shear_speed();
     let opts = MovingLoadOptions::default();
     // Farthest receiver from the ends of the wheel paths (the model's y range).
@@ -225,12 +231,7 @@ impl LayeredEngine {
         threads: usize,
     ) -> Result<Self, SpecError> {
         validate_layered(spec, receivers, window_s)?;
-        let ground = ground_of(
-            spec,
-            spec.pavement.is_some(),
-            damping_ratio(spec),
-            ThinLayerOptions::default(),
-        )?;
+        let ground = engine_ground(spec)?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()

@@ -145,21 +145,7 @@ impl WindowCall {
         };
         let mut reply = *reply;
         reply.header = self.header;
-        let result = active
-            .loan_uninit()
-            .map_err(|e| ReplyError::Loan {
-                vehicle_id,
-                detail: format!("{e:?}"),
-            })
-            .and_then(|r| {
-                r.write_payload(reply).send().map_err(|e| ReplyError::Send {
-                    vehicle_id,
-                    detail: format!("{e:?}"),
-                })
-            });
-        drop(active);
-        wake(&self.notifier);
-        result
+        answer(active, reply, vehicle_id, &self.notifier)
     }
 }
 
@@ -223,21 +209,7 @@ impl ControlCall {
         reply.run_id = self.run_id;
         reply.kind = self.request.kind;
         reply.vehicle_id = self.request.vehicle_id;
-        let result = active
-            .loan_uninit()
-            .map_err(|e| ReplyError::Loan {
-                vehicle_id,
-                detail: format!("{e:?}"),
-            })
-            .and_then(|r| {
-                r.write_payload(reply).send().map_err(|e| ReplyError::Send {
-                    vehicle_id,
-                    detail: format!("{e:?}"),
-                })
-            });
-        drop(active);
-        wake(&self.notifier);
-        result
+        answer(active, reply, vehicle_id, &self.notifier)
     }
 }
 
@@ -255,6 +227,36 @@ impl Drop for ControlCall {
     }
 }
 
+/// Sends `reply` on the channel of request `active` (from `vehicle_id`),
+/// closes it, then wakes the client.
+fn answer<Req, Resp>(
+    active: ActiveRequest<Svc, Req, (), Resp, ()>,
+    reply: Resp,
+    vehicle_id: u32,
+    notifier: &Option<Rc<Notifier<Svc>>>,
+) -> Result<(), ReplyError>
+where
+    Req: std::fmt::Debug + IceoryxSend + ?Sized,
+    Resp: std::fmt::Debug + ZeroCopySend,
+{
+    let result = active
+        .loan_uninit()
+        .map_err(|e| ReplyError::Loan {
+            vehicle_id,
+            detail: format!("{e:?}"),
+        })
+        .and_then(|r| {
+            r.write_payload(reply).send().map_err(|e| ReplyError::Send {
+                vehicle_id,
+                detail: format!("{e:?}"),
+            })
+        });
+    drop(active);
+    wake(notifier);
+    result
+}
+
+/// Wakes the client behind `notifier`, if there is one.
 fn wake(notifier: &Option<Rc<Notifier<Svc>>>) {
     if let Some(n) = notifier {
         // A vehicle that is gone has no listener; nothing to do then.
