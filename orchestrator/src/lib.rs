@@ -24,8 +24,6 @@ pub mod resume;
 pub mod run;
 pub mod scenario;
 pub mod snapshots;
-pub mod vtk;
-pub mod vtk_series;
 
 pub use roadvib_post::{analysis, plot};
 

@@ -10,10 +10,10 @@
 //! `vtk/surface_vz_NNN.vti` and the time collections ParaView reads
 //! (`vtk/surface_vz.pvd` of the `.vti` files, `vtk/surface_vz.vtk.series`
 //! and `vtk/volume_v.vtk.series` of the legacy files; see
-//! `crate::vtk_series`).
+//! `crate::io::vtk_series`).
 
+use crate::io::vtk_series::{SeriesMember, write_pvd, write_series};
 use crate::scenario::{PassSpec, Scenario};
-use crate::vtk_series::{SeriesMember, write_pvd, write_series};
 use soil::{Simulation, SurfaceField};
 use std::path::{Path, PathBuf};
 
@@ -209,7 +209,7 @@ impl Recorder {
                 let path = dir.join(format!("volume_v_{k:03}.vtk"));
                 std::fs::create_dir_all(&dir)
                     .and_then(|_| {
-                        crate::vtk::write_volume_velocity(
+                        crate::io::vtk::write_volume_velocity(
                             &path,
                             &format!("roadvib ground velocity at t = {t:.4} s"),
                             &sim.volume_velocity(),
@@ -253,7 +253,7 @@ impl Recorder {
             let name = format!("surface_vz_{k:03}.vtk");
             let p = dir.join(&name);
             let mm: Vec<f64> = f.vz_m_s.iter().map(|v| v * 1e3).collect();
-            crate::vtk::write_surface_scalar(
+            crate::io::vtk::write_surface_scalar(
                 &p,
                 &format!("roadvib surface vz (mm/s, up) at t = {:.4} s", f.time_s),
                 &f.x_m,
@@ -264,7 +264,7 @@ impl Recorder {
             .map_err(|e| fail(&p, e))?;
             let xml_name = format!("surface_vz_{k:03}.vti");
             let p = dir.join(&xml_name);
-            crate::vtk::write_surface_scalar_xml(&p, &f.x_m, &f.y_m, "vz_mm_s", &mm, f.time_s)
+            crate::io::vtk::write_surface_scalar_xml(&p, &f.x_m, &f.y_m, "vz_mm_s", &mm, f.time_s)
                 .map_err(|e| fail(&p, e))?;
             legacy.push(member(f.time_s, &name));
             xml.push(member(f.time_s, &xml_name));
@@ -296,7 +296,7 @@ impl Recorder {
         }
         let p = dir.join("surface_peaks.vtk");
         let mm: Vec<f64> = peaks.peak_speed_m_s.iter().map(|v| v * 1e3).collect();
-        crate::vtk::write_surface_scalar(
+        crate::io::vtk::write_surface_scalar(
             &p,
             "roadvib peak surface speed |v| (mm/s) over the pass",
             &peaks.x_m,

@@ -7,11 +7,15 @@
 //!   the surface.
 //! - [`soil_timing`]: `soil_timing.json`, where the soil server's time of a
 //!   co-simulated pass went.
+//! - [`vtk`], [`vtk_series`]: the ParaView files of `[output]` (surface and
+//!   volume snapshots and their time series).
 
 pub mod axle_loads;
 pub mod receivers;
 pub mod soil_timing;
 pub mod surface_peaks;
+pub mod vtk;
+pub mod vtk_series;
 
 use std::path::{Path, PathBuf};
 

@@ -37,7 +37,7 @@ pub fn write_pvd(path: &Path, members: &[SeriesMember]) -> std::io::Result<()> {
             w,
             "    <DataSet timestep=\"{:?}\" group=\"\" part=\"0\" file=\"{}\"/>",
             m.time_s,
-            crate::vtk::xml_attr(&m.file)
+            crate::io::vtk::xml_attr(&m.file)
         )?;
     }
     writeln!(w, "  </Collection>")?;
