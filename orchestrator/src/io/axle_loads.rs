@@ -180,13 +180,7 @@ impl AxleLoads {
             path: path.to_path_buf(),
             source,
         };
-        let mut r = csv::Reader::from_path(path).map_err(fail)?;
-        let header: Vec<String> = r
-            .headers()
-            .map_err(fail)?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let (mut r, header) = super::open_csv(path).map_err(fail)?;
         let bad_header = |index: usize, expected| ReadAxleLoadsError::Header {
             path: path.to_path_buf(),
             index,

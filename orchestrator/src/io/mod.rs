@@ -37,3 +37,10 @@ fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> WriteCsvError + Copy + '_ {
         source,
     }
 }
+
+/// The CSV file at `path` opened for its records, and its header.
+fn open_csv(path: &Path) -> Result<(csv::Reader<std::fs::File>, Vec<String>), csv::Error> {
+    let mut r = csv::Reader::from_path(path)?;
+    let header = r.headers()?.iter().map(str::to_string).collect();
+    Ok((r, header))
+}

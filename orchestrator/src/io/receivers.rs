@@ -94,13 +94,7 @@ impl Receivers {
             path: path.to_path_buf(),
             source,
         };
-        let mut r = csv::Reader::from_path(path).map_err(fail)?;
-        let header: Vec<String> = r
-            .headers()
-            .map_err(fail)?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let (mut r, header) = super::open_csv(path).map_err(fail)?;
         match header.first() {
             Some(h) if h == "time_s" => {}
             other => {
