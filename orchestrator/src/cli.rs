@@ -10,7 +10,7 @@
 pub enum CliError {
     /// Bad input: exit code 2.
     #[error(transparent)]
-    Input(#[from] crate::input::InputError),
+    Input(#[from] crate::scenario::input::InputError),
     /// The output folder could not be prepared or written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
@@ -26,7 +26,7 @@ pub enum CliError {
     /// An interrupted run cannot be resumed: exit code 2 when its inputs
     /// changed, 1 when its folder cannot be read.
     #[error(transparent)]
-    Resume(#[from] crate::resume::ResumeError),
+    Resume(#[from] crate::run::resume::ResumeError),
     /// Stopped by Ctrl-C or SIGTERM: exit code 130.
     #[error("interrupted")]
     Interrupted,
@@ -38,7 +38,7 @@ impl CliError {
         match self {
             CliError::Input(_) | CliError::Usage(_) | CliError::Memory(_) => 2,
             CliError::Output(crate::output::OutputError::Exists(_)) => 2,
-            CliError::Resume(crate::resume::ResumeError::Changed { .. }) => 2,
+            CliError::Resume(crate::run::resume::ResumeError::Changed { .. }) => 2,
             CliError::Output(_) | CliError::Failed(_) | CliError::Resume(_) => 1,
             CliError::Interrupted => 130,
         }

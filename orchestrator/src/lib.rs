@@ -12,18 +12,13 @@ pub mod cli;
 pub mod cmd;
 pub mod cosim;
 pub mod fmu_vehicle;
-pub mod ground;
-pub mod input;
 pub mod io;
 pub mod memory;
 pub mod output;
-pub mod passes;
 pub mod progress;
 pub mod results;
-pub mod resume;
 pub mod run;
 pub mod scenario;
-pub mod snapshots;
 
 pub use roadvib_post::{analysis, plot};
 

@@ -60,7 +60,7 @@ impl OutputDir {
     }
 
     /// Continues writing the result folder `target` in `attempt`, the
-    /// folder an interrupted earlier command left (see `crate::resume`):
+    /// folder an interrupted earlier command left (see `crate::run::resume`):
     /// it is renamed to this process's working folder, so what it holds
     /// stays until the caller removes what it writes again.
     pub fn adopt(target: &Path, attempt: &Path, force: bool) -> Result<OutputDir, OutputError> {

@@ -4,12 +4,12 @@
 
 use super::plan::Study;
 use super::runner::{Source, Stamp, StudyFiles};
-use roadvib::input::InputError;
 use roadvib::io::axle_loads::{AxleLoads, ReadAxleLoadsError};
-use roadvib::passes::{PassLoads, SimulatePassError, simulate_pass};
 use roadvib::results::summary::PassStatus;
 use roadvib::results::{ResultsError, RunSummary, SummaryError};
+use roadvib::run::passes::{PassLoads, SimulatePassError, simulate_pass};
 use roadvib::scenario::Scenario;
+use roadvib::scenario::input::InputError;
 use std::path::{Path, PathBuf};
 
 /// Why the report's input could not be read.

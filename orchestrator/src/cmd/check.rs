@@ -4,8 +4,10 @@
 //! but unwise. `roadvib run` runs the same checks first.
 
 use crate::cli::CliError;
-use crate::input::InputError;
-use crate::passes::{axle_offsets_m, duration_of, obstacle_crossing_s, obstacle_span, start_y_m};
+use crate::run::passes::{
+    axle_offsets_m, duration_of, obstacle_crossing_s, obstacle_span, start_y_m,
+};
+use crate::scenario::input::InputError;
 use crate::scenario::{Coupling, PassSpec, PassVehicleSpec, Scenario};
 use serde_json::{Value, json};
 use std::path::Path;

@@ -11,9 +11,9 @@
 //! filler values).
 
 use crate::cli::CliError;
-use crate::input::InputError;
 use crate::plot;
 use crate::scenario::Scenario;
+use crate::scenario::input::InputError;
 use serde_json::json;
 use soil::layered::{ThinLayerOptions, frequency_grid, ground_of, rayleigh_speed};
 use std::path::{Path, PathBuf};

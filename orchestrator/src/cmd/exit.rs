@@ -7,11 +7,11 @@ use crate::cosim::external::ExternalError;
 use crate::cosim::orchestrate::CosimError;
 use crate::cosim::soil_server::SoilServeError;
 use crate::cosim::vehicle_proc::VehicleRunError;
-use crate::ground::GroundError;
-use crate::passes::SimulatePassError;
 use crate::run::RunError;
+use crate::run::ground::GroundError;
 use crate::run::in_process::InProcessError;
 use crate::run::open::OpenError;
+use crate::run::passes::SimulatePassError;
 
 impl From<GroundError> for CliError {
     fn from(e: GroundError) -> Self {

@@ -12,8 +12,8 @@
 //! `crate::run`.
 
 use crate::cli::CliError;
-use crate::input::InputError;
 use crate::run::RunBackend;
+use crate::scenario::input::InputError;
 use crate::scenario::{Coupling, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -61,7 +61,7 @@ fn print_dry_run(scn: &Scenario, scenario: &Path, target: &Path, force: bool, in
         println!(
             "  pass {}: {:.2} s simulated, {}",
             pass.name,
-            crate::passes::duration_of(scn, pass),
+            crate::run::passes::duration_of(scn, pass),
             vehicles.join(", ")
         );
     }

@@ -5,7 +5,7 @@
 //! (`vehicle::sim::WheelPaths`) so that an outside model sees exactly the
 //! same road.
 
-use crate::passes::{duration_of, pass_input};
+use crate::run::passes::{duration_of, pass_input};
 use crate::scenario::{PassSpec, PassVehicleSpec, Scenario};
 use std::path::{Path, PathBuf};
 use vehicle::ContactLaw;

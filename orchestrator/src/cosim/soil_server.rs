@@ -9,11 +9,11 @@
 //! the surface motion under its wheels in its own reply.
 
 use crate::cosim::parent_alive;
-use crate::ground::{Ground, GroundError};
-use crate::input::InputError;
 use crate::memory::MemoryError;
+use crate::run::ground::{Ground, GroundError};
 use crate::run::soil_pass::{FlushError, PassGround, PassStart, WindowError};
 use crate::scenario::Scenario;
+use crate::scenario::input::InputError;
 use protocol::transport::{
     ReplyError, RunConfig, RunConfigError, ServeError, SoilCreateError, SoilEndpoint, SoilEvent,
     SoilOptions, WindowRound,

@@ -8,9 +8,9 @@
 use crate::cosim::parent_alive;
 use crate::fmu_vehicle::FmuDriver;
 use crate::fmu_vehicle::driver::{SettleError, StepError};
-use crate::input::InputError;
 use crate::io::axle_loads::{self, AxleColumn, AxleLoads, WriteAxleLoadsError};
-use crate::passes::{duration_of, pass_input};
+use crate::run::passes::{duration_of, pass_input};
+use crate::scenario::input::InputError;
 use crate::scenario::{
     Coupling, PassSpec, PassVehicleSpec, Scenario, SimulationSpec, VehicleModel,
 };

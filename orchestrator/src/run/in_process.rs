@@ -3,15 +3,15 @@
 //! ground model window by window; the reference the co-simulation must
 //! equal.
 
-use crate::ground::{Ground, GroundError};
 use crate::io::axle_loads::{self, WriteAxleLoadsError};
-use crate::passes::{PassLoads, SimulatePassError};
 use crate::run::RunError;
+use crate::run::ground::{Ground, GroundError};
+use crate::run::passes::{PassLoads, SimulatePassError};
 use crate::run::sequence::{Backend, PassContext};
+use crate::run::snapshots::SnapshotError;
 use crate::run::soil_pass::{FlushError, PassGround, WindowError};
 use crate::run::summary::PassOutcome;
 use crate::scenario::Scenario;
-use crate::snapshots::SnapshotError;
 use soil::{EngineError, WheelLoad};
 use vehicle::SoilLoad;
 
@@ -110,7 +110,7 @@ impl<'a> InProcess<'a> {
     /// Computes one pass; its files go to `ctx.dir`.
     fn pass(&mut self, ctx: &PassContext) -> Result<PassOutcome, InProcessError> {
         let (scn, pass) = (self.scn, ctx.pass);
-        let loads = crate::passes::simulate_pass(scn, pass)?;
+        let loads = crate::run::passes::simulate_pass(scn, pass)?;
         self.soil.begin(scn, ctx.dir, ctx.index, ctx.start);
         let (dt, cells) = self
             .soil

@@ -10,10 +10,14 @@
 //! [`cosim`] drives.
 
 pub mod cosim;
+pub mod ground;
 pub mod in_process;
 pub mod open;
+pub mod passes;
 pub mod peaks;
+pub mod resume;
 pub mod sequence;
+pub mod snapshots;
 pub mod soil_pass;
 pub mod summary;
 
@@ -21,7 +25,7 @@ use crate::cosim::orchestrate::CosimError;
 use crate::output::OutputError;
 use crate::results::ResultsError;
 use crate::results::summary::{IncompleteRun, PassSummary, SummaryError};
-use crate::resume::ResumeError;
+use crate::run::resume::ResumeError;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -112,7 +116,7 @@ pub struct Finished {
 pub fn execute(req: &Request) -> Result<Finished, RunError> {
     let scn = req.scn;
     let spec = scn.file.soil.as_ref().expect("checked by the caller");
-    let inputs = crate::resume::inputs_sha256(scn);
+    let inputs = crate::run::resume::inputs_sha256(scn);
     let (dir, kept) = open::open_output(scn, req.target, req.force, req.resume, &inputs)?;
     let mut plan = serde_json::to_value(&scn.soil_plan).map_err(RunError::Plan)?;
     // the time stepping is derived from the plan's parts, not one of its
@@ -120,7 +124,7 @@ pub fn execute(req: &Request) -> Result<Finished, RunError> {
     if let Some(p) = &scn.soil_plan {
         plan["time_stepping"] = serde_json::json!(p.time_stepping());
     }
-    eprintln!("{}", crate::ground::describe(spec, &plan));
+    eprintln!("{}", crate::run::ground::describe(spec, &plan));
     let (passes, mode) = match compute(req, dir.path(), &kept, &inputs) {
         Ok(v) => v,
         Err(e) => {

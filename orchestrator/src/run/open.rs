@@ -2,7 +2,7 @@
 //! of an interrupted run with the passes it finished.
 
 use crate::output::{OutputDir, OutputError};
-use crate::resume::ResumeError;
+use crate::run::resume::ResumeError;
 use crate::scenario::Scenario;
 use std::path::Path;
 
@@ -30,7 +30,7 @@ pub fn open_output(
     if !resume {
         return Ok((OutputDir::create(target, force)?, Vec::new()));
     }
-    let Some(attempt) = crate::resume::find_attempt(target) else {
+    let Some(attempt) = crate::run::resume::find_attempt(target) else {
         eprintln!(
             "note: --resume: no interrupted run into {} to resume; running every pass",
             target.display()
@@ -38,9 +38,9 @@ pub fn open_output(
         return Ok((OutputDir::create(target, force)?, Vec::new()));
     };
     // Judge the attempt where it lies: a refusal leaves it untouched.
-    let kept = crate::resume::kept_passes(scn, &attempt, inputs)?;
+    let kept = crate::run::resume::kept_passes(scn, &attempt, inputs)?;
     let dir = OutputDir::adopt(target, &attempt, force)?;
-    crate::resume::prune(dir.path(), scn, kept.first())?;
+    crate::run::resume::prune(dir.path(), scn, kept.first())?;
     let names: Vec<&str> = scn.file.passes[..kept.first()]
         .iter()
         .map(|p| p.name.as_str())

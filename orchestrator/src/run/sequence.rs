@@ -77,7 +77,7 @@ pub fn run_passes(
         .file
         .passes
         .iter()
-        .map(|pass| crate::passes::duration_of(scn, pass))
+        .map(|pass| crate::run::passes::duration_of(scn, pass))
         .collect();
     let mut summaries = Vec::new();
     for (p, pass) in scn.file.passes.iter().enumerate() {
@@ -106,7 +106,7 @@ pub fn run_passes(
                 match &result {
                     // Last: the marker that lets `--resume` keep this pass.
                     PassOutcome::Done(_) => {
-                        crate::resume::write_marker(&dir, p, &pass.name, inputs, wall_s)?
+                        crate::run::resume::write_marker(&dir, p, &pass.name, inputs, wall_s)?
                     }
                     PassOutcome::Failed(e) => {
                         crate::progress::log_line(&format!("pass {}: FAILED: {e}", pass.name))
@@ -205,10 +205,14 @@ mod tests {
         // A finished pass is marked for --resume, a failed one is not.
         assert!(
             out.join("truck-30kmh")
-                .join(crate::resume::MARKER)
+                .join(crate::run::resume::MARKER)
                 .is_file()
         );
-        assert!(!out.join("car-30kmh").join(crate::resume::MARKER).exists());
+        assert!(
+            !out.join("car-30kmh")
+                .join(crate::run::resume::MARKER)
+                .exists()
+        );
         let x4 = &s[0].receivers[0];
         assert_eq!(
             (x4.ppv_mm_s.x, x4.ppv_mm_s.y, x4.ppv_mm_s.z),

@@ -4,10 +4,10 @@
 //! by window (taking the snapshots that fall due), and flush the pass's
 //! files (receivers, surface peaks, snapshots) with the receivers' peaks.
 
-use crate::ground::{Ground, GroundError};
+use crate::run::ground::{Ground, GroundError};
 use crate::run::peaks::ReceiverPeaks;
+use crate::run::snapshots::{Recorder, SnapshotError, SnapshotPlan};
 use crate::scenario::Scenario;
-use crate::snapshots::{Recorder, SnapshotError, SnapshotPlan};
 use soil::{EngineError, WheelLoad};
 use std::path::{Path, PathBuf};
 

@@ -110,7 +110,7 @@ pub struct RunFacts<'a> {
     pub mode: &'static str,
     /// How many of the first passes were kept from an interrupted run.
     pub kept: usize,
-    /// The inputs hash (`crate::resume::inputs_sha256`).
+    /// The inputs hash (`crate::run::resume::inputs_sha256`).
     pub inputs: String,
     /// The soil plan, as JSON.
     pub plan: Value,
@@ -140,7 +140,7 @@ pub fn run_summary(facts: RunFacts, passes: Vec<PassSummary>) -> RunSummary {
         inputs_sha256: Some(facts.inputs),
         solver: Solver {
             engine: spec.engine.as_str().into(),
-            layered: crate::ground::summary(spec),
+            layered: crate::run::ground::summary(spec),
             h_m: spec.h_m,
             dt_s: fd_plan.map(|p| p.dt_s),
             cells: fd_plan.map(|p| p.cells),

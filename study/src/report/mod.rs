@@ -121,7 +121,7 @@ pub enum ReportError {
     NoContactBase,
     /// The vehicles of a pass could not be simulated.
     #[error(transparent)]
-    Simulate(#[from] roadvib::passes::SimulatePassError),
+    Simulate(#[from] roadvib::run::passes::SimulatePassError),
     /// The figures' folder or the document could not be written.
     #[error("{}: {source}", path.display())]
     Write {

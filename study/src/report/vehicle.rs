@@ -8,7 +8,7 @@ use super::format::g;
 use super::{
     Inputs, PAPER_MODES_HZ, PHYSICS_MD_FRONT_RANGE_KN, PHYSICS_MD_MODES_HZ, ReportError, one,
 };
-use roadvib::passes::simulate_pass;
+use roadvib::run::passes::simulate_pass;
 use std::fmt::Write as _;
 
 /// Section 1.

@@ -20,7 +20,9 @@
 //! speed_kmh = 30.0
 //! ```
 
-use crate::input::{self, InputError};
+pub mod input;
+
+use input::InputError;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};

@@ -71,7 +71,7 @@ impl SnapshotPlan {
     /// start to its end.
     pub fn for_pass(scn: &Scenario, pass: &PassSpec) -> SnapshotPlan {
         let o = &scn.file.output;
-        let duration = crate::passes::duration_of(scn, pass);
+        let duration = crate::run::passes::duration_of(scn, pass);
         let times: Vec<f64> = match &o.snapshot_times_s {
             Some(t) => t.clone(),
             None => {
@@ -113,12 +113,12 @@ impl SnapshotPlan {
 /// the span opens at the earliest arrival of the surface waves. Without
 /// obstacles, receivers or a subgrade with a shear speed, the whole pass.
 pub fn moving_span_s(scn: &Scenario, pass: &PassSpec) -> (f64, f64) {
-    let duration = crate::passes::duration_of(scn, pass);
+    let duration = crate::run::passes::duration_of(scn, pass);
     let whole = (0.0, duration);
     if scn.road_of(pass).obstacles().is_empty() {
         return whole;
     }
-    let (start_m, end_m) = crate::passes::obstacle_span(scn, pass);
+    let (start_m, end_m) = crate::run::passes::obstacle_span(scn, pass);
     let vs = scn
         .file
         .soil
@@ -134,7 +134,7 @@ pub fn moving_span_s(scn: &Scenario, pass: &PassSpec) -> (f64, f64) {
     let mut t0 = f64::INFINITY;
     let mut t1 = f64::NEG_INFINITY;
     for pv in &pass.vehicles {
-        let (t_in, t_out) = crate::passes::obstacle_crossing_s(scn, pass, pv);
+        let (t_in, t_out) = crate::run::passes::obstacle_crossing_s(scn, pass, pv);
         // Distances (m) from the wheel tracks at the obstacle's start and
         // end to the nearest and farthest receiver; the mirror image of a
         // wheel across the symmetry plane of a half domain is a load too.
