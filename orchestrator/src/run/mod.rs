@@ -7,7 +7,10 @@
 //! marks and summarises each; [`soil_pass`] is the ground's half (reset or
 //! continue, windows, snapshots, flush, peaks), run in this process by
 //! [`in_process`] or in the soil server of a co-simulation, which
-//! [`cosim`] drives.
+//! [`cosim`] drives. Beside them: [`ground`], the ground model over either
+//! soil engine; [`passes`], the vehicles' passes computed in this process;
+//! [`snapshots`], the field snapshots and VTK files of `[output]`; and
+//! [`resume`], which passes of an interrupted run are finished.
 
 pub mod cosim;
 pub mod ground;
