@@ -12,6 +12,7 @@
 //! `crate::run`.
 
 use crate::cli::CliError;
+use crate::cmd::check::SoilDerived;
 use crate::run::RunBackend;
 use crate::scenario::input::InputError;
 use crate::scenario::{Coupling, Scenario};
@@ -110,28 +111,21 @@ fn print_dry_run(scn: &Scenario, scenario: &Path, target: &Path, force: bool, in
         println!("  {}/: {line}, plots (*.png)", pass.name);
     }
     let report = crate::cmd::check::check(scn, true);
-    let s = &report.derived["soil"];
-    if s["engine"] == "layered" {
-        println!(
+    match &report.derived.soil {
+        Some(SoilDerived::Layered(s)) => println!(
             "cost: layered engine, about {} frequencies per pass, estimated ground wall time {:.1} s per pass",
-            s["frequencies"],
-            s["cost"]["estimated_soil_wall_s"]
-                .as_f64()
-                .unwrap_or(f64::NAN)
-        );
-    } else {
-        println!(
+            s.frequencies,
+            s.cost.estimated_soil_wall_s.unwrap_or(f64::NAN)
+        ),
+        Some(SoilDerived::Fd(s)) => println!(
             "cost: {} cells, {} of memory, {} steps in all, estimated ground wall time {:.0} s (kernel calibrated at {:.1} Mcell/s here)",
-            s["cells"],
-            crate::memory::fmt_bytes(s["memory_bytes"].as_f64().unwrap_or(f64::NAN)),
-            s["total_steps"],
-            s["cost"]["estimated_soil_wall_s"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-            s["cost"]["calibration_mcells_per_s"]
-                .as_f64()
-                .unwrap_or(f64::NAN)
-        );
+            s.cells,
+            crate::memory::fmt_bytes(s.memory_bytes as f64),
+            serde_json::to_string(&s.total_steps).unwrap_or_default(),
+            s.cost.map_or(f64::NAN, |c| c.estimated_soil_wall_s),
+            s.cost.map_or(f64::NAN, |c| c.calibration_mcells_per_s)
+        ),
+        Some(SoilDerived::LayeredFailed { .. }) | None => {}
     }
 }
 

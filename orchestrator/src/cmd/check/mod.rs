@@ -9,8 +9,15 @@ use crate::run::passes::{
 };
 use crate::scenario::input::InputError;
 use crate::scenario::{Coupling, PassSpec, PassVehicleSpec, Scenario};
-use serde_json::{Value, json};
 use std::path::Path;
+
+mod derived;
+mod print;
+
+pub use derived::{
+    BlockDerived, CrossingDerived, Derived, FdCost, FdDerived, LayerDerived, LayeredCostDerived,
+    LayeredDerived, PassDerived, RegionDerived, SoilDerived, VehicleDerived,
+};
 
 /// Everything `check` found.
 #[derive(Debug, Clone, Default)]
@@ -19,8 +26,9 @@ pub struct CheckReport {
     pub errors: Vec<String>,
     /// Legal but unwise choices.
     pub warnings: Vec<String>,
-    /// Derived numbers (JSON).
-    pub derived: Value,
+    /// Derived numbers (`check --json`'s object; its errors and warnings
+    /// are these fields', filled in by [`CheckReport::derived`]).
+    pub derived: Derived,
 }
 
 /// Rayleigh speed over shear speed, a lower bound over Poisson ratios
@@ -35,39 +43,57 @@ pub fn check(scn: &Scenario, calibrate: bool) -> CheckReport {
     let vehicles = vehicles_derived(scn);
     let (passes, total_steps) = passes_derived(scn, &mut r);
     road_checks(scn, &mut r);
-    let mut derived_soil = Value::Null;
+    let mut derived_soil = None;
     if let (Some(s), Some(p)) = (&f.soil, &scn.soil_plan) {
-        derived_soil = fd_derived(scn, s, p, total_steps, calibrate, &mut r);
+        derived_soil = Some(fd_derived(scn, s, p, total_steps, calibrate, &mut r));
     }
     if let Some(s) = f
         .soil
         .as_ref()
         .filter(|s| s.engine == soil::Engine::Layered)
     {
-        derived_soil = layered_derived(scn, s, calibrate, &mut r);
+        derived_soil = Some(layered_derived(scn, s, calibrate, &mut r));
     }
-    r.derived = json!({"scenario": scn.name, "vehicles": vehicles, "passes": passes, "soil": derived_soil,
-                       "errors": r.errors, "warnings": r.warnings});
+    r.derived = Derived {
+        scenario: scn.name.clone(),
+        vehicles,
+        passes,
+        soil: derived_soil,
+        ..Derived::default()
+    };
     r
 }
 
-/// The built-in vehicles' modes (Hz), static axle loads (N) and masses (kg).
-fn vehicles_derived(scn: &Scenario) -> Vec<Value> {
-    let mut vehicles = Vec::new();
-    for (path, v) in &scn.vehicles {
-        let m = v.modes();
-        vehicles.push(json!({
-            "file": path.display().to_string(), "name": v.name(), "model": v.model_kind().as_str(),
-            "undamped_hz": m.undamped_hz, "static_axle_loads_n": v.static_axle_loads_n(),
-            "total_mass_kg": v.total_mass_kg(),
-        }));
+impl CheckReport {
+    /// The `check --json` object: the derived numbers with the errors and
+    /// warnings.
+    pub fn derived(&self) -> Derived {
+        Derived {
+            errors: self.errors.clone(),
+            warnings: self.warnings.clone(),
+            ..self.derived.clone()
+        }
     }
-    vehicles
+}
+
+/// The built-in vehicles' modes (Hz), static axle loads (N) and masses (kg).
+fn vehicles_derived(scn: &Scenario) -> Vec<VehicleDerived> {
+    scn.vehicles
+        .iter()
+        .map(|(path, v)| VehicleDerived {
+            file: path.display().to_string(),
+            model: v.model_kind().as_str(),
+            name: v.name().to_string(),
+            static_axle_loads_n: v.static_axle_loads_n(),
+            total_mass_kg: v.total_mass_kg(),
+            undamped_hz: v.modes().undamped_hz,
+        })
+        .collect()
 }
 
 /// Every pass's duration (s) and its vehicles' crossing times, with the
 /// FD steps of all passes together (0 without an FD plan).
-fn passes_derived(scn: &Scenario, r: &mut CheckReport) -> (Vec<Value>, f64) {
+fn passes_derived(scn: &Scenario, r: &mut CheckReport) -> (Vec<PassDerived>, f64) {
     let f = &scn.file;
     let mut passes = Vec::new();
     let mut total_steps = 0.0;
@@ -83,7 +109,11 @@ fn passes_derived(scn: &Scenario, r: &mut CheckReport) -> (Vec<Value>, f64) {
         if let Some(p) = &scn.soil_plan {
             total_steps += duration / p.dt_s;
         }
-        passes.push(json!({"name": pass.name, "duration_s": duration, "vehicles": pv_info}));
+        passes.push(PassDerived {
+            duration_s: duration,
+            name: pass.name.clone(),
+            vehicles: pv_info,
+        });
     }
     (passes, total_steps)
 }
@@ -96,7 +126,7 @@ fn vehicle_crossing(
     pv: &PassVehicleSpec,
     duration: f64,
     r: &mut CheckReport,
-) -> Value {
+) -> CrossingDerived {
     let f = &scn.file;
     let (t_front_on, t_rear_off) = obstacle_crossing_s(scn, pass, pv);
     if t_rear_off > duration {
@@ -113,11 +143,13 @@ fn vehicle_crossing(
             }
         ));
     }
-    json!({
-        "name": scn.vehicle_name(pv), "speed_kmh": pv.speed_kmh,
-        "front_axle_reaches_obstacle_s": t_front_on, "rear_axle_leaves_obstacle_s": t_rear_off,
-        "crossing_s": t_rear_off - t_front_on,
-    })
+    CrossingDerived {
+        crossing_s: t_rear_off - t_front_on,
+        front_axle_reaches_obstacle_s: t_front_on,
+        name: scn.vehicle_name(pv).to_string(),
+        rear_axle_leaves_obstacle_s: t_rear_off,
+        speed_kmh: pv.speed_kmh,
+    }
 }
 
 /// A pass vehicle the ground model cannot hold: off the centre line of a
@@ -199,7 +231,7 @@ fn fd_derived(
     total_steps: f64,
     calibrate: bool,
     r: &mut CheckReport,
-) -> Value {
+) -> SoilDerived {
     let f = &scn.file;
     resolution_warnings(s, p, &mut r.warnings);
     let vs_min = p
@@ -219,13 +251,16 @@ fn fd_derived(
     ) {
         r.errors.push(e.to_string());
     }
-    let estimate = if calibrate && r.errors.is_empty() {
-        calibrated_estimate(scn, p, total_steps)
-    } else {
-        Value::Null
-    };
+    let estimate =
+        (calibrate && r.errors.is_empty()).then(|| calibrated_estimate(scn, p, total_steps));
     let uniform_updates = uniform_cell_updates(scn, s, p, total_steps);
-    fd_soil_json(s, p, total_steps, uniform_updates, estimate)
+    SoilDerived::Fd(Box::new(fd_soil(
+        s,
+        p,
+        total_steps,
+        uniform_updates,
+        estimate,
+    )))
 }
 
 /// Warns when the grid resolves the shear wavelength at `f_max_hz` with
@@ -289,7 +324,7 @@ fn run_threads(scn: &Scenario) -> usize {
 
 /// The kernel's speed here (Mcell/s, from a short benchmark) and the
 /// ground's wall time (s) it gives for `total_steps` steps.
-fn calibrated_estimate(scn: &Scenario, p: &soil::Plan, total_steps: f64) -> Value {
+fn calibrated_estimate(scn: &Scenario, p: &soil::Plan, total_steps: f64) -> FdCost {
     let b = soil::bench::run(&soil::bench::BenchConfig {
         nx: 40,
         ny: 40,
@@ -300,7 +335,10 @@ fn calibrated_estimate(scn: &Scenario, p: &soil::Plan, total_steps: f64) -> Valu
         tuning: soil::Tuning::default(),
     });
     let wall = total_steps * p.cell_updates_per_step / (b.mcells_per_s * 1e6);
-    json!({"calibration_mcells_per_s": b.mcells_per_s, "estimated_soil_wall_s": wall})
+    FdCost {
+        calibration_mcells_per_s: b.mcells_per_s,
+        estimated_soil_wall_s: wall,
+    }
 }
 
 /// The cell updates of the same scenario on the uniform grid, for the
@@ -320,47 +358,73 @@ fn uniform_cell_updates(
 }
 
 /// The `soil` object of `check --json` for the FD engine.
-fn fd_soil_json(
+fn fd_soil(
     s: &soil::SoilSpec,
     p: &soil::Plan,
     total_steps: f64,
     uniform_updates: f64,
-    estimate: Value,
-) -> Value {
-    json!({
-        "grid_nodes": [p.nx, p.ny, p.nz], "cells": p.cells, "memory_bytes": p.memory_bytes,
-        "grid": s.grid.kind, "blocks": blocks_json(p),
-        "cell_updates": total_steps.round() * p.cell_updates_per_step,
-        "time_stepping": p.time_stepping(),
-        "pavement_region": p.lts.as_ref().map(|l| json!({
-            "substeps": l.substeps, "dt_s": l.dt_s, "dt_max_s": l.dt_max_s,
-            "dt_limiting_layer": l.dt_limiting_layer, "x_range_m": [l.x_range_m.0, l.x_range_m.1],
-            "depth_m": l.depth_m, "cells": l.cells})),
-        "pavement_region_not_carried": p.region_not_carried,
-        "uniform_cell_updates": uniform_updates,
-        "memory_bytes_per_cell": p.memory_bytes as f64 / p.cells as f64,
-        "h_m": p.h_m, "order": p.order, "dt_s": p.dt_s, "dt_limiting_layer": p.dt_limiting_layer,
-        "damping_dt_factor": p.damping_dt_factor, "substeps_per_window": p.substeps_per_window,
-        "total_steps": total_steps.round(),
-        "points_per_wavelength": p.layers.iter().map(|l| json!({"layer": l.name, "vs_m_s": l.vs_m_s, "points_per_wavelength": l.points_per_wavelength})).collect::<Vec<_>>(),
-        "f_max_hz": s.f_max_hz, "absorbing_cells": p.pml_cells, "cost": estimate,
-        "engine": "fd",
-    })
+    estimate: Option<FdCost>,
+) -> FdDerived {
+    FdDerived {
+        absorbing_cells: p.pml_cells,
+        blocks: p.blocks.iter().map(block_derived).collect(),
+        cell_updates: total_steps.round() * p.cell_updates_per_step,
+        cells: p.cells,
+        cost: estimate,
+        damping_dt_factor: p.damping_dt_factor,
+        decomposition: None,
+        dt_limiting_layer: p.dt_limiting_layer.clone(),
+        dt_s: p.dt_s,
+        engine: "fd",
+        f_max_hz: s.f_max_hz,
+        grid: s.grid.kind,
+        grid_nodes: [p.nx, p.ny, p.nz],
+        h_m: p.h_m,
+        memory_bytes: p.memory_bytes,
+        memory_bytes_per_cell: p.memory_bytes as f64 / p.cells as f64,
+        order: p.order,
+        pavement_region: p.lts.as_ref().map(|l| RegionDerived {
+            cells: l.cells,
+            depth_m: l.depth_m,
+            dt_limiting_layer: l.dt_limiting_layer.clone(),
+            dt_max_s: l.dt_max_s,
+            dt_s: l.dt_s,
+            substeps: l.substeps,
+            x_range_m: [l.x_range_m.0, l.x_range_m.1],
+        }),
+        pavement_region_not_carried: p.region_not_carried.clone(),
+        points_per_wavelength: p
+            .layers
+            .iter()
+            .map(|l| LayerDerived {
+                layer: l.name.clone(),
+                points_per_wavelength: l.points_per_wavelength,
+                vs_m_s: l.vs_m_s,
+            })
+            .collect(),
+        substeps_per_window: p.substeps_per_window,
+        time_stepping: p.time_stepping(),
+        total_steps: total_steps.round(),
+        uniform_cell_updates: uniform_updates,
+    }
 }
 
-/// Each grid block's extent (m), spacing (m), cells, step (s) and memory
+/// A grid block's extent (m), spacing (m), cells, step (s) and memory
 /// (bytes).
-fn blocks_json(p: &soil::Plan) -> Vec<Value> {
-    p.blocks
-        .iter()
-        .map(|b| {
-            json!({"top_m": b.top_m, "bottom_m": b.bottom_m, "h_m": b.h_m, "nodes": b.nodes,
-                   "cells": b.cells, "absorbing_cells": b.absorbing_cells, "dt_s": b.dt_s,
-                   "dt_max_s": b.dt_max_s, "dt_limiting_layer": b.dt_limiting_layer,
-                   "min_points_per_wavelength": b.min_points_per_wavelength,
-                   "memory_bytes": b.memory_bytes})
-        })
-        .collect()
+fn block_derived(b: &soil::BlockReport) -> BlockDerived {
+    BlockDerived {
+        absorbing_cells: b.absorbing_cells,
+        bottom_m: b.bottom_m,
+        cells: b.cells,
+        dt_limiting_layer: b.dt_limiting_layer.clone(),
+        dt_max_s: b.dt_max_s,
+        dt_s: b.dt_s,
+        h_m: b.h_m,
+        memory_bytes: b.memory_bytes,
+        min_points_per_wavelength: b.min_points_per_wavelength,
+        nodes: b.nodes,
+        top_m: b.top_m,
+    }
 }
 
 /// Warns about receivers too close to a boundary: one line for the
@@ -454,7 +518,7 @@ fn layered_derived(
     s: &soil::SoilSpec,
     calibrate: bool,
     r: &mut CheckReport,
-) -> Value {
+) -> SoilDerived {
     let f = &scn.file;
     for pass in f.passes.iter().filter(|p| p.coupling == Coupling::TwoWay) {
         r.errors.push(format!(
@@ -475,17 +539,23 @@ fn layered_derived(
         duration,
         calibrate.then_some(threads),
     ) {
-        Ok(c) => json!({
-            "engine": "layered", "layers": c.layers, "sublayers_at_f_max": c.sublayers_at_f_max,
-            "frequencies": c.frequencies,
-            "samples_per_wheel": c.samples, "f_max_hz": s.f_max_hz,
-            "pavement_spread_over_whole_surface": s.pavement.is_some(),
-            "damping_ratio_constant_q": soil::layered::damping_ratio(s),
-            "cost": {"eigen_s_at_f_max": c.eigen_s_at_f_max, "estimated_soil_wall_s": c.estimated_wall_s},
+        Ok(c) => SoilDerived::Layered(LayeredDerived {
+            cost: LayeredCostDerived {
+                eigen_s_at_f_max: c.eigen_s_at_f_max,
+                estimated_soil_wall_s: c.estimated_wall_s,
+            },
+            damping_ratio_constant_q: soil::layered::damping_ratio(s),
+            engine: "layered",
+            f_max_hz: s.f_max_hz,
+            frequencies: c.frequencies,
+            layers: c.layers,
+            pavement_spread_over_whole_surface: s.pavement.is_some(),
+            samples_per_wheel: c.samples,
+            sublayers_at_f_max: c.sublayers_at_f_max,
         }),
         Err(e) => {
             r.errors.push(format!("[soil] (layered engine): {e}"));
-            json!({"engine": "layered"})
+            SoilDerived::LayeredFailed { engine: "layered" }
         }
     }
 }
@@ -499,20 +569,20 @@ pub fn run(scenario: &Path, json_out: bool, ranks: Option<usize>) -> Result<(), 
         let plan = scn.soil_plan.as_ref();
         let d = super::decomposition::derive(plan, n, super::decomposition::calibrate_per_core)
             .map_err(|e| CliError::Usage(e.to_string()))?;
-        report.derived["soil"]["decomposition"] = d;
+        if let Some(SoilDerived::Fd(fd)) = &mut report.derived.soil {
+            fd.decomposition = Some(d);
+        }
     }
     // FMU vehicles are stepped here (not in `check`, which `run` calls
     // before its vehicle processes exist): their static loads come from
     // settling them.
     let (fmus, fmu_errors) = crate::fmu_vehicle::report::fmu_vehicles(&scn);
-    if !fmus.is_empty() {
-        report.derived["fmu_vehicles"] = json!(fmus);
-    }
+    report.derived.fmu_vehicles = fmus;
     report.errors.extend(fmu_errors);
     if json_out {
-        println!("{}", report.derived);
+        println!("{}", derived::js(report.derived()));
     } else {
-        print_report(&report);
+        print::report(&report);
     }
     if let Some(first) = report.errors.first() {
         return Err(InputError::invalid(
@@ -522,257 +592,4 @@ pub fn run(scenario: &Path, json_out: bool, ranks: Option<usize>) -> Result<(), 
         .into());
     }
     Ok(())
-}
-
-/// Prints the report of `check` as text: the vehicles, the passes, the
-/// ground and its cost, then the warnings and errors.
-fn print_report(r: &CheckReport) {
-    let d = &r.derived;
-    println!("scenario {}", d["scenario"].as_str().unwrap_or(""));
-    print_vehicles(d);
-    print_fmu_vehicles(d);
-    print_passes(d);
-    let s = &d["soil"];
-    if s["engine"] == "layered" {
-        print_layered_ground(s);
-    } else if !s.is_null() {
-        print_fd_ground(s);
-    }
-    print_verdict(r);
-}
-
-/// One line per built-in vehicle: model, mass (kg), modes (Hz), static
-/// axle loads (N).
-fn print_vehicles(d: &Value) {
-    for v in d["vehicles"].as_array().into_iter().flatten() {
-        println!(
-            "  vehicle {} ({}, {:.0} kg): modes {} Hz; static axle loads {} N",
-            v["name"].as_str().unwrap_or(""),
-            v["model"].as_str().unwrap_or(""),
-            v["total_mass_kg"].as_f64().unwrap_or(0.0),
-            fmt_list(&v["undamped_hz"], 2),
-            fmt_list(&v["static_axle_loads_n"], 0)
-        );
-    }
-}
-
-/// Each FMU vehicle: its FMU, static axle loads (N), inputs, outputs and
-/// wheels.
-fn print_fmu_vehicles(d: &Value) {
-    for v in d["fmu_vehicles"].as_array().into_iter().flatten() {
-        println!(
-            "  FMU vehicle {} ({}, model {:?}, FMI {}): static axle loads {} N (settled in {:.2} s on a flat road)",
-            v["name"].as_str().unwrap_or(""),
-            v["fmu"].as_str().unwrap_or(""),
-            v["model_name"].as_str().unwrap_or(""),
-            v["fmi_version"].as_str().unwrap_or(""),
-            fmt_list(&v["static_axle_loads_n"], 0),
-            v["settle_s"].as_f64().unwrap_or(f64::NAN)
-        );
-        println!("    inputs: {}", variable_names(&v["inputs"]));
-        println!("    outputs: {}", variable_names(&v["outputs"]));
-        print_fmu_wheels(v);
-    }
-}
-
-/// The names (with their units) of a list of FMU variables, or `none`.
-fn variable_names(vars: &Value) -> String {
-    let items: Vec<String> = vars
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|x| match x["unit"].as_str() {
-            Some(u) => format!("{} [{u}]", x["name"].as_str().unwrap_or("")),
-            None => x["name"].as_str().unwrap_or("").to_string(),
-        })
-        .collect();
-    if items.is_empty() {
-        "none".into()
-    } else {
-        items.join(", ")
-    }
-}
-
-/// One line per wheel of an FMU vehicle: its place (m) and the FMU
-/// variables it takes and gives.
-fn print_fmu_wheels(v: &Value) {
-    for w in v["wheels"].as_array().into_iter().flatten() {
-        let takes = match w["wheel_z_output"].as_str() {
-            Some(z) => format!("tyre deflection (road height - {z})"),
-            None => "road height".into(),
-        };
-        println!(
-            "    wheel {} {} at x {:+.2} m, y {:+.2} m: {takes} -> {}, tyre force <- {}",
-            w["axle"].as_str().unwrap_or(""),
-            w["side"].as_str().unwrap_or(""),
-            w["x_offset_m"].as_f64().unwrap_or(0.0),
-            w["y_offset_m"].as_f64().unwrap_or(0.0),
-            w["input"].as_str().unwrap_or(""),
-            w["force_output"].as_str().unwrap_or("")
-        );
-    }
-}
-
-/// Each pass's simulated time (s) and its vehicles' obstacle crossings (s).
-fn print_passes(d: &Value) {
-    for p in d["passes"].as_array().into_iter().flatten() {
-        println!(
-            "  pass {}: {:.2} s simulated",
-            p["name"].as_str().unwrap_or(""),
-            p["duration_s"].as_f64().unwrap_or(0.0)
-        );
-        for v in p["vehicles"].as_array().into_iter().flatten() {
-            println!(
-                "    {} at {} km/h crosses the obstacle from {:.2} s to {:.2} s",
-                v["name"].as_str().unwrap_or(""),
-                v["speed_kmh"],
-                v["front_axle_reaches_obstacle_s"].as_f64().unwrap_or(0.0),
-                v["rear_axle_leaves_obstacle_s"].as_f64().unwrap_or(0.0)
-            );
-        }
-    }
-}
-
-/// The layered engine's ground and cost.
-fn print_layered_ground(s: &Value) {
-    println!(
-        "  ground: layered engine (thin-layer Green's functions), {} layers (the last a half-space){}, constant-Q damping ratio {}",
-        s["layers"],
-        if s["pavement_spread_over_whole_surface"] == true {
-            ", the pavement spread over the whole surface"
-        } else {
-            ""
-        },
-        s["damping_ratio_constant_q"]
-    );
-    println!(
-        "  cost: {} sublayers at f_max = {} Hz, about {} frequencies per pass (one eigenproblem each), {} load samples per wheel",
-        s["sublayers_at_f_max"], s["f_max_hz"], s["frequencies"], s["samples_per_wheel"]
-    );
-    if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {
-        println!(
-            "  estimated ground wall time {:.2} s per pass for the eigenproblems ({:.4} s each at f_max here)",
-            w,
-            s["cost"]["eigen_s_at_f_max"].as_f64().unwrap_or(0.0)
-        );
-    }
-}
-
-/// The FD ground: grid, memory, time step, blocks, pavement region, cell
-/// updates, resolution, cost and decomposition.
-fn print_fd_ground(s: &Value) {
-    println!(
-        "  ground: {} nodes = {} cells (absorbing layers {}), {:.1} MB ({:.0} B per cell)",
-        fmt_list(&s["grid_nodes"], 0),
-        s["cells"],
-        fmt_list(&s["absorbing_cells"], 0),
-        s["memory_bytes"].as_f64().unwrap_or(0.0) / 1e6,
-        s["memory_bytes_per_cell"].as_f64().unwrap_or(0.0)
-    );
-    println!(
-        "  time step {:.3e} s (limited by {:?}, damping factor {:.3}), {} substeps per window, {} steps in all",
-        s["dt_s"].as_f64().unwrap_or(0.0),
-        s["dt_limiting_layer"].as_str().unwrap_or(""),
-        s["damping_dt_factor"].as_f64().unwrap_or(1.0),
-        s["substeps_per_window"],
-        s["total_steps"]
-    );
-    print_blocks(s);
-    print_pavement_region(&s["pavement_region"]);
-    let (cu, uu) = (
-        s["cell_updates"].as_f64().unwrap_or(0.0),
-        s["uniform_cell_updates"].as_f64().unwrap_or(f64::NAN),
-    );
-    println!(
-        "  cell updates {cu:.3e} ({:.1} times fewer than the uniform grid's {uu:.3e})",
-        uu / cu
-    );
-    print_resolution(s);
-    if let Some(w) = s["cost"]["estimated_soil_wall_s"].as_f64() {
-        println!(
-            "  estimated ground wall time {:.0} s (kernel calibrated at {:.1} Mcell/s here)",
-            w,
-            s["cost"]["calibration_mcells_per_s"]
-                .as_f64()
-                .unwrap_or(0.0)
-        );
-    }
-    if !s["decomposition"].is_null() {
-        super::decomposition::print(&s["decomposition"]);
-    }
-}
-
-/// One line per grid block (m, cells, s) when there is more than one.
-fn print_blocks(s: &Value) {
-    let blocks = s["blocks"].as_array().map_or(&[][..], |v| v.as_slice());
-    if blocks.len() > 1 {
-        for b in blocks {
-            println!(
-                "    block {:5.2}-{:5.2} m: h {} m, {} nodes = {} cells ({} absorbing), dt {:.3e} s (alone {:.3e} s, {:?})",
-                b["top_m"].as_f64().unwrap_or(0.0),
-                b["bottom_m"].as_f64().unwrap_or(0.0),
-                b["h_m"],
-                fmt_list(&b["nodes"], 0),
-                b["cells"],
-                b["absorbing_cells"],
-                b["dt_s"].as_f64().unwrap_or(0.0),
-                b["dt_max_s"].as_f64().unwrap_or(0.0),
-                b["dt_limiting_layer"].as_str().unwrap_or("")
-            );
-        }
-    }
-}
-
-/// The pavement region of local time stepping (m, cells, s), if any.
-fn print_pavement_region(pr: &Value) {
-    if !pr.is_null() {
-        println!(
-            "    pavement region x {:.2} to {:.2} m, 0-{:.2} m deep: {} cells at dt {:.3e} s, {} substeps per step (alone {:.3e} s, {:?})",
-            pr["x_range_m"][0].as_f64().unwrap_or(0.0),
-            pr["x_range_m"][1].as_f64().unwrap_or(0.0),
-            pr["depth_m"].as_f64().unwrap_or(0.0),
-            pr["cells"],
-            pr["dt_s"].as_f64().unwrap_or(0.0),
-            pr["substeps"],
-            pr["dt_max_s"].as_f64().unwrap_or(0.0),
-            pr["dt_limiting_layer"].as_str().unwrap_or("")
-        );
-    }
-}
-
-/// One line per layer: shear speed (m/s) and points per shear wavelength
-/// at `f_max_hz`.
-fn print_resolution(s: &Value) {
-    for l in s["points_per_wavelength"].as_array().into_iter().flatten() {
-        println!(
-            "    {:<22} vs {:7.1} m/s: {:5.1} points per shear wavelength at {} Hz",
-            l["layer"].as_str().unwrap_or(""),
-            l["vs_m_s"].as_f64().unwrap_or(0.0),
-            l["points_per_wavelength"].as_f64().unwrap_or(0.0),
-            s["f_max_hz"]
-        );
-    }
-}
-
-/// The warnings, the errors, and `ok` when there are no errors.
-fn print_verdict(r: &CheckReport) {
-    for w in &r.warnings {
-        println!("warning: {w}");
-    }
-    for e in &r.errors {
-        println!("error: {e}");
-    }
-    if r.errors.is_empty() {
-        println!("ok: {} warning(s)", r.warnings.len());
-    }
-}
-
-fn fmt_list(v: &Value, digits: usize) -> String {
-    let items: Vec<String> = v
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|x| format!("{:.*}", digits, x.as_f64().unwrap_or(0.0)))
-        .collect();
-    format!("[{}]", items.join(", "))
 }
