@@ -30,9 +30,9 @@ pub const RUN_CODE: &[&str] = &[
     "Cargo.toml",
     "Cargo.lock",
     "scenarios/vehicles",
-    // not `study` (this crate) nor `post` (the analysis and the plots,
-    // products derived after a run, see below), nor their paths before they
-    // were crates of their own:
+    // not `study` (this crate) nor the rest of `post` (the analysis and the
+    // plots, products derived after a run, see below), nor their paths
+    // before they were crates of their own:
     ":(exclude)orchestrator/src/validate",
     ":(exclude)orchestrator/src/cmd/validate.rs",
     // tests, benchmarks and documents make no run

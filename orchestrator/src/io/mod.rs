@@ -1,5 +1,6 @@
-//! The result files of a run, one module per file format: its reader and
-//! its writer, and the typed rows between them.
+//! The result files of a run, one module per file format: its writer, its
+//! reader where roadvib reads the file back, and the typed contents between
+//! them.
 //!
 //! - [`axle_loads`]: `axle_loads.csv`, the axle loads of a pass.
 //! - [`receivers`]: `receivers.csv`, the ground velocity at the receivers.
@@ -40,7 +41,12 @@ fn csv_fail(path: &Path) -> impl Fn(csv::Error) -> WriteCsvError + Copy + '_ {
 
 /// The CSV file at `path` opened for its records, and its header.
 fn open_csv(path: &Path) -> Result<(csv::Reader<std::fs::File>, Vec<String>), csv::Error> {
-    let mut r = csv::Reader::from_path(path)?;
+    // `#` lines and blanks around cells are allowed, as in a table edited
+    // by hand
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_path(path)?;
     let header = r.headers()?.iter().map(str::to_string).collect();
     Ok((r, header))
 }

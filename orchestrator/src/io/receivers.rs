@@ -136,3 +136,54 @@ impl Receivers {
             .map(|(_, v)| v.as_slice())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("roadvib-receivers-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    /// What the writer writes reads back (to its seven digits); `#` lines
+    /// and blanks around cells are allowed; a file without `time_s` first
+    /// or with a cell that is no number is refused, naming the place.
+    #[test]
+    fn the_file_reads_back_as_written_and_bad_files_are_refused() {
+        let trace = soil::Trace {
+            name: "r1".into(),
+            time_s: vec![0.0, 0.001],
+            vx: vec![1e-6, -2e-6],
+            vy: vec![0.0, 3.3e-7],
+            vz: vec![-1.234_567_89e-3, 5e-9],
+            x_m: 8.0,
+            y_m: 0.0,
+            depth_m: 0.0,
+        };
+        let path = file("written.csv", "");
+        write(&path, std::slice::from_ref(&trace)).unwrap();
+        let back = Receivers::read(&path).unwrap();
+        assert_eq!(back.time_s, [0.0, 0.001]);
+        assert_eq!(back.component("r1", "z").unwrap(), [-1.234568, 5e-6]);
+        assert_eq!(back.component("r1", "x").unwrap(), [1e-3, -2e-3]);
+        assert!(back.component("r2", "z").is_none());
+
+        let edited = file(
+            "edited.csv",
+            "# a note\ntime_s, r1_vz_mm_s\n0, 1.5\n 0.1 ,-2\n",
+        );
+        let e = Receivers::read(&edited).unwrap();
+        assert_eq!(e.component("r1", "z").unwrap(), [1.5, -2.0]);
+
+        let no_time = file("no_time.csv", "t,r1_vz_mm_s\n0,1\n");
+        let err = Receivers::read(&no_time).unwrap_err().to_string();
+        assert!(err.contains("expected \"time_s\""), "{err}");
+        let bad = file("bad.csv", "time_s,r1_vz_mm_s\n0,1\n0.1,x\n");
+        let err = Receivers::read(&bad).unwrap_err().to_string();
+        assert!(err.contains("line 3, column r1_vz_mm_s: \"x\""), "{err}");
+    }
+}

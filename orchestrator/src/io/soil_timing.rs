@@ -70,10 +70,7 @@ impl SoilTiming {
 
     /// Writes the file at `path`.
     pub fn write(&self, path: &Path) -> Result<(), SoilTimingError> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| SoilTimingError {
-            path: path.to_path_buf(),
-            source: e.into(),
-        })?;
+        let text = serde_json::to_string_pretty(self).expect("numbers and no maps serialise");
         std::fs::write(path, text + "\n").map_err(|source| SoilTimingError {
             path: path.to_path_buf(),
             source,

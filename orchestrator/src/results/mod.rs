@@ -104,9 +104,6 @@ pub enum TableProblem {
     /// A column the results need.
     #[error("no column {0}")]
     NoColumn(String),
-    /// No columns at all.
-    #[error("no columns")]
-    NoColumns,
     /// Fewer than two rows: no time step.
     #[error("fewer than 2 rows")]
     TooFewRows,
@@ -213,15 +210,6 @@ impl Table {
     pub fn rows(&self) -> usize {
         self.cols.first().map_or(0, Vec::len)
     }
-
-    /// Mean sample interval of the first (time) column.
-    pub fn dt(&self, path: &Path) -> Result<f64, ResultsError> {
-        let t = self
-            .cols
-            .first()
-            .ok_or_else(|| ResultsError::table(path, TableProblem::NoColumns))?;
-        time_step(path, t)
-    }
 }
 
 /// Mean sample interval (s) of the times `t` (s) of the file `path`.
@@ -321,7 +309,7 @@ mod tests {
     #[test]
     fn a_table_without_a_time_step_says_so() {
         let path = table_file("one_row.csv", "time_s,a\n0,1\n");
-        let e = Table::read(&path).unwrap().dt(&path).unwrap_err();
+        let e = time_step(&path, &Table::read(&path).unwrap().cols[0]).unwrap_err();
         assert!(
             matches!(
                 &e,

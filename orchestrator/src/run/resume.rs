@@ -28,7 +28,9 @@ struct PassMarker {
     /// Commit of the `roadvib` that ran the pass (informative: not checked).
     #[serde(default)]
     git_commit: String,
-    /// SHA-256 (hex) of the run's inputs ([`inputs_sha256`]).
+    /// SHA-256 (hex) of the run's inputs ([`inputs_sha256`]); a marker
+    /// without it was made from other inputs than any run's.
+    #[serde(default)]
     inputs_sha256: String,
     /// Pass name.
     pass: String,
@@ -37,9 +39,9 @@ struct PassMarker {
     /// Version of the `roadvib` that ran the pass (informative).
     #[serde(default)]
     roadvib_version: String,
-    /// Wall time of the pass, s (0 if not recorded).
+    /// Wall time of the pass, s (null or absent: not recorded, taken as 0).
     #[serde(default)]
-    wall_s: f64,
+    wall_s: Option<f64>,
 }
 
 /// One file of a [`PassMarker`].
@@ -196,12 +198,9 @@ pub fn write_marker(
         pass: name.into(),
         pass_index: index,
         roadvib_version: env!("CARGO_PKG_VERSION").into(),
-        wall_s,
+        wall_s: Some(wall_s),
     };
-    let text = serde_json::to_string_pretty(&marker).map_err(|e| ResumeError::Io {
-        path: pdir.join(MARKER),
-        source: e.into(),
-    })?;
+    let text = serde_json::to_string_pretty(&marker).expect("strings and numbers serialise");
     let tmp = pdir.join(format!("{MARKER}.tmp"));
     std::fs::write(&tmp, text + "\n").map_err(io(&tmp))?;
     let dest = pdir.join(MARKER);
@@ -247,7 +246,7 @@ pub fn finished_pass(
             _ => return Ok(None),
         }
     }
-    Ok(Some((m.wall_s, m.inputs_sha256)))
+    Ok(Some((m.wall_s.unwrap_or(0.0), m.inputs_sha256)))
 }
 
 /// The passes of an attempt that a resumed run keeps.
