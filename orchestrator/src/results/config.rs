@@ -12,7 +12,7 @@ use super::summary::RunSummary;
 use crate::scenario::AssessmentSpec;
 use serde::Deserialize;
 use serde::de::IgnoredAny;
-use vehicle::road::{ObstacleSpec, RoadSpec};
+use vehicle::road::RoadSpec;
 
 /// The run's configuration as recorded (`configuration` in `summary.json`).
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -93,16 +93,6 @@ impl ScenarioRecord {
             .find(|p| p.name == pass)
             .and_then(|p| p.road.as_ref())
             .unwrap_or(&self.road)
-    }
-}
-
-/// The name an obstacle's `kind` key gives it.
-pub fn obstacle_kind(o: &ObstacleSpec) -> &'static str {
-    match o {
-        ObstacleSpec::Plateau { .. } => "plateau",
-        ObstacleSpec::SineHump { .. } => "sine-hump",
-        ObstacleSpec::CircularHump { .. } => "circular-hump",
-        ObstacleSpec::Measured { .. } => "measured",
     }
 }
 
@@ -216,7 +206,7 @@ mod tests {
             assert_eq!(a.user_limit_mm_s, file.assessment.user_limit_mm_s);
             for o in &file.road.obstacles {
                 let tagged = serde_json::to_value(o).unwrap();
-                assert_eq!(tagged["kind"], obstacle_kind(o), "{name}");
+                assert_eq!(tagged["kind"], o.kind().name(), "{name}");
             }
             read += 1;
         }

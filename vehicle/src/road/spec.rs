@@ -135,16 +135,23 @@ pub enum ObstacleKeyError {
     },
 }
 
-impl TryFrom<ObstacleFile> for ObstacleSpec {
-    type Error = ObstacleKeyError;
-
-    fn try_from(f: ObstacleFile) -> Result<ObstacleSpec, ObstacleKeyError> {
-        let kind = match f.kind {
+impl ObstacleKind {
+    /// The kind as `kind = "..."` names it.
+    pub fn name(self) -> &'static str {
+        match self {
             ObstacleKind::Plateau => "plateau",
             ObstacleKind::SineHump => "sine-hump",
             ObstacleKind::CircularHump => "circular-hump",
             ObstacleKind::Measured => "measured",
-        };
+        }
+    }
+}
+
+impl TryFrom<ObstacleFile> for ObstacleSpec {
+    type Error = ObstacleKeyError;
+
+    fn try_from(f: ObstacleFile) -> Result<ObstacleSpec, ObstacleKeyError> {
+        let kind = f.kind.name();
         let keys: &'static [&'static str] = match f.kind {
             ObstacleKind::Plateau => &["height_m", "up_ramp_m", "top_m", "down_ramp_m"],
             ObstacleKind::SineHump => &["length_m", "height_m"],
@@ -256,6 +263,16 @@ pub enum ObstacleSpec {
 }
 
 impl ObstacleSpec {
+    /// Its kind.
+    pub fn kind(&self) -> ObstacleKind {
+        match self {
+            ObstacleSpec::Plateau { .. } => ObstacleKind::Plateau,
+            ObstacleSpec::SineHump { .. } => ObstacleKind::SineHump,
+            ObstacleSpec::CircularHump { .. } => ObstacleKind::CircularHump,
+            ObstacleSpec::Measured { .. } => ObstacleKind::Measured,
+        }
+    }
+
     /// Start position, m.
     pub fn start_m(&self) -> f64 {
         match self {

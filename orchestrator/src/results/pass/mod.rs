@@ -20,7 +20,7 @@ use plots::PassPlots;
 use ppv::{ppv_csv, receiver_peaks};
 use spectra::spectra_csv;
 
-use super::config::{ScenarioRecord, obstacle_kind};
+use super::config::ScenarioRecord;
 use super::summary::PassSummary;
 use super::{ResultsError, Table, TableProblem, time_step, write_text};
 use crate::analysis::octave::{BAND_DESCRIPTION, V_REF_M_S};

@@ -303,7 +303,7 @@ pub(super) fn road_outlines(
             continue;
         };
         rects.push((
-            format!("obstacle {} ({})", k + 1, obstacle_kind(o)),
+            format!("obstacle {} ({})", k + 1, o.kind().name()),
             x0,
             x1,
             s0,
