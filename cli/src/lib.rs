@@ -269,9 +269,9 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                 },
         } => {
             if let Some(p) = parent {
-                roadvib::cosim::set_parent(p);
+                roadvib::run::cosim::children::set_parent(p);
             }
-            Ok(roadvib::cosim::soil_server::serve(
+            Ok(roadvib::run::cosim::soil_server::serve(
                 &scenario, &run, &out, threads,
             )?)
         }
@@ -292,9 +292,9 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                 .ok()
                 .and_then(|s| s.parse().ok());
             if let Some(p) = parent.or(env_parent) {
-                roadvib::cosim::set_parent(p);
+                roadvib::run::cosim::children::set_parent(p);
             }
-            Ok(roadvib::cosim::vehicle_proc::run(
+            Ok(roadvib::run::cosim::vehicle_proc::run(
                 &scenario, &run, pass, vehicle, id, &out,
             )?)
         }

@@ -13,10 +13,10 @@ pub enum CliError {
     Input(#[from] crate::scenario::input::InputError),
     /// The output folder could not be prepared or written.
     #[error(transparent)]
-    Output(#[from] crate::output::OutputError),
+    Output(#[from] crate::io::output_dir::OutputError),
     /// A grid larger than the memory available: exit code 2.
     #[error(transparent)]
-    Memory(#[from] crate::memory::MemoryError),
+    Memory(#[from] crate::run::memory::MemoryError),
     /// A bad command-line argument value: exit code 2.
     #[error("{0}")]
     Usage(String),
@@ -37,7 +37,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input(_) | CliError::Usage(_) | CliError::Memory(_) => 2,
-            CliError::Output(crate::output::OutputError::Exists(_)) => 2,
+            CliError::Output(crate::io::output_dir::OutputError::Exists(_)) => 2,
             CliError::Resume(crate::run::resume::ResumeError::Changed { .. }) => 2,
             CliError::Output(_) | CliError::Failed(_) | CliError::Resume(_) => 1,
             CliError::Interrupted => 130,

@@ -10,12 +10,8 @@
 
 pub mod cli;
 pub mod cmd;
-pub mod cosim;
 pub mod fmu_vehicle;
 pub mod io;
-pub mod memory;
-pub mod output;
-pub mod progress;
 pub mod results;
 pub mod run;
 pub mod scenario;

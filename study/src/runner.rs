@@ -188,7 +188,7 @@ pub fn run_study(
     // a plain wait would leave the run (and its soil and vehicle processes)
     // computing for an hour with nobody to read it. The run's own children
     // watch it and exit when it is killed.
-    let stop = roadvib::cosim::orchestrate::interrupt_flag();
+    let stop = roadvib::run::cosim::orchestrate::interrupt_flag();
     let status = loop {
         if let Some(s) = child.try_wait().map_err(io(exe))? {
             break s;

@@ -3,7 +3,7 @@
 
 use crate::cli::CliError;
 use crate::io::axle_loads;
-use crate::output::OutputDir;
+use crate::io::output_dir::OutputDir;
 use crate::run::passes::simulate_pass;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};

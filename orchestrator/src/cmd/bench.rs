@@ -71,7 +71,7 @@ pub fn soil(args: &SoilBenchArgs) -> Result<(), CliError> {
     // overflows.
     let nodes = nx as f64 * ny as f64 * nz as f64;
     let needed = soil::bench::memory_bytes(&cfg).map_or(36.0 * nodes, |b| b as f64);
-    crate::memory::ensure_fits(
+    crate::run::memory::ensure_fits(
         &format!("{grid} ({nodes:.3e} nodes)"),
         needed,
         "; give --cells NX NY NZ (200 200 100 is 4e6 nodes, 0.3 GB)",

@@ -3,11 +3,11 @@
 //! failed computation with 1, an interrupt with 130.
 
 use crate::cli::CliError;
-use crate::cosim::external::ExternalError;
-use crate::cosim::orchestrate::CosimError;
-use crate::cosim::soil_server::SoilServeError;
-use crate::cosim::vehicle_proc::VehicleRunError;
 use crate::run::RunError;
+use crate::run::cosim::external::ExternalError;
+use crate::run::cosim::orchestrate::CosimError;
+use crate::run::cosim::soil_server::SoilServeError;
+use crate::run::cosim::vehicle_proc::VehicleRunError;
 use crate::run::ground::GroundError;
 use crate::run::in_process::InProcessError;
 use crate::run::open::OpenError;
@@ -102,20 +102,20 @@ mod tests {
 
     #[test]
     fn a_run_into_an_existing_folder_without_force_exits_with_2() {
-        let e: CliError = RunError::Open(OpenError::Output(crate::output::OutputError::Exists(
-            "out/quick".into(),
-        )))
+        let e: CliError = RunError::Open(OpenError::Output(
+            crate::io::output_dir::OutputError::Exists("out/quick".into()),
+        ))
         .into();
         assert!(matches!(
             e,
-            CliError::Output(crate::output::OutputError::Exists(_))
+            CliError::Output(crate::io::output_dir::OutputError::Exists(_))
         ));
         assert_eq!(e.exit_code(), 2);
     }
 
     #[test]
     fn an_in_process_grid_too_large_for_the_machine_exits_with_2() {
-        let m = crate::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
+        let m = crate::run::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
             .expect_err("too large");
         let e: CliError = RunError::InProcess(InProcessError::Build(GroundError::Memory(m))).into();
         assert!(matches!(e, CliError::Memory(_)));
@@ -139,7 +139,7 @@ mod tests {
 
     #[test]
     fn a_grid_too_large_for_the_soil_server_names_the_scenario_and_exits_with_2() {
-        let m = crate::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
+        let m = crate::run::memory::ensure_fits_in("the grid", 3.2e9, 2_000_000_000, "")
             .expect_err("too large");
         let e = SoilServeError::TooLarge {
             file: "s.toml".into(),
@@ -157,7 +157,7 @@ mod tests {
         let e = VehicleRunError::Vehicle {
             vehicle: "truck".into(),
             pass: "p1".into(),
-            failure: Box::new(crate::cosim::vehicle_proc::VehicleFailure::OrchestratorDied),
+            failure: Box::new(crate::run::cosim::vehicle_proc::VehicleFailure::OrchestratorDied),
         };
         assert_eq!(
             e.to_string(),

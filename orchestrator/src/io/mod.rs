@@ -10,8 +10,11 @@
 //!   co-simulated pass went.
 //! - [`vtk`], [`vtk_series`]: the ParaView files of `[output]` (surface and
 //!   volume snapshots and their time series).
+//! - [`output_dir`]: the result folder itself, renamed into place only
+//!   when every file of it is written.
 
 pub mod axle_loads;
+pub mod output_dir;
 pub mod receivers;
 pub mod soil_timing;
 pub mod surface_peaks;

@@ -7,7 +7,7 @@
 //! alone).
 
 use crate::io::WriteCsvError;
-use crate::memory::MemoryError;
+use crate::run::memory::MemoryError;
 use serde_json::{Value, json};
 use soil::layered::LayeredEngine;
 use soil::{
@@ -55,8 +55,8 @@ impl Ground {
                 // estimate is checked against the machine before the grid
                 // exists.
                 let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
-                crate::memory::ensure_fits(
-                    &format!("the soil grid ({})", crate::memory::grid_text(&plan)),
+                crate::run::memory::ensure_fits(
+                    &format!("the soil grid ({})", crate::run::memory::grid_text(&plan)),
                     plan.memory_bytes as f64,
                     "; use a larger soil.h_m or a smaller domain",
                 )?;

@@ -15,19 +15,21 @@
 pub mod cosim;
 pub mod ground;
 pub mod in_process;
+pub mod memory;
 pub mod open;
 pub mod passes;
 pub mod peaks;
+pub mod progress;
 pub mod resume;
 pub mod sequence;
 pub mod snapshots;
 pub mod soil_pass;
 pub mod summary;
 
-use crate::cosim::orchestrate::CosimError;
-use crate::output::OutputError;
+use crate::io::output_dir::OutputError;
 use crate::results::ResultsError;
 use crate::results::summary::{IncompleteRun, PassSummary, SummaryError};
+use crate::run::cosim::orchestrate::CosimError;
 use crate::run::resume::ResumeError;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};

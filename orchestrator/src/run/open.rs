@@ -1,7 +1,7 @@
 //! The output folder of a run: a fresh one, or with `--resume` the folder
 //! of an interrupted run with the passes it finished.
 
-use crate::output::{OutputDir, OutputError};
+use crate::io::output_dir::{OutputDir, OutputError};
 use crate::run::resume::ResumeError;
 use crate::scenario::Scenario;
 use std::path::Path;

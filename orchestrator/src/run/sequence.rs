@@ -4,10 +4,10 @@
 //! pass left the ground, is marked finished for `--resume` if it ran to
 //! its end, and is summarised.
 
-use crate::progress::{Progress, RunShare};
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
 use crate::run::peaks::ReceiverPeaks;
+use crate::run::progress::{Progress, RunShare};
 use crate::run::soil_pass::PassStart;
 use crate::run::summary::{PassOutcome, pass_summary};
 use crate::scenario::{PassSpec, Scenario};
@@ -109,7 +109,7 @@ pub fn run_passes(
                         crate::run::resume::write_marker(&dir, p, &pass.name, inputs, wall_s)?
                     }
                     PassOutcome::Failed(e) => {
-                        crate::progress::log_line(&format!("pass {}: FAILED: {e}", pass.name))
+                        crate::run::progress::log_line(&format!("pass {}: FAILED: {e}", pass.name))
                     }
                 }
                 (result, wall_s)

@@ -244,8 +244,8 @@ fn fd_derived(
         r.warnings.push(w.clone());
     }
     late_wave_warning(scn, RAYLEIGH_OVER_SHEAR_MIN * vs_min, &mut r.warnings);
-    if let Err(e) = crate::memory::ensure_fits(
-        &format!("[soil]: the grid ({})", crate::memory::grid_text(p)),
+    if let Err(e) = crate::run::memory::ensure_fits(
+        &format!("[soil]: the grid ({})", crate::run::memory::grid_text(p)),
         p.memory_bytes as f64,
         "; use a larger soil.h_m or a smaller domain",
     ) {

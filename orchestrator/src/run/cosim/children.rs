@@ -1,8 +1,10 @@
 //! Child processes of a run: started in their own process group, killed and
-//! reaped when dropped, so that no child outlives a failed orchestrator step.
+//! reaped when dropped, so that no child outlives a failed orchestrator step;
+//! and the child's side: whether the orchestrator that started it still lives.
 
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::OnceLock;
 
 /// A running child process, killed and reaped when dropped.
 #[derive(Debug)]
@@ -112,4 +114,20 @@ pub fn log_tail(path: &Path, n: usize) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();
     lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+static PARENT: OnceLock<u32> = OnceLock::new();
+
+/// Records the process id of the orchestrator that started this child.
+pub fn set_parent(pid: u32) {
+    let _ = PARENT.set(pid);
+}
+
+/// Whether the orchestrator that started this process is still its parent
+/// (always true for a process started by hand, without `--parent`).
+pub fn parent_alive() -> bool {
+    match PARENT.get() {
+        Some(&pid) => std::os::unix::process::parent_id() == pid,
+        None => true,
+    }
 }

@@ -4,9 +4,9 @@
 //! watched), their axle-load files joined, and what dead runs left behind.
 //! The passes are sequenced by `crate::run` (its co-simulation backend).
 
-use crate::cosim::children::{ChildGuard, describe, log_tail};
-use crate::cosim::external::{self, ExternalError};
 use crate::io::axle_loads::JoinAxleLoadsError;
+use crate::run::cosim::children::{ChildGuard, describe, log_tail};
+use crate::run::cosim::external::{self, ExternalError};
 use crate::scenario::Scenario;
 use protocol::transport::{
     ControllerEndpoint, ExchangeError, RunConfig, VehicleOptions, cleanup_run,
@@ -131,7 +131,7 @@ impl CosimSession {
     pub fn wait_vehicles(
         &mut self,
         vehicles: &mut [(ChildGuard, PathBuf)],
-        progress: Option<&mut crate::progress::Progress>,
+        progress: Option<&mut crate::run::progress::Progress>,
     ) -> Result<Option<String>, CosimError> {
         let CosimSession {
             ctl,
@@ -256,7 +256,7 @@ pub fn spawn_vehicle(
 fn wait_vehicles(
     vehicles: &mut [(ChildGuard, PathBuf)],
     ctl: &mut ControllerEndpoint,
-    mut progress: Option<&mut crate::progress::Progress>,
+    mut progress: Option<&mut crate::run::progress::Progress>,
     soil_died: &mut dyn FnMut() -> Option<CosimError>,
 ) -> Result<Option<String>, CosimError> {
     let mut error = None;

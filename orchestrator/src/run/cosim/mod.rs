@@ -4,17 +4,31 @@
 //! orchestrator commands the soil server (reset or continue, flush) and
 //! waits for the vehicles; the ground's part of each command is
 //! [`crate::run::soil_pass`], run by the server.
+//!
+//! The processes are `roadvib` subcommands (`soil serve`:
+//! [`soil_server`]; `vehicle run`: [`vehicle_proc`]; an outside vehicle's
+//! command: [`external`]); the wire types and the transport are in the
+//! `protocol` crate; [`orchestrate`] starts and sequences them. Children
+//! run in their own process group (Ctrl-C reaches only the orchestrator,
+//! which stops them in order) and watch their parent ([`children`]): a
+//! child whose orchestrator died stops by itself.
 
-use crate::cosim::external;
-use crate::cosim::orchestrate::{self, CosimError, CosimSession, command};
+pub mod children;
+pub mod external;
+pub mod orchestrate;
+pub mod soil_server;
+pub mod vehicle_proc;
+
 use crate::io::soil_timing::SoilTiming;
 use crate::results::summary::PassSummary;
 use crate::run::RunError;
+
 use crate::run::peaks::ReceiverPeaks;
 use crate::run::sequence::{Backend, PassContext};
 use crate::run::soil_pass::PassStart;
 use crate::run::summary::PassOutcome;
 use crate::scenario::Scenario;
+use orchestrate::{CosimError, CosimSession, command};
 use protocol::transport::{RunConfig, cleanup_run};
 use std::path::Path;
 

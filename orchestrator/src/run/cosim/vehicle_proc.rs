@@ -5,10 +5,10 @@
 //! surface displacement the soil returns under each wheel to the road height
 //! in the next window. At the end it writes its axle loads.
 
-use crate::cosim::parent_alive;
 use crate::fmu_vehicle::FmuDriver;
 use crate::fmu_vehicle::driver::{SettleError, StepError};
 use crate::io::axle_loads::{self, AxleColumn, AxleLoads, WriteAxleLoadsError};
+use crate::run::cosim::children::parent_alive;
 use crate::run::passes::{duration_of, pass_input};
 use crate::scenario::input::InputError;
 use crate::scenario::{

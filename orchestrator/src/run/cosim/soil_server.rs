@@ -8,9 +8,9 @@
 //! attached); the server advances the ground by it and every vehicle gets
 //! the surface motion under its wheels in its own reply.
 
-use crate::cosim::parent_alive;
-use crate::memory::MemoryError;
+use crate::run::cosim::children::parent_alive;
 use crate::run::ground::{Ground, GroundError};
+use crate::run::memory::MemoryError;
 use crate::run::soil_pass::{FlushError, PassGround, PassStart, WindowError};
 use crate::scenario::Scenario;
 use crate::scenario::input::InputError;
