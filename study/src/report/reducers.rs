@@ -151,31 +151,73 @@ fn passes_of<'a>(
     Ok(passes)
 }
 
+/// A section that compares the passes of one study: what it is called
+/// and the titles of its figures.
+struct Comparison {
+    /// The section's heading.
+    heading: &'static str,
+    /// What the lead paragraph says after the study and its engine.
+    lead: &'static str,
+    /// The study, for errors ("speed reducers").
+    study: &'static str,
+    /// How many passes the study has.
+    passes: usize,
+    /// Whether the PPV table compares the other passes with the first.
+    against_first: bool,
+    /// The file names of the two figures (`<prefix>_axle_loads.png`,
+    /// `<prefix>_spectra.png`).
+    prefix: &'static str,
+    /// The titles of the axle-load history and of its spectrum.
+    titles: [&'static str; 2],
+}
+
+impl Comparison {
+    /// Writes the heading, the axle-load and PPV tables and the two
+    /// figures of study `s`, and gives its passes.
+    fn open<'a>(&self, doc: &mut Doc, s: &'a StudyResult) -> Result<Vec<&'a Pass>, ReportError> {
+        let _ = writeln!(
+            doc.body,
+            "\n## {}\n\nStudy `{}` ({} engine){}\n",
+            self.heading,
+            s.study.id,
+            s.study.engine.as_str(),
+            self.lead
+        );
+        let passes = passes_of(s, self.study, self.passes)?;
+        axle_rows(doc, &passes);
+        ppv_rows(doc, &passes, self.against_first.then(|| passes[0]));
+        history_figure(
+            doc,
+            &format!("{}_axle_loads.png", self.prefix),
+            self.titles[0],
+            &passes,
+        );
+        spectra_figure(
+            doc,
+            &format!("{}_spectra.png", self.prefix),
+            self.titles[1],
+            &passes,
+            &eigen_markers(),
+        );
+        Ok(passes)
+    }
+}
+
 /// Section 5.
 pub(super) fn reducers(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
-    let _ = writeln!(
-        doc.body,
-        "\n## 5. The three speed reducers at 36 km/h\n\nStudy `{}` ({} engine): case 1 the speed cushion, case 2 the short sinusoidal hump, case 3 the trapezoidal plateau (physics.md section 4).\n",
-        s.study.id,
-        s.study.engine.as_str()
-    );
-    let passes = passes_of(s, "speed reducers", 3)?;
-    axle_rows(doc, &passes);
-    ppv_rows(doc, &passes, None);
-    history_figure(
-        doc,
-        "reducers_axle_loads.png",
-        "Front axle load, speed reducers at 36 km/h",
-        &passes,
-    );
-    let markers = eigen_markers();
-    spectra_figure(
-        doc,
-        "reducers_spectra.png",
-        "Front axle dynamic load spectrum, speed reducers",
-        &passes,
-        &markers,
-    );
+    let passes = Comparison {
+        heading: "5. The three speed reducers at 36 km/h",
+        lead: ": case 1 the speed cushion, case 2 the short sinusoidal hump, case 3 the trapezoidal plateau (physics.md section 4).",
+        study: "speed reducers",
+        passes: 3,
+        against_first: false,
+        prefix: "reducers",
+        titles: [
+            "Front axle load, speed reducers at 36 km/h",
+            "Front axle dynamic load spectrum, speed reducers",
+        ],
+    }
+    .open(doc, s)?;
     findings(doc, s, &passes)?;
     steeper_ramp(doc, s);
     Ok(())
@@ -280,28 +322,19 @@ fn steeper_ramp(doc: &mut Doc, s: &StudyResult) {
 
 /// Section 6.
 pub(super) fn suspensions(doc: &mut Doc, s: &StudyResult) -> Result<(), ReportError> {
-    let _ = writeln!(
-        doc.body,
-        "\n## 6. Air against leaf-spring suspension over the short hump at 36 km/h\n\nStudy `{}` ({} engine), one soil process, the vehicle model swapped between the passes.\n",
-        s.study.id,
-        s.study.engine.as_str()
-    );
-    let passes = passes_of(s, "suspensions", 2)?;
-    axle_rows(doc, &passes);
-    ppv_rows(doc, &passes, Some(passes[0]));
-    history_figure(
-        doc,
-        "suspensions_axle_loads.png",
-        "Front axle load, air against leaf suspension",
-        &passes,
-    );
-    spectra_figure(
-        doc,
-        "suspensions_spectra.png",
-        "Front axle dynamic load spectrum, air against leaf",
-        &passes,
-        &eigen_markers(),
-    );
+    let passes = Comparison {
+        heading: "6. Air against leaf-spring suspension over the short hump at 36 km/h",
+        lead: ", one soil process, the vehicle model swapped between the passes.",
+        study: "suspensions",
+        passes: 2,
+        against_first: true,
+        prefix: "suspensions",
+        titles: [
+            "Front axle load, air against leaf suspension",
+            "Front axle dynamic load spectrum, air against leaf",
+        ],
+    }
+    .open(doc, s)?;
     let (a, l) = (passes[0], passes[1]);
     let fa = a.loads.vehicles[0].result.axles[0].dominant_freq_hz;
     let fl = l.loads.vehicles[0].result.axles[0].dominant_freq_hz;

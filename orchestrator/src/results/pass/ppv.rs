@@ -56,24 +56,15 @@ pub(super) fn ppv_csv(receivers: &[ReceiverPpv]) -> String {
          t_peak_z_s,t_peak_vector_s,f_dom_x_hz,f_dom_y_hz,f_dom_z_hz\n",
     );
     for r in receivers {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.name,
-            f(r.x_m),
-            f(r.y_m),
-            f(r.ppv_mm_s[0]),
-            f(r.ppv_mm_s[1]),
-            f(r.ppv_mm_s[2]),
-            f(r.vector_mm_s),
-            f(r.t_peak_s[0]),
-            f(r.t_peak_s[1]),
-            f(r.t_peak_s[2]),
-            f(r.t_vector_s),
-            f(r.f_dom_hz[0]),
-            f(r.f_dom_hz[1]),
-            f(r.f_dom_hz[2]),
-        );
+        let cells = [r.x_m, r.y_m]
+            .into_iter()
+            .chain(r.ppv_mm_s)
+            .chain([r.vector_mm_s])
+            .chain(r.t_peak_s)
+            .chain([r.t_vector_s])
+            .chain(r.f_dom_hz)
+            .map(f);
+        let _ = writeln!(csv, "{},{}", r.name, cells.collect::<Vec<_>>().join(","));
     }
     csv
 }
