@@ -87,7 +87,9 @@ impl fmt::Display for BenchReport {
     }
 }
 
-fn layer(t: f64, vp: f64, vs: f64, rho: f64) -> LayerSpec {
+/// A layer `t` m thick of P and S speeds `vp`, `vs` (m/s) and density
+/// `rho` (kg/m^3); the crate's tests build their layers with it too.
+pub(crate) fn layer(t: f64, vp: f64, vs: f64, rho: f64) -> LayerSpec {
     LayerSpec {
         thickness_m: t,
         vp_m_s: Some(vp),

@@ -101,26 +101,7 @@ enum Ground {
 }
 
 /// The pavement layers (physics.md section 5), as horizontal layers.
-const PAVEMENT: &str = r#"
-[[layer]]
-name = "asphalt"
-thickness_m = 0.15
-e_mpa = 9150.0
-poisson = 0.33
-density_kg_m3 = 2100.0
-[[layer]]
-name = "crushed stone"
-thickness_m = 0.20
-e_mpa = 500.0
-poisson = 0.45
-density_kg_m3 = 2000.0
-[[layer]]
-name = "crushed concrete"
-thickness_m = 0.25
-e_mpa = 200.0
-poisson = 0.45
-density_kg_m3 = 1800.0
-"#;
+const PAVEMENT: &str = pavement_toml!("layer");
 
 /// The `[soil]` table: the validation scenario's (lombaert2003-plateau.toml)
 /// with the pavement layers first among the horizontal layers.
@@ -180,38 +161,7 @@ density_kg_m3 = 1900.0
 "#;
 
 /// The subgrade (physics.md section 5).
-const SUBGRADE: &str = r#"
-[[layer]]
-name = "loam 1"
-thickness_m = 0.5
-e_mpa = 57.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-[[layer]]
-name = "loam 2"
-thickness_m = 0.5
-e_mpa = 133.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-[[layer]]
-name = "loam 3"
-thickness_m = 1.5
-e_mpa = 223.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-[[layer]]
-name = "layer 4"
-thickness_m = 6.0
-e_mpa = 322.0
-poisson = 0.47
-density_kg_m3 = 2000.0
-[[layer]]
-name = "layer 5 (and below)"
-thickness_m = 1.0
-e_mpa = 1288.0
-poisson = 0.47
-density_kg_m3 = 2000.0
-"#;
+const SUBGRADE: &str = subgrade_toml!();
 
 /// The layered engine's damping made the FD engine's: the FD constant-Q
 /// model (generalised Maxwell body fitted to Q = 1 / (2 ratio) over
@@ -525,6 +475,17 @@ fn layered_traces(
     .expect("layered run")
 }
 
+/// PPV vx FD/layered within `tol` of 1 at every receiver.
+fn check_vx(report: &Report, tol: f64) {
+    for &(x, _, _, _, rx) in report {
+        assert!(
+            (rx - 1.0).abs() < tol,
+            "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than {}%",
+            100.0 * tol
+        );
+    }
+}
+
 fn check(report: &Report) {
     for &(x, pf, pl, rel, _) in report {
         assert!(
@@ -555,35 +516,49 @@ fn check(report: &Report) {
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&COARSE);
     check(&report);
-    for &(x, pf, pl, rel, rx) in &report {
+    for &(x, pf, pl, rel, _) in &report {
         assert!(
             (pf / pl - 1.0).abs() < 0.05 && rel < 0.10,
             "x = {x} m: PPV vz FD/layered {:.4}, relative RMS {rel:.3}: not within 5 % and 10 %",
             pf / pl
         );
-        assert!(
-            (rx - 1.0).abs() < 0.20,
-            "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than 20%"
-        );
+    }
+    check_vx(&report, 0.20);
+}
+
+/// The case `name` at spacing `h_m` and `f_max_hz` in the box
+/// (`x_extent_m`, `y_half_m`, `depth_m`), the load moving over
+/// +-`path_half_m`: the validation ground, 3 % damping and the 30 kN axle
+/// load, a 12-cell PML, the receivers at [`RECEIVER_X`], the uniform grid.
+const fn case(
+    name: &'static str,
+    h_m: f64,
+    f_max_hz: f64,
+    (x_extent_m, y_half_m, depth_m): (f64, f64, f64),
+    path_half_m: f64,
+) -> Case {
+    Case {
+        name,
+        h_m,
+        f_max_hz,
+        x_extent_m,
+        y_half_m,
+        depth_m,
+        path_half_m,
+        absorbing: "pml",
+        ground: Ground::Validation,
+        damping: DAMPING,
+        static_n: 30.0e3,
+        grid: "",
+        pml_cells: 12,
+        receivers_x_m: &RECEIVER_X,
     }
 }
 
 /// The CI grid and domain (see `fd_matches_layered_on_the_coarse_grid`).
 const COARSE: Case = Case {
-    name: "coarse grid",
-    h_m: 0.5,
-    f_max_hz: 20.0,
-    x_extent_m: 22.0,
-    y_half_m: 9.0,
-    depth_m: 12.0,
-    path_half_m: 7.0,
-    absorbing: "pml",
-    ground: Ground::Validation,
-    damping: DAMPING,
-    static_n: 30.0e3,
     grid: "[grid]\nkind = \"auto\"\n",
-    pml_cells: 12,
-    receivers_x_m: &RECEIVER_X,
+    ..case("coarse grid", 0.5, 20.0, (22.0, 9.0, 12.0), 7.0)
 };
 
 /// The horizontal component on a homogeneous half-space (loam 3), where the
@@ -603,32 +578,12 @@ fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
         ..COARSE
     });
     check(&report);
-    for &(x, _, _, _, rx) in &report {
-        assert!(
-            (rx - 1.0).abs() < 0.10,
-            "x = {x} m: PPV vx FD/layered {rx:.4} differs by more than 10%"
-        );
-    }
+    check_vx(&report, 0.10);
 }
 
 /// The FD engine at its validation grid (h = 0.25 m, order 4, 40 Hz, the
 /// domain and boundaries of scenarios/lombaert2003-plateau.toml).
-const VALIDATION_GRID: Case = Case {
-    name: "validation grid",
-    h_m: 0.25,
-    f_max_hz: 40.0,
-    x_extent_m: 26.0,
-    y_half_m: 14.0,
-    depth_m: 15.0,
-    path_half_m: 11.0,
-    absorbing: "pml",
-    ground: Ground::Validation,
-    damping: DAMPING,
-    static_n: 30.0e3,
-    grid: "",
-    pml_cells: 12,
-    receivers_x_m: &RECEIVER_X,
-};
+const VALIDATION_GRID: Case = case("validation grid", 0.25, 40.0, (26.0, 14.0, 15.0), 11.0);
 
 /// PPV vz of [`VALIDATION_GRID`] against the layered engine. Measured
 /// 2026-12-23 on the automatic blocks: vz FD/layered 1.014 at 8 m and
@@ -652,20 +607,8 @@ fn fd_matches_layered_on_the_validation_grid() {
 #[ignore = "diagnostics: run with --ignored --nocapture"]
 fn coarse_grid_diagnostics() {
     let base = Case {
-        name: "",
-        h_m: 0.5,
-        f_max_hz: 20.0,
-        x_extent_m: 24.0,
-        y_half_m: 14.0,
-        depth_m: 12.0,
-        path_half_m: 10.0,
         absorbing: "dashpot",
-        ground: Ground::Validation,
-        damping: DAMPING,
-        static_n: 30.0e3,
-        grid: "",
-        pml_cells: 12,
-        receivers_x_m: &RECEIVER_X,
+        ..case("", 0.5, 20.0, (24.0, 14.0, 12.0), 10.0)
     };
     let which = std::env::var("FDCMP_DIAG").unwrap_or_default();
     if which.is_empty() || which.split(',').any(|w| w == "subgrade") {

@@ -4,8 +4,11 @@
 //! incidence against the uniform fine grid, the layout rules, and long-run
 //! stability on the validation ground.
 
-use super::{PAR, base, layer_e, ricker, run_load};
-use crate::spec::{BlockSpec, DampingKind, DampingSpec, Domain, GridKind, PavementSpec, SoilSpec};
+use super::{
+    PAR, base, constant_q, periodic_column, point_load, ricker, run_load, set_box, surface_line,
+    wheel,
+};
+use crate::spec::{BlockSpec, Domain, GridKind, LayerSpec, PavementSpec, SoilSpec};
 use crate::{Parallelism, ReceiverSpec, Simulation, WheelLoad};
 
 pub(super) fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
@@ -22,17 +25,7 @@ pub(super) fn blocks(list: &[(f64, usize)]) -> crate::spec::GridSpec {
 
 /// A laterally periodic column (plane waves travelling in depth).
 pub(super) fn column(h: f64, depth: f64) -> SoilSpec {
-    let mut s = base(h, 400.0, 200.0, 2000.0, 30.0);
-    s.domain = Domain::Full;
-    s.periodic_x = true;
-    s.periodic_y = true;
-    s.x_extent_m = 6.0 * h;
-    s.y_min_m = 0.0;
-    s.y_max_m = 12.0 * h;
-    s.depth_m = depth;
-    s.footprint_x_m = 12.0 * h;
-    s.footprint_y_m = 12.0 * h;
-    s
+    periodic_column(base(h, 400.0, 200.0, 2000.0, 30.0), 6.0, depth)
 }
 
 fn rec(name: &str, depth_m: f64) -> ReceiverSpec {
@@ -452,19 +445,8 @@ fn point_source_through_the_interface() {
     let vp = vs * 3f64.sqrt();
     let h = 0.625;
     let mut spec = base(h, vp, vs, rho, 16.0);
-    spec.x_extent_m = 40.0;
-    spec.y_min_m = -20.0;
-    spec.y_max_m = 20.0;
-    spec.depth_m = 25.0;
-    let mut recs: Vec<ReceiverSpec> = [15.0, 25.0]
-        .iter()
-        .map(|&r| ReceiverSpec {
-            name: format!("s{r}"),
-            x_m: r,
-            y_m: 0.0,
-            depth_m: 0.0,
-        })
-        .collect();
+    set_box(&mut spec, 40.0, 20.0, 25.0);
+    let mut recs = surface_line("s", &[15.0, 25.0]);
     for x in [0.0, 8.0, 18.0] {
         recs.push(ReceiverSpec {
             name: format!("b{x}"),
@@ -475,16 +457,8 @@ fn point_source_through_the_interface() {
     }
     let run = |spec: &SoilSpec| {
         let mut sim = Simulation::build(spec, &recs, 1e-3, PAR).unwrap();
-        let load = WheelLoad {
-            wheel: crate::WheelId::default(),
-            x_m: 0.0,
-            y_m: 0.0,
-            force_n: 0.0,
-            footprint_x_m: 0.0,
-            footprint_y_m: 0.0,
-        };
         let t0 = 1.2 / f0;
-        run_load(&mut sim, load, |t| 1e6 * ricker(t, f0, t0, 0), 0.45);
+        run_load(&mut sim, point_load(), |t| 1e6 * ricker(t, f0, t0, 0), 0.45);
         println!(
             "{} cells, {} blocks",
             sim.plan().cells,
@@ -546,10 +520,7 @@ fn ghost_rows_hold_a_cubic_field() {
     for factor in [2, 3] {
         let mut spec = base(0.5, 400.0, 200.0, 2000.0, 10.0);
         spec.domain = Domain::Full;
-        spec.x_extent_m = 6.0;
-        spec.y_min_m = -6.0;
-        spec.y_max_m = 6.0;
-        spec.depth_m = 12.0;
+        set_box(&mut spec, 6.0, 6.0, 12.0);
         spec.grid = blocks(&[(4.5, factor)]);
         let mut sim = Simulation::build(&spec, &[], 1e-3, PAR).unwrap();
         sim.set_state(f);
@@ -711,35 +682,24 @@ fn bad_layouts_name_their_key() {
     }
 }
 
-/// The validation ground of physics.md section 5, constant Q (3 %).
+/// The validation ground of physics.md section 5, constant Q (3 %): the
+/// layers and the pavement of [`super::input::EXAMPLE`], unnamed (the plan
+/// then names them by their place, "pavement 1" and so on).
 pub(crate) fn validation_ground(x_extent: f64, y_half: f64, depth: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = x_extent;
-    s.y_min_m = -y_half;
-    s.y_max_m = y_half;
-    s.depth_m = depth;
-    s.damping = DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(0.03),
-        f1_hz: Some(2.0),
-        f2_hz: Some(40.0),
-        mechanisms: None,
-        memory: None,
+    set_box(&mut s, x_extent, y_half, depth);
+    s.damping = constant_q(0.03, 2.0, 40.0, None);
+    let unnamed = |layers: Vec<LayerSpec>| -> Vec<LayerSpec> {
+        layers
+            .into_iter()
+            .map(|l| LayerSpec { name: None, ..l })
+            .collect()
     };
-    s.layers = vec![
-        layer_e(0.5, 57.0, 0.33, 1900.0),
-        layer_e(0.5, 133.0, 0.33, 1900.0),
-        layer_e(1.5, 223.0, 0.33, 1900.0),
-        layer_e(6.0, 322.0, 0.47, 2000.0),
-        layer_e(1.0, 1288.0, 0.47, 2000.0),
-    ];
-    s.pavement = Some(PavementSpec {
-        width_m: 6.2,
-        layers: vec![
-            layer_e(0.15, 9150.0, 0.33, 2100.0),
-            layer_e(0.20, 500.0, 0.45, 2000.0),
-            layer_e(0.25, 200.0, 0.45, 1800.0),
-        ],
+    let example = super::input::example();
+    s.layers = unnamed(example.layers);
+    s.pavement = example.pavement.map(|p| PavementSpec {
+        layers: unnamed(p.layers),
+        ..p
     });
     s.grid.kind = GridKind::Auto;
     s
@@ -758,14 +718,7 @@ fn stability(steps: usize, every: usize, x_extent: f64, y_half: f64) -> Vec<f64>
 pub(super) fn stability_of(spec: &crate::spec::SoilSpec, steps: usize, every: usize) -> Vec<f64> {
     let mut sim = Simulation::build(spec, &[], 1e-3, PAR).unwrap();
     assert!(sim.plan().blocks.len() >= 2);
-    let load = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.5,
-        y_m: 0.0,
-        force_n: 1e5,
-        footprint_x_m: 0.3,
-        footprint_y_m: 0.3,
-    };
+    let load = wheel(0.5, 0.0, 1e5);
     let (f0, t0) = (20.0, 0.06);
     let dt = sim.dt_s();
     let src_steps = (0.15 / dt) as usize;

@@ -1,46 +1,34 @@
 //! Absorbing layer, energy conservation, half/full symmetry.
 
-use super::{PAR, base, layer_e, ricker, run_load};
-use crate::spec::{Bottom, DampingKind, DampingSpec, Domain, Lateral, PavementSpec};
-use crate::{Parallelism, ReceiverSpec, Simulation, WheelLoad};
-
-fn point() -> WheelLoad {
-    WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.0,
-        y_m: 0.0,
-        force_n: 0.0,
-        footprint_x_m: 0.0,
-        footprint_y_m: 0.0,
-    }
-}
+use super::{
+    PAR, assert_energy_falls, base, constant_q, layer_e, point_load, rayleigh, receivers_at,
+    ricker, run_load, set_box, wheel,
+};
+use crate::spec::{Bottom, DampingSpec, Domain, Lateral, PavementSpec, SoilSpec};
+use crate::{Parallelism, ReceiverSpec, Simulation};
 
 #[test]
 fn pml_reflection_small_vs_large_domain() {
     let (h, vp, vs, rho, f0) = (1.0, 400.0, 200.0, 2000.0, 10.0);
-    let rec: Vec<ReceiverSpec> = [
-        (15.0, 0.0, 0.0),
-        (10.0, 15.0, 0.0),
-        (5.0, 5.0, 10.0),
-        (18.0, -18.0, 0.0),
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, &(x, y, d))| ReceiverSpec {
-        name: format!("r{i}"),
-        x_m: x,
-        y_m: y,
-        depth_m: d,
-    })
-    .collect();
+    let rec = receivers_at(
+        "r",
+        &[
+            (15.0, 0.0, 0.0),
+            (10.0, 15.0, 0.0),
+            (5.0, 5.0, 10.0),
+            (18.0, -18.0, 0.0),
+        ],
+    );
     let run = |ext: f64| {
         let mut s = base(h, vp, vs, rho, 25.0);
-        s.x_extent_m = ext;
-        s.y_min_m = -ext;
-        s.y_max_m = ext;
-        s.depth_m = ext;
+        set_box(&mut s, ext, ext, ext);
         let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
-        run_load(&mut sim, point(), |t| 1e6 * ricker(t, f0, 1.2 / f0, 0), 0.3);
+        run_load(
+            &mut sim,
+            point_load(),
+            |t| 1e6 * ricker(t, f0, 1.2 / f0, 0),
+            0.3,
+        );
         sim.traces().to_vec()
     };
     let small = run(20.0);
@@ -66,6 +54,27 @@ fn energy_run(lateral: Lateral, bottom: Bottom, layered: bool, n_after: usize) -
     energy_run_damped(lateral, bottom, layered, n_after, DampingSpec::default())
 }
 
+/// `s` on the layers `ground` (thickness m, E MPa, Poisson's ratio,
+/// density kg/m^3; from the surface down) under a pavement strip `width_m`
+/// wide of the layers `pavement`.
+fn set_layers(
+    s: &mut SoilSpec,
+    ground: &[(f64, f64, f64, f64)],
+    width_m: f64,
+    pavement: &[(f64, f64, f64, f64)],
+) {
+    let layers = |l: &[(f64, f64, f64, f64)]| -> Vec<_> {
+        l.iter()
+            .map(|&(t, e, nu, rho)| layer_e(t, e, nu, rho))
+            .collect()
+    };
+    s.layers = layers(ground);
+    s.pavement = Some(PavementSpec {
+        width_m,
+        layers: layers(pavement),
+    });
+}
+
 pub(super) fn energy_run_damped(
     lateral: Lateral,
     bottom: Bottom,
@@ -78,23 +87,15 @@ pub(super) fn energy_run_damped(
     s.domain = Domain::Full;
     s.lateral = lateral;
     s.bottom = bottom;
-    s.x_extent_m = 10.0;
-    s.y_min_m = -10.0;
-    s.y_max_m = 10.0;
-    s.depth_m = 20.0;
+    set_box(&mut s, 10.0, 10.0, 20.0);
     if layered {
-        s.layers = vec![
-            layer_e(3.5, 300.0, 0.3, 1900.0),
-            layer_e(4.0, 1000.0, 0.4, 2000.0),
-            layer_e(1.0, 3000.0, 0.25, 2100.0),
+        let ground = [
+            (3.5, 300.0, 0.3, 1900.0),
+            (4.0, 1000.0, 0.4, 2000.0),
+            (1.0, 3000.0, 0.25, 2100.0),
         ];
-        s.pavement = Some(PavementSpec {
-            width_m: 5.0,
-            layers: vec![
-                layer_e(0.6, 9000.0, 0.33, 2100.0),
-                layer_e(0.7, 2000.0, 0.45, 2000.0),
-            ],
-        });
+        let pavement = [(0.6, 9000.0, 0.33, 2100.0), (0.7, 2000.0, 0.45, 2000.0)];
+        set_layers(&mut s, &ground, 5.0, &pavement);
     }
     let mut sim = Simulation::build(&s, &[], 1e-3, Parallelism::Sequential).unwrap();
     let f0 = 10.0;
@@ -103,18 +104,12 @@ pub(super) fn energy_run_damped(
     let n_src = (0.3 / dt) as usize;
     for n in 0..n_src + n_after {
         let t = n as f64 * dt;
-        let load = WheelLoad {
-            wheel: crate::WheelId::default(),
-            x_m: 0.3,
-            y_m: -0.2,
-            force_n: if n < n_src {
-                1e6 * ricker(t, f0, 0.12, 0)
-            } else {
-                0.0
-            },
-            footprint_x_m: 0.3,
-            footprint_y_m: 0.3,
+        let force = if n < n_src {
+            1e6 * ricker(t, f0, 0.12, 0)
+        } else {
+            0.0
         };
+        let load = wheel(0.3, -0.2, force);
         let src = sim.discretise(&[load]);
         let en = sim.step_energy(&src).unwrap();
         if n > n_src {
@@ -150,47 +145,18 @@ fn energy_conserved_with_free_surface_and_rigid_sides() {
 #[test]
 fn energy_never_grows_with_pml() {
     let e = energy_run(Lateral::Absorbing, Bottom::Absorbing, false, 1500);
-    let mut worst = 0.0f64;
-    for w in e.windows(2) {
-        worst = worst.max((w[1] - w[0]) / e[0]);
-    }
-    println!(
-        "energy with PML: from {:.4e} J to {:.4e} J, largest step-to-step increase {:.2e} of the initial",
-        e[0],
-        e[e.len() - 1],
-        worst
-    );
-    assert!(worst <= 1e-6, "energy grew by {worst}");
-    assert!(e[e.len() - 1] < 0.01 * e[0]);
+    assert_energy_falls("energy with PML", &e, 0.01);
 }
 
 #[test]
 fn half_domain_equals_full_domain_for_symmetric_load() {
     let mut s = base(0.25, 200.0, 100.0, 1900.0, 40.0);
-    s.x_extent_m = 5.0;
-    s.y_min_m = -5.0;
-    s.y_max_m = 5.0;
-    s.depth_m = 5.0;
+    set_box(&mut s, 5.0, 5.0, 5.0);
     s.pml_cells = 8;
-    s.layers = vec![
-        layer_e(1.0, 57.0, 0.33, 1900.0),
-        layer_e(2.0, 133.0, 0.33, 1900.0),
-    ];
-    s.pavement = Some(PavementSpec {
-        width_m: 2.0,
-        layers: vec![
-            layer_e(0.15, 9150.0, 0.33, 2100.0),
-            layer_e(0.2, 500.0, 0.45, 2000.0),
-        ],
-    });
-    s.damping = DampingSpec {
-        kind: DampingKind::Rayleigh,
-        ratio: Some(0.03),
-        f1_hz: Some(5.0),
-        f2_hz: Some(40.0),
-        mechanisms: None,
-        memory: None,
-    };
+    let ground = [(1.0, 57.0, 0.33, 1900.0), (2.0, 133.0, 0.33, 1900.0)];
+    let pavement = [(0.15, 9150.0, 0.33, 2100.0), (0.2, 500.0, 0.45, 2000.0)];
+    set_layers(&mut s, &ground, 2.0, &pavement);
+    s.damping = rayleigh(0.03, 5.0, 40.0);
     s.allow_under_resolved = true;
     let pts = [
         (1.0, 0.5, 0.0),
@@ -198,50 +164,16 @@ fn half_domain_equals_full_domain_for_symmetric_load() {
         (0.7, 1.2, 1.0),
         (0.1, 0.0, 0.0),
     ];
-    let rec: Vec<ReceiverSpec> = pts
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, y, d))| ReceiverSpec {
-            name: format!("p{i}"),
-            x_m: x,
-            y_m: y,
-            depth_m: d,
-        })
-        .collect();
+    let rec = receivers_at("p", &pts);
+    let mirrored: Vec<_> = pts.iter().map(|&(x, y, d)| (-x, y, d)).collect();
     let mut recf = rec.clone();
-    recf.extend(pts.iter().enumerate().map(|(i, &(x, y, d))| ReceiverSpec {
-        name: format!("m{i}"),
-        x_m: -x,
-        y_m: y,
-        depth_m: d,
-    }));
+    recf.extend(receivers_at("m", &mirrored));
     // wheels at +-0.9 m (two wheels of an axle), and one footprint on x = 0
     let loads = |f: f64| {
         vec![
-            WheelLoad {
-                wheel: crate::WheelId::default(),
-                x_m: 0.9,
-                y_m: 0.1,
-                force_n: f,
-                footprint_x_m: 0.3,
-                footprint_y_m: 0.3,
-            },
-            WheelLoad {
-                wheel: crate::WheelId::default(),
-                x_m: -0.9,
-                y_m: 0.1,
-                force_n: f,
-                footprint_x_m: 0.3,
-                footprint_y_m: 0.3,
-            },
-            WheelLoad {
-                wheel: crate::WheelId::default(),
-                x_m: 0.0,
-                y_m: -0.4,
-                force_n: 0.5 * f,
-                footprint_x_m: 0.3,
-                footprint_y_m: 0.3,
-            },
+            wheel(0.9, 0.1, f),
+            wheel(-0.9, 0.1, f),
+            wheel(0.0, -0.4, 0.5 * f),
         ]
     };
     let run = |domain: Domain, rec: &[ReceiverSpec]| {
@@ -291,27 +223,11 @@ fn half_domain_equals_full_domain_for_symmetric_load() {
 #[test]
 fn energy_never_grows_with_constant_q() {
     let damping = DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(0.05),
-        f1_hz: Some(2.0),
-        f2_hz: Some(20.0),
         mechanisms: Some(3),
-        memory: None,
+        ..constant_q(0.05, 2.0, 20.0, None)
     };
     let e = energy_run_damped(Lateral::Rigid, Bottom::Rigid, true, 1500, damping);
-    let mut worst = 0.0f64;
-    for w in e.windows(2) {
-        worst = worst.max((w[1] - w[0]) / e[0]);
-    }
-    println!(
-        "energy with constant Q (ratio 0.05, 2-20 Hz): from {:.4e} J to {:.4e} J over {} steps, largest step-to-step increase {:.2e} of the initial",
-        e[0],
-        e[e.len() - 1],
-        e.len(),
-        worst
-    );
-    assert!(worst <= 1e-6, "energy grew by {worst}");
-    assert!(e[e.len() - 1] < 0.5 * e[0]);
+    assert_energy_falls("energy with constant Q (ratio 0.05, 2-20 Hz)", &e, 0.5);
 }
 
 /// The largest difference, over the record, between vz at y = +2 m and at
@@ -320,25 +236,19 @@ fn energy_never_grows_with_constant_q() {
 /// the load and the domain (y from -5 to 5 m), whatever the boundary.
 fn y_mirror_asymmetry(absorbing: crate::spec::Absorbing) -> f64 {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 20.0);
-    s.x_extent_m = 4.0;
-    s.y_min_m = -5.0;
-    s.y_max_m = 5.0;
-    s.depth_m = 4.0;
+    set_box(&mut s, 4.0, 5.0, 4.0);
     s.pml_cells = 8;
     s.absorbing = absorbing;
-    let rec: Vec<ReceiverSpec> = [2.0, -2.0]
-        .iter()
-        .map(|&y| ReceiverSpec {
-            name: format!("y{y}"),
-            x_m: 1.0,
-            y_m: y,
-            depth_m: 0.0,
-        })
-        .collect();
+    let rec = receivers_at("y", &[(1.0, 2.0, 0.0), (1.0, -2.0, 0.0)]);
     let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
     // 400 windows of one step each
     let t_end = 399.5 * sim.dt_s();
-    run_load(&mut sim, point(), |t| 1e4 * ricker(t, 20.0, 0.06, 0), t_end);
+    run_load(
+        &mut sim,
+        point_load(),
+        |t| 1e4 * ricker(t, 20.0, 0.06, 0),
+        t_end,
+    );
     let (a, b) = (&sim.traces()[0], &sim.traces()[1]);
     let (mut peak, mut diff) = (0.0f64, 0.0f64);
     for k in 0..a.vz.len() {

@@ -2,21 +2,13 @@
 //! closed forms and against the full model.
 
 use super::input::EXAMPLE;
-use super::{PAR, base, ricker, run_load};
+use super::{
+    PAR, assert_energy_falls, base, constant_q, periodic_column, ricker, run_load, set_box,
+    surface_line, wheel,
+};
 use crate::coarse::{self, CUBE, mechanism_of};
-use crate::spec::{DampingKind, DampingSpec, Domain, SoilSpec};
-use crate::{BuildError, Parallelism, ReceiverSpec, Simulation, WheelLoad, plan};
-
-fn q_spec(ratio: f64, f1: f64, f2: f64, memory: Option<&str>) -> DampingSpec {
-    DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(ratio),
-        f1_hz: Some(f1),
-        f2_hz: Some(f2),
-        mechanisms: None,
-        memory: memory.map(str::to_string),
-    }
-}
+use crate::spec::{DampingSpec, SoilSpec};
+use crate::{BuildError, Parallelism, ReceiverSpec, Simulation, plan};
 
 /// The parity map is one-to-one over the cube, and every face holds two of
 /// the four lower and two of the four upper mechanisms.
@@ -49,12 +41,9 @@ fn coarse_mechanisms_fill_the_cube_with_balanced_faces() {
 fn coarse_cube_average_is_constant_q_over_the_band() {
     for (ratio, f1, f2) in [(0.03, 2.0, 40.0), (0.01, 2.0, 40.0), (0.03, 5.0, 40.0)] {
         let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-        s.x_extent_m = 1.0;
-        s.y_min_m = -1.0;
-        s.y_max_m = 1.0;
-        s.depth_m = 1.0;
+        set_box(&mut s, 1.0, 1.0, 1.0);
         s.allow_under_resolved = true;
-        s.damping = q_spec(ratio, f1, f2, Some("coarse-grained"));
+        s.damping = constant_q(ratio, f1, f2, Some("coarse-grained"));
         let sim = Simulation::build(&s, &[], 1e-3, Parallelism::Sequential)
             .unwrap_or_else(|e| panic!("{e}"));
         let p = sim.plan();
@@ -213,18 +202,8 @@ fn coarse_plan_memory_is_six_fields() {
 
 /// A laterally uniform column (periodic 4 x 4 cells: two cubes each way).
 fn column(memory: Option<&str>, ratio: f64) -> SoilSpec {
-    let h = 0.25;
-    let mut s = base(h, 400.0, 200.0, 2000.0, 40.0);
-    s.domain = Domain::Full;
-    s.periodic_x = true;
-    s.periodic_y = true;
-    s.x_extent_m = 2.0 * h;
-    s.y_min_m = 0.0;
-    s.y_max_m = 4.0 * h;
-    s.depth_m = 60.0;
-    s.footprint_x_m = 4.0 * h;
-    s.footprint_y_m = 4.0 * h;
-    s.damping = q_spec(ratio, 2.0, 40.0, memory);
+    let mut s = periodic_column(base(0.25, 400.0, 200.0, 2000.0, 40.0), 2.0, 60.0);
+    s.damping = constant_q(ratio, 2.0, 40.0, memory);
     s
 }
 
@@ -244,15 +223,7 @@ fn plane_wave(memory: Option<&str>, ratio: f64, freqs: &[f64]) -> (Vec<f64>, Vec
         })
         .collect();
     let mut sim = Simulation::build(&s, &rec, 1e-3, Parallelism::Sequential).unwrap();
-    let h = s.h_m;
-    let load = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.0,
-        y_m: 2.0 * h,
-        force_n: 0.0,
-        footprint_x_m: 4.0 * h,
-        footprint_y_m: 4.0 * h,
-    };
+    let load = super::plane::uniform_load(s.h_m);
     let (f0, t0) = (20.0, 0.06);
     run_load(&mut sim, load, |t| 1e4 * ricker(t, f0, t0, 0), 0.22);
     let tr = sim.traces();
@@ -413,27 +384,11 @@ fn coarse_energy_never_grows_and_is_conserved_as_ratio_vanishes() {
             Bottom::Rigid,
             true,
             n,
-            DampingSpec {
-                f1_hz: Some(2.0),
-                f2_hz: Some(20.0),
-                ..q_spec(ratio, 2.0, 20.0, Some("coarse-grained"))
-            },
+            constant_q(ratio, 2.0, 20.0, Some("coarse-grained")),
         )
     };
     let e = run(0.05, 1500);
-    let mut worst = 0.0f64;
-    for w in e.windows(2) {
-        worst = worst.max((w[1] - w[0]) / e[0]);
-    }
-    println!(
-        "coarse energy (ratio 0.05, 2-20 Hz): from {:.4e} J to {:.4e} J over {} steps, largest step increase {:.2e} of the initial",
-        e[0],
-        e[e.len() - 1],
-        e.len(),
-        worst
-    );
-    assert!(worst <= 1e-6, "energy grew by {worst}");
-    assert!(e[e.len() - 1] < 0.5 * e[0]);
+    assert_energy_falls("coarse energy (ratio 0.05, 2-20 Hz)", &e, 0.5);
     let e = run(1e-7, 3001);
     let (mn, mx) = e
         .iter()
@@ -455,36 +410,22 @@ fn coarse_energy_never_grows_and_is_conserved_as_ratio_vanishes() {
 /// heterogeneity.
 fn surface_traces(ratio: f64) -> Vec<(f64, f64, f64)> {
     let mut s = base(0.25, 200.0, 100.0, 1900.0, 40.0);
-    s.x_extent_m = 7.0;
-    s.y_min_m = -7.0;
-    s.y_max_m = 7.0;
-    s.depth_m = 6.0;
+    set_box(&mut s, 7.0, 7.0, 6.0);
     s.pml_cells = 10;
     let f0 = 20.0;
     let lambda = 100.0 / f0;
     let rs = [0.5 * lambda, lambda];
-    let rec: Vec<ReceiverSpec> = rs
-        .iter()
-        .map(|&r| ReceiverSpec {
-            name: format!("r{r}"),
-            x_m: r,
-            y_m: 0.0,
-            depth_m: 0.0,
-        })
-        .collect();
+    let rec = surface_line("r", &rs);
     let run = |memory: Option<&str>| {
         let mut s = s.clone();
-        s.damping = q_spec(ratio, 2.0, 40.0, memory);
+        s.damping = constant_q(ratio, 2.0, 40.0, memory);
         let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
-        let load = WheelLoad {
-            wheel: crate::WheelId::default(),
-            x_m: 0.0,
-            y_m: 0.0,
-            force_n: 0.0,
-            footprint_x_m: 0.3,
-            footprint_y_m: 0.3,
-        };
-        run_load(&mut sim, load, |t| 1e4 * ricker(t, f0, 0.06, 0), 0.2);
+        run_load(
+            &mut sim,
+            wheel(0.0, 0.0, 0.0),
+            |t| 1e4 * ricker(t, f0, 0.06, 0),
+            0.2,
+        );
         sim.traces().to_vec()
     };
     let (a, b) = (run(None), run(Some("coarse-grained")));

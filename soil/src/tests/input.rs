@@ -2,12 +2,13 @@
 
 use std::collections::HashMap;
 
-use super::{PAR, base, layer_e};
+use super::{PAR, base, constant_q, layer_e, rayleigh, set_box, wheel};
 use crate::spec::{DampingKind, DampingSpec, Domain, PavementSpec, SoilSpec};
 use crate::{BuildError, Parallelism, ReceiverSpec, Simulation, WheelLoad, plan};
 
 /// The physics.md validation ground as a `[soil]` table.
-pub(crate) const EXAMPLE: &str = r#"
+pub(crate) const EXAMPLE: &str = concat!(
+    r#"
 h_m = 0.25
 order = 4
 domain = "half"
@@ -34,68 +35,17 @@ kind = "rayleigh"
 ratio = 0.03
 f1_hz = 5.0
 f2_hz = 40.0
-
-[[layer]]
-name = "loam 1"
-thickness_m = 0.5
-e_mpa = 57.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-
-[[layer]]
-name = "loam 2"
-thickness_m = 0.5
-e_mpa = 133.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-
-[[layer]]
-name = "loam 3"
-thickness_m = 1.5
-e_mpa = 223.0
-poisson = 0.33
-density_kg_m3 = 1900.0
-
-[[layer]]
-name = "layer 4"
-thickness_m = 6.0
-e_mpa = 322.0
-poisson = 0.47
-density_kg_m3 = 2000.0
-
-[[layer]]
-name = "layer 5"
-thickness_m = 1.0
-e_mpa = 1288.0
-poisson = 0.47
-density_kg_m3 = 2000.0
-
+"#,
+    subgrade_toml!(),
+    r#"
 [pavement]
 width_m = 6.2
+"#,
+    pavement_toml!("pavement.layer")
+);
 
-[[pavement.layer]]
-name = "asphalt"
-thickness_m = 0.15
-e_mpa = 9150.0
-poisson = 0.33
-density_kg_m3 = 2100.0
-
-[[pavement.layer]]
-name = "crushed stone"
-thickness_m = 0.20
-e_mpa = 500.0
-poisson = 0.45
-density_kg_m3 = 2000.0
-
-[[pavement.layer]]
-name = "crushed concrete"
-thickness_m = 0.25
-e_mpa = 200.0
-poisson = 0.45
-density_kg_m3 = 1800.0
-"#;
-
-fn example() -> SoilSpec {
+/// [`EXAMPLE`], parsed.
+pub(super) fn example() -> SoilSpec {
     toml::from_str(EXAMPLE).expect("example parses")
 }
 
@@ -266,22 +216,11 @@ fn bad_input_names_the_key() {
     s.order = 3;
     assert_eq!(key_of(&s), "soil.order");
     let mut s = example();
-    s.damping = DampingSpec {
-        kind: DampingKind::Rayleigh,
-        ratio: Some(0.03),
-        f1_hz: Some(10.0),
-        f2_hz: Some(5.0),
-        mechanisms: None,
-        memory: None,
-    };
+    s.damping = rayleigh(0.03, 10.0, 5.0);
     assert_eq!(key_of(&s), "soil.damping.f2_hz");
     let q = |ratio: f64, f1: f64, f2: f64, m: Option<usize>| DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(ratio),
-        f1_hz: Some(f1),
-        f2_hz: Some(f2),
         mechanisms: m,
-        memory: None,
+        ..constant_q(ratio, f1, f2, None)
     };
     for (d, key) in [
         (q(0.0, 5.0, 40.0, None), "soil.damping.ratio"),
@@ -401,14 +340,18 @@ fn bad_input_names_the_key() {
     ));
 }
 
-fn small_sim(domain: Domain) -> Simulation {
+/// A small homogeneous box (x to 3 m, y within +-3 m, 2 m deep, 4 absorbing
+/// cells) at 40 Hz.
+fn small_box() -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.domain = domain;
-    s.x_extent_m = 3.0;
-    s.y_min_m = -3.0;
-    s.y_max_m = 3.0;
-    s.depth_m = 2.0;
+    set_box(&mut s, 3.0, 3.0, 2.0);
     s.pml_cells = 4;
+    s
+}
+
+fn small_sim(domain: Domain) -> Simulation {
+    let mut s = small_box();
+    s.domain = domain;
     s.layers = vec![layer_e(1.0, 300.0, 0.3, 1900.0)];
     s.pavement = Some(PavementSpec {
         width_m: 2.0,
@@ -452,24 +395,10 @@ fn footprint_force_is_conserved_at_any_position() {
     // half domain: a footprint straddling x = 0 contributes exactly half
     let half = small_sim(Domain::Half);
     for x in [0.0, 0.0] {
-        let l = WheelLoad {
-            wheel: crate::WheelId::default(),
-            x_m: x,
-            y_m: 0.37,
-            force_n: 1e4,
-            footprint_x_m: 0.3,
-            footprint_y_m: 0.3,
-        };
+        let l = wheel(x, 0.37, 1e4);
         assert!((total(&half.discretise(&[l])) - 5e3).abs() < 1e-9);
     }
-    let l = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 1.0,
-        y_m: 0.37,
-        force_n: 1e4,
-        footprint_x_m: 0.3,
-        footprint_y_m: 0.3,
-    };
+    let l = wheel(1.0, 0.37, 1e4);
     assert!((total(&half.discretise(&[l])) - 1e4).abs() < 1e-9);
 }
 
@@ -514,22 +443,10 @@ fn moving_load_has_no_jumps() {
 
 #[test]
 fn blow_up_is_reported_with_step_and_location() {
-    let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = 3.0;
-    s.y_min_m = -3.0;
-    s.y_max_m = 3.0;
-    s.depth_m = 2.0;
-    s.pml_cells = 4;
+    let mut s = small_box();
     s.blowup_check_steps = 1;
     let mut sim = Simulation::build(&s, &[], 1e-3, Parallelism::Sequential).unwrap();
-    let bad = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 1.0,
-        y_m: 0.5,
-        force_n: f64::NAN,
-        footprint_x_m: 0.3,
-        footprint_y_m: 0.3,
-    };
+    let bad = wheel(1.0, 0.5, f64::NAN);
     let err = sim.advance_window(&[bad], &[bad], 200).unwrap_err();
     println!("blow-up: {err}");
     assert_eq!(err.step, 1);
@@ -541,20 +458,8 @@ fn blow_up_is_reported_with_step_and_location() {
 
 #[test]
 fn reset_returns_to_rest_and_repeats_exactly() {
-    let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = 3.0;
-    s.y_min_m = -3.0;
-    s.y_max_m = 3.0;
-    s.depth_m = 2.0;
-    s.pml_cells = 4;
-    s.damping = DampingSpec {
-        kind: DampingKind::Rayleigh,
-        ratio: Some(0.03),
-        f1_hz: Some(5.0),
-        f2_hz: Some(40.0),
-        mechanisms: None,
-        memory: None,
-    };
+    let mut s = small_box();
+    s.damping = rayleigh(0.03, 5.0, 40.0);
     let rec = [ReceiverSpec {
         name: "a".into(),
         x_m: 1.5,
@@ -563,14 +468,7 @@ fn reset_returns_to_rest_and_repeats_exactly() {
     }];
     let mut sim = Simulation::build(&s, &rec, 1e-3, PAR).unwrap();
     let n = sim.substeps_per_window();
-    let a = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.5,
-        y_m: -1.0,
-        force_n: 1e4,
-        footprint_x_m: 0.3,
-        footprint_y_m: 0.3,
-    };
+    let a = wheel(0.5, -1.0, 1e4);
     let b = WheelLoad {
         y_m: 1.0,
         force_n: 2e4,

@@ -1,25 +1,30 @@
 //! The AVX2 + FMA kernels against the baseline build of the same kernels.
 
-use super::{PAR, base, layer_e, ricker};
+use super::{PAR, base, constant_q, layer_e, ricker, set_box, wheel};
 use crate::spec::{DampingKind, DampingSpec, Domain};
-use crate::{Parallelism, ReceiverSpec, Simulation, SoilSpec, Tuning, WheelLoad};
+use crate::{Parallelism, ReceiverSpec, Simulation, SoilSpec, Tuning};
 
 /// `steps` windows of one step each under a 20 Hz Ricker wheel load of
 /// 10 kN peak at (0.2, -0.1) m.
 fn drive(sim: &mut Simulation, steps: usize) {
     let dt = sim.dt_s();
-    let load = |t: f64| WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.2,
-        y_m: -0.1,
-        force_n: 1e4 * ricker(t, 20.0, 0.06, 0),
-        footprint_x_m: 0.3,
-        footprint_y_m: 0.3,
-    };
+    let load = |t: f64| wheel(0.2, -0.1, 1e4 * ricker(t, 20.0, 0.06, 0));
     for n in 0..steps {
         let t = n as f64 * dt;
         sim.advance_window(&[load(t)], &[load(t + dt)], 1).unwrap();
     }
+}
+
+/// A small full-domain box at 20 Hz (x and y within +-3 m, `depth_m` deep,
+/// `pml_cells` absorbing cells), under-resolved allowed: the kernels'
+/// ground, small enough to run often.
+fn small_box(depth_m: f64, pml_cells: usize) -> SoilSpec {
+    let mut s = base(0.25, 200.0, 100.0, 1900.0, 20.0);
+    s.domain = Domain::Full;
+    set_box(&mut s, 3.0, 3.0, depth_m);
+    s.pml_cells = pml_cells;
+    s.allow_under_resolved = true;
+    s
 }
 
 #[test]
@@ -35,15 +40,8 @@ fn simd_and_baseline_kernels_agree() {
         (4, Some(DampingKind::ConstantQ), Some("coarse-grained")),
         (2, None, None),
     ] {
-        let mut s = base(0.25, 200.0, 100.0, 1900.0, 20.0);
+        let mut s = small_box(3.0, 6);
         s.order = order;
-        s.domain = Domain::Full;
-        s.x_extent_m = 3.0;
-        s.y_min_m = -3.0;
-        s.y_max_m = 3.0;
-        s.depth_m = 3.0;
-        s.pml_cells = 6;
-        s.allow_under_resolved = true;
         s.layers = vec![
             layer_e(1.0, 57.0, 0.33, 1900.0),
             layer_e(2.0, 133.0, 0.33, 1900.0),
@@ -51,11 +49,7 @@ fn simd_and_baseline_kernels_agree() {
         if let Some(kind) = damped {
             s.damping = DampingSpec {
                 kind,
-                ratio: Some(0.03),
-                f1_hz: Some(5.0),
-                f2_hz: Some(40.0),
-                mechanisms: None,
-                memory: memory.map(str::to_string),
+                ..constant_q(0.03, 5.0, 40.0, memory)
             };
         }
         let rec = [ReceiverSpec {
@@ -92,27 +86,13 @@ fn simd_and_baseline_kernels_agree() {
 /// every stage runs; receivers at the surface and in the deeper block.
 fn two_block_model() -> (SoilSpec, [ReceiverSpec; 2]) {
     use crate::spec::{BlockSpec, GridKind, GridSpec};
-    let mut s = base(0.25, 200.0, 100.0, 1900.0, 20.0);
-    s.domain = Domain::Full;
-    s.x_extent_m = 3.0;
-    s.y_min_m = -3.0;
-    s.y_max_m = 3.0;
-    s.depth_m = 4.0;
-    s.pml_cells = 8;
-    s.allow_under_resolved = true;
+    let mut s = small_box(4.0, 8);
     s.layers = vec![
         layer_e(0.5, 500.0, 0.3, 2200.0),
         layer_e(1.5, 57.0, 0.33, 1900.0),
         layer_e(2.0, 133.0, 0.33, 1900.0),
     ];
-    s.damping = DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(0.03),
-        f1_hz: Some(5.0),
-        f2_hz: Some(40.0),
-        mechanisms: None,
-        memory: None,
-    };
+    s.damping = constant_q(0.03, 5.0, 40.0, None);
     s.grid = GridSpec {
         kind: GridKind::Blocks,
         blocks: vec![BlockSpec {

@@ -1,7 +1,7 @@
 //! Lamb's problem (Pekeris 1955, nu = 0.25) and the Rayleigh speed.
 
-use super::{PAR, base, parabolic, ricker, run_load};
-use crate::{ReceiverSpec, Simulation, WheelLoad};
+use super::{PAR, base, parabolic, point_load, ricker, run_load, set_box, surface_line};
+use crate::{Simulation, WheelLoad};
 
 const SQ3: f64 = 1.732_050_807_568_877_2;
 
@@ -120,41 +120,18 @@ fn lamb_run_on(h: f64, block_top_m: Option<f64>) -> LambRun {
     let vp = vs * SQ3;
     let mut spec = base(h, vp, vs, rho, 20.0);
     if let Some(top_m) = block_top_m {
-        spec.grid = crate::spec::GridSpec {
-            kind: crate::spec::GridKind::Blocks,
-            blocks: vec![crate::spec::BlockSpec { top_m, factor: 2 }],
-            // one step for all: the spatial interface alone
-            time_stepping: Some(crate::spec::TimeStepping::Global),
-        };
+        // one step for all: the spatial interface alone
+        spec.grid = super::blocks::blocks(&[(top_m, 2)]);
     }
-    spec.x_extent_m = 55.0;
-    spec.y_min_m = -25.0;
-    spec.y_max_m = 25.0;
-    spec.depth_m = 25.0;
+    set_box(&mut spec, 55.0, 25.0, 25.0);
     let rs = [30.0, 40.0, 50.0];
-    let rec: Vec<ReceiverSpec> = rs
-        .iter()
-        .map(|&r| ReceiverSpec {
-            name: format!("r{r}"),
-            x_m: r,
-            y_m: 0.0,
-            depth_m: 0.0,
-        })
-        .collect();
+    let rec = surface_line("r", &rs);
     let mut sim = Simulation::build(&spec, &rec, 1e-3, PAR).unwrap();
     let lower_substeps = sim.plan().lower_substeps;
     let t0 = 1.2 / f0;
     let p0 = 1e6;
-    let load = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.0,
-        y_m: 0.0,
-        force_n: 0.0,
-        footprint_x_m: 0.0,
-        footprint_y_m: 0.0,
-    };
     let t_end = 0.5;
-    run_load(&mut sim, load, |t| p0 * ricker(t, f0, t0, 0), t_end);
+    run_load(&mut sim, point_load(), |t| p0 * ricker(t, f0, t0, 0), t_end);
     let mu = rho * vs * vs;
     let mut misfit = vec![];
     for (k, &r) in rs.iter().enumerate() {
@@ -231,21 +208,13 @@ fn rayleigh_speed_and_ellipticity_from_line_load() {
     spec.depth_m = 40.0;
     spec.footprint_y_m = 4.0 * h;
     let (r1, r2) = (40.0, 90.0);
-    let rec = [r1, r2].map(|r| ReceiverSpec {
-        name: format!("{r}"),
-        x_m: r,
-        y_m: 0.0,
-        depth_m: 0.0,
-    });
+    let rec = surface_line("", &[r1, r2]);
     let mut sim = Simulation::build(&spec, &rec, 1e-3, PAR).unwrap();
     let t0 = 1.2 / f0;
     let load = WheelLoad {
-        wheel: crate::WheelId::default(),
-        x_m: 0.0,
         y_m: 2.0 * h,
-        force_n: 0.0,
-        footprint_x_m: 0.0,
         footprint_y_m: 4.0 * h,
+        ..point_load()
     };
     run_load(&mut sim, load, |t| 1e6 * ricker(t, f0, t0, 0), 0.85);
     let (a, b) = (&sim.traces()[0], &sim.traces()[1]);

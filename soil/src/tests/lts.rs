@@ -243,10 +243,7 @@ fn local_steps_refuse_what_they_cannot_carry() {
 fn bedrock_ground(x_extent_m: f64) -> crate::spec::SoilSpec {
     use super::layer_v;
     let mut s = super::base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = x_extent_m;
-    s.y_min_m = -5.0;
-    s.y_max_m = 5.0;
-    s.depth_m = 6.0;
+    super::set_box(&mut s, x_extent_m, 5.0, 6.0);
     s.bottom = crate::spec::Bottom::Rigid;
     s.layers = vec![
         layer_v(3.0, 400.0, 200.0, 2000.0),

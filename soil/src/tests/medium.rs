@@ -5,17 +5,17 @@
 use crate::medium::cell_average;
 use crate::spec::Material;
 
+/// An isotropic material of density `rho` and wave speeds `vp`, `vs`, as a
+/// layer of the spec makes it.
 fn mat(name: &str, rho: f64, vp: f64, vs: f64) -> Material {
-    let mu = rho * vs * vs;
-    let lambda = rho * vp * vp - 2.0 * mu;
-    Material {
-        name: name.into(),
-        rho,
-        lambda,
-        mu,
-        vp,
-        vs,
-    }
+    super::layer_v(1.0, vp, vs, rho)
+        .material("layer", name)
+        .expect("a valid layer")
+}
+
+/// The P-wave modulus M = l + 2 m.
+fn p_modulus(m: &Material) -> f64 {
+    m.lambda + 2.0 * m.mu
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -32,17 +32,17 @@ fn a_vertically_layered_cell_has_the_closed_form_stiffness() {
     let a = mat("asphalt", 2500.0, 2400.0, 1300.0);
     let b = mat("stone", 2000.0, 600.0, 300.0);
     let u = cell_average(&[vec![&a, &a], vec![&b, &b]]).c;
-    let (la, ma, pa) = (a.lambda, a.mu, a.lambda + 2.0 * a.mu);
-    let (lb, mb, pb) = (b.lambda, b.mu, b.lambda + 2.0 * b.mu);
-    let avg = |x: f64, y: f64| 0.5 * (x + y);
-    let cn = 1.0 / avg(1.0 / pa, 1.0 / pb);
-    let r = avg(la / pa, lb / pb);
-    let along = avg(4.0 * ma * (la + ma) / pa, 4.0 * mb * (lb + mb) / pb) + r * r * cn;
+    // <f> over the two equally thick layers, in the notation above
+    let avg = |f: fn(&Material) -> f64| 0.5 * (f(&a) + f(&b));
+    let cn = 1.0 / avg(|m| 1.0 / p_modulus(m));
+    let r = avg(|m| m.lambda / p_modulus(m));
+    let along = avg(|m| 4.0 * m.mu * (m.lambda + m.mu) / p_modulus(m)) + r * r * cn;
+    let mean_mu = avg(|m| m.mu);
     assert!(close(u.c11, cn));
     assert!(close(u.c12, r * cn) && close(u.c13, r * cn));
     assert!(close(u.c22, along) && close(u.c33, along));
-    assert!(close(u.c23, along - 2.0 * avg(ma, mb)));
-    assert!(close(u.c44, avg(ma, mb)));
-    let harmonic_mu = 1.0 / avg(1.0 / ma, 1.0 / mb);
+    assert!(close(u.c23, along - 2.0 * mean_mu));
+    assert!(close(u.c44, mean_mu));
+    let harmonic_mu = 1.0 / avg(|m| 1.0 / m.mu);
     assert!(close(u.c55, harmonic_mu) && close(u.c66, harmonic_mu));
 }

@@ -1,25 +1,18 @@
 //! Laterally uniform columns (periodic x and y): plane P wave, interface
 //! reflection, Rayleigh damping.
 
-use super::{base, layer_v, parabolic, ricker, run_load};
-use crate::spec::{Absorbing, Bottom, DampingKind, DampingSpec, Domain, SoilSpec};
+use super::{base, constant_q, layer_v, parabolic, periodic_column, rayleigh, ricker, run_load};
+use crate::spec::{Absorbing, Bottom, DampingSpec, SoilSpec};
 use crate::{Parallelism, ReceiverSpec, Simulation, WheelLoad};
 
+/// A column of 2 x 4 cells of the homogeneous ground.
 fn column(h: f64, vp: f64, vs: f64, rho: f64, depth: f64, f_max: f64) -> SoilSpec {
-    let mut s = base(h, vp, vs, rho, f_max);
-    s.domain = Domain::Full;
-    s.periodic_x = true;
-    s.periodic_y = true;
-    s.x_extent_m = 2.0 * h;
-    s.y_min_m = 0.0;
-    s.y_max_m = 4.0 * h;
-    s.depth_m = depth;
-    s.footprint_x_m = 4.0 * h;
-    s.footprint_y_m = 4.0 * h;
-    s
+    periodic_column(base(h, vp, vs, rho, f_max), 2.0, depth)
 }
 
-fn uniform_load(h: f64) -> WheelLoad {
+/// The load over the whole top of a column of spacing `h` ([`column`]); its
+/// force is given by [`run_load`].
+pub(super) fn uniform_load(h: f64) -> WheelLoad {
     WheelLoad {
         wheel: crate::WheelId::default(),
         x_m: 0.0,
@@ -146,18 +139,7 @@ fn interface_normal_incidence_reflection() {
 /// Free decay of column mode n (1 or 2) with a rigid base; returns the
 /// measured damping ratio and frequency.
 fn decay(mode: u32, xi: f64, f1: f64, f2: f64) -> (f64, f64) {
-    decay_with(
-        mode,
-        DampingSpec {
-            kind: DampingKind::Rayleigh,
-            ratio: Some(xi),
-            f1_hz: Some(f1),
-            f2_hz: Some(f2),
-            mechanisms: None,
-            memory: None,
-        },
-        0.0,
-    )
+    decay_with(mode, rayleigh(xi, f1, f2), 0.0)
 }
 
 /// Free decay of column mode n with `damping`; peaks below `min_rel` of the
@@ -230,12 +212,8 @@ fn constant_q_free_decay_at_three_frequencies() {
     let xi = 0.05;
     let hh = 20.0 + 0.125;
     let damping = DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(xi),
-        f1_hz: Some(4.0),
-        f2_hz: Some(32.0),
         mechanisms: Some(3),
-        memory: None,
+        ..constant_q(xi, 4.0, 32.0, None)
     };
     for mode in [1, 2, 3] {
         let f = (2 * mode - 1) as f64 * 400.0 / (4.0 * hh);

@@ -15,9 +15,9 @@
 //! in them and the 0.6 s are unchanged); the 4 m box for 1.0 s is
 //! `cpml_is_stable_long` (`--ignored`).
 
-use super::{PAR, base, ricker};
-use crate::spec::{DampingKind, DampingSpec, SoilSpec};
-use crate::{Simulation, WheelLoad};
+use super::{PAR, base, constant_q, ricker, set_box, wheel};
+use crate::Simulation;
+use crate::spec::SoilSpec;
 
 /// The CI box's distance from the road centre to the lateral CPMLs (m).
 const CI_HALF_M: f64 = 3.0;
@@ -30,27 +30,17 @@ const CI_HALF_M: f64 = 3.0;
 /// constant Q of 3% (the FD-against-layered setting).
 fn ground(pavement: bool, depth_m: f64, multiaxial: f64, half_m: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
-    s.x_extent_m = half_m;
-    s.y_min_m = -half_m;
-    s.y_max_m = half_m;
-    s.depth_m = depth_m;
+    set_box(&mut s, half_m, half_m, depth_m);
     s.pml_multiaxial_ratio = multiaxial;
     // the layers of the validation-ground example (physics.md section 5)
-    let ex: SoilSpec = toml::from_str(super::input::EXAMPLE).expect("example parses");
+    let ex = super::input::example();
     let mut layers = vec![];
     if pavement {
         layers.extend(ex.pavement.expect("example pavement").layers);
     }
     layers.extend(ex.layers);
     s.layers = layers;
-    s.damping = DampingSpec {
-        kind: DampingKind::ConstantQ,
-        ratio: Some(0.03),
-        f1_hz: Some(2.0),
-        f2_hz: Some(40.0),
-        mechanisms: None,
-        memory: None,
-    };
+    s.damping = constant_q(0.03, 2.0, 40.0, None);
     s.blowup_check_steps = 1_000_000_000;
     s
 }
@@ -65,14 +55,7 @@ fn energy_history(spec: &SoilSpec, t_end_s: f64) -> Vec<(f64, f64)> {
     let mut out = vec![];
     for step in 0..(t_end_s / dt) as usize {
         let t = step as f64 * dt;
-        let load = WheelLoad {
-            wheel: crate::WheelId::default(),
-            x_m: 0.0,
-            y_m: 0.0,
-            force_n: 1e5 * ricker(t, f0, 1.2 / f0, 0),
-            footprint_x_m: 0.3,
-            footprint_y_m: 0.3,
-        };
+        let load = wheel(0.0, 0.0, 1e5 * ricker(t, f0, 1.2 / f0, 0));
         let src = sim.discretise(&[load]);
         if step % every == 0 {
             let e = sim.step_energy(&src).unwrap();

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{PAR, base};
+use super::{PAR, base, set_box};
 use crate::fd::sources::KNOT_TRAVEL;
 use crate::spec::Domain;
 use crate::{PointSource, Simulation, WheelLoad};
@@ -11,10 +11,7 @@ use crate::{PointSource, Simulation, WheelLoad};
 fn model() -> Simulation {
     let mut s = base(0.25, 200.0, 100.0, 1900.0, 20.0);
     s.domain = Domain::Full;
-    s.x_extent_m = 3.0;
-    s.y_min_m = -3.0;
-    s.y_max_m = 3.0;
-    s.depth_m = 2.0;
+    set_box(&mut s, 3.0, 3.0, 2.0);
     s.pml_cells = 4;
     s.allow_under_resolved = true;
     Simulation::build(&s, &[], 1e-3, PAR).unwrap()

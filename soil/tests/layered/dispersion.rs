@@ -2,15 +2,12 @@
 //! independent secular-function root; sublayer convergence; timing on the
 //! physics.md subgrade.
 
-use crate::{mat, rayleigh_ratio, subgrade_layers};
+use crate::{mat, subgrade_layers};
 use soil::Material;
-use soil::layered::{LayeredGround, ThinLayerOptions};
+// the root of the Rayleigh equation (a bisection of its cubic, none of the
+// thin-layer code)
+use soil::layered::{LayeredGround, ThinLayerOptions, rayleigh_speed};
 use std::f64::consts::PI;
-
-/// Rayleigh speed (m/s) of a homogeneous half-space of `m`.
-fn rayleigh_speed(m: &Material) -> f64 {
-    m.vs * rayleigh_ratio((m.vs / m.vp).powi(2))
-}
 
 /// Real 6x6 secular determinant of a layer (thickness h) over a half-space
 /// at phase velocity c (< half-space vs) and frequency f: displacement

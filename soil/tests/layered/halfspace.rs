@@ -1,9 +1,9 @@
 //! Thin-layer engine on a homogeneous half-space (nu = 0.25): Rayleigh
 //! speed, Lamb's problem against Pekeris' closed form, static limit.
 
-use crate::{mat, rayleigh_ratio};
+use crate::mat;
 use num_complex::Complex64;
-use soil::layered::{LayeredGround, ThinLayerOptions};
+use soil::layered::{LayeredGround, ThinLayerOptions, rayleigh_speed};
 use std::f64::consts::PI;
 
 const VS: f64 = 200.0;
@@ -13,9 +13,11 @@ fn half_space(opts: ThinLayerOptions) -> LayeredGround {
     LayeredGround::new(&[mat(VS, 0.25, RHO)], &[], &[0.0], opts).unwrap()
 }
 
-/// Rayleigh speed ratio c_R / vs of a half-space of Poisson's ratio `nu`.
+/// Rayleigh speed ratio c_R / vs of a half-space of Poisson's ratio `nu`:
+/// the root of the Rayleigh equation (`rayleigh_speed`, a bisection of its
+/// cubic, none of the thin-layer code).
 fn rayleigh_ratio_nu(nu: f64) -> f64 {
-    rayleigh_ratio((1.0 - 2.0 * nu) / (2.0 * (1.0 - nu)))
+    rayleigh_speed(&mat(VS, nu, RHO)) / VS
 }
 
 #[test]

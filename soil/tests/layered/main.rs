@@ -24,23 +24,6 @@ fn mat(vs: f64, nu: f64, rho: f64) -> Material {
     }
 }
 
-/// Rayleigh speed ratio c_R / vs of a homogeneous half-space with eta2 =
-/// (vs / vp)^2: the square root of the root in (0, 1) of the cubic of
-/// physics.md, by bisection (independent of the thin-layer code).
-fn rayleigh_ratio(eta2: f64) -> f64 {
-    let f = |x: f64| x.powi(3) - 8.0 * x * x + 8.0 * (3.0 - 2.0 * eta2) * x - 16.0 * (1.0 - eta2);
-    let (mut a, mut b) = (1e-6, 1.0 - 1e-12);
-    for _ in 0..200 {
-        let c = 0.5 * (a + b);
-        if f(a) * f(c) <= 0.0 {
-            b = c;
-        } else {
-            a = c;
-        }
-    }
-    (0.5 * (a + b)).sqrt()
-}
-
 /// The physics.md section 5 subgrade (loam 1-3, layers 4 and 5), from the
 /// surface down; the last layer is the half-space.
 fn subgrade_layers() -> Vec<LayerSpec> {
