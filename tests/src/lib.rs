@@ -175,9 +175,25 @@ pub fn pass_table(name: &str, extra: &str, vehicles: &[(&str, f64, f64, f64)]) -
     s
 }
 
-/// A `receivers.csv`: column names and rows.
-pub fn read_table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+/// One `[[pass]]` table of the Volvo FL6 alone at 30 km/h on the centre
+/// line from y = -2 m, the truck of most system tests.
+pub fn truck_pass(name: &str, extra: &str) -> String {
+    pass_table(name, extra, &[("volvo-fl6", 30.0, 0.0, -2.0)])
+}
+
+/// One `[[pass]]` table of the passenger car alone at 36 km/h on the
+/// centre line from y = -1 m.
+pub fn car_pass(name: &str, extra: &str) -> String {
+    pass_table(name, extra, &[("passenger-car", 36.0, 0.0, -1.0)])
+}
+
+/// A CSV file's column names and rows of cells as text; with `comment`,
+/// lines starting with that byte are skipped.
+pub fn read_cells(path: &Path, comment: Option<u8>) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::ReaderBuilder::new()
+        .comment(comment)
+        .from_path(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let header = r
         .headers()
         .expect("header")
@@ -186,14 +202,53 @@ pub fn read_table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     let rows = r
         .records()
-        .map(|rec| {
-            rec.expect("row")
-                .iter()
+        .map(|rec| rec.expect("row").iter().map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A CSV table with a text first column (lines starting with `#` skipped):
+/// column names and rows.
+pub fn read_text_table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    read_cells(path, Some(b'#'))
+}
+
+/// A `receivers.csv`: column names and rows.
+pub fn read_table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let (header, cells) = read_cells(path, None);
+    let rows = cells
+        .iter()
+        .map(|row| {
+            row.iter()
                 .map(|x| x.parse::<f64>().expect("number"))
                 .collect()
         })
         .collect();
     (header, rows)
+}
+
+/// The rows of `<run>/<pass>/receivers.csv`, the time first.
+pub fn receiver_rows(run: &Path, pass: &str) -> Vec<Vec<f64>> {
+    read_table(&run.join(pass).join("receivers.csv")).1
+}
+
+/// [`max_rel_diff`] of the receivers of `pass` in the run folder `a`
+/// against the same pass in the run folder `b`.
+pub fn receivers_rel_diff(a: &Path, b: &Path, pass: &str) -> f64 {
+    max_rel_diff(&receiver_rows(a, pass), &receiver_rows(b, pass))
+}
+
+/// The largest |value| in column `col` of `rows`.
+pub fn peak(rows: &[Vec<f64>], col: usize) -> f64 {
+    rows.iter().map(|r| r[col].abs()).fold(0.0, f64::max)
+}
+
+/// The PPV z (mm/s) of the first receiver in pass `pass` of a parsed
+/// `summary.json`.
+pub fn ppv_z(summary: &serde_json::Value, pass: usize) -> f64 {
+    summary["passes"][pass]["receivers"][0]["ppv_mm_s"]["z"]
+        .as_f64()
+        .unwrap()
 }
 
 /// Largest |a - b| over all velocity columns, relative to the largest |b|.

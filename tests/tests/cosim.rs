@@ -22,22 +22,27 @@ fn run(scn: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     run_scenario(BIN, scn, out, extra)
 }
 
+/// Runs `scn` co-simulated into `out/cosim` and in one process into
+/// `out/local`; both must succeed.
+fn run_cosim_and_local(scn: &Path, out: &Path) {
+    run_ok(BIN, scn, &out.join("cosim"), &[]);
+    run_ok(BIN, scn, &out.join("local"), &["--in-process"]);
+}
+
+/// The scenario of the truck pass `truck` and the car pass `car`,
+/// `duration_s` long (half domain): (the car's pass table, the scenario).
+fn truck_and_car(duration_s: f64) -> (String, String) {
+    let truck = truck_pass("truck", "contact = \"linear\"");
+    let car = car_pass("car", "");
+    let text = tiny_scenario(&format!("{truck}\n{car}"), duration_s, "half");
+    (car, text)
+}
+
 #[test]
 fn one_way_cosimulation_equals_the_in_process_run() {
-    let text = tiny_scenario(
-        &pass_table(
-            "truck",
-            "contact = \"linear\"",
-            &[("volvo-fl6", 30.0, 0.0, -2.0)],
-        ),
-        0.6,
-        "half",
-    );
+    let text = tiny_scenario(&truck_pass("truck", "contact = \"linear\""), 0.6, "half");
     let (scn, out) = setup("cosim-vs-local", &text);
-    let o = run(&scn, &out.join("cosim"), &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let o = run(&scn, &out.join("local"), &["--in-process"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_cosim_and_local(&scn, &out);
     let (ha, a) = read_table(&out.join("cosim/truck/receivers.csv"));
     let (hb, b) = read_table(&out.join("local/truck/receivers.csv"));
     assert_eq!(ha, hb);
@@ -48,7 +53,7 @@ fn one_way_cosimulation_equals_the_in_process_run() {
         d < 1e-6,
         "co-simulation differs from the in-process run by {d:e}"
     );
-    let peak = b.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
+    let peak = peak(&b, 3);
     assert!(peak > 1e-3, "the pass moved the ground ({peak} mm/s)");
     // One vehicle driver and one writer for both: the same file.
     let la = std::fs::read(out.join("cosim/truck/axle_loads.csv")).unwrap();
@@ -57,8 +62,7 @@ fn one_way_cosimulation_equals_the_in_process_run() {
     let s = summary(&out.join("cosim"));
     assert_eq!(s["complete"], true);
     assert_eq!(s["mode"], "co-simulation");
-    let r = &s["passes"][0]["receivers"][0];
-    assert!(r["ppv_mm_s"]["z"].as_f64().unwrap() > 0.0, "{s}");
+    assert!(ppv_z(&s, 0) > 0.0, "{s}");
 }
 
 #[test]
@@ -79,10 +83,7 @@ fn every_path_writes_the_same_axle_loads_csv_for_two_vehicles() {
         "half",
     );
     let (scn, out) = setup("axle-loads-every-path", &text);
-    let o = run(&scn, &out.join("cosim"), &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let o = run(&scn, &out.join("local"), &["--in-process"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_cosim_and_local(&scn, &out);
     let o = Command::new(BIN)
         .arg("axle-loads")
         .arg(&scn)
@@ -116,18 +117,9 @@ fn every_path_writes_the_same_axle_loads_csv_for_two_vehicles() {
 
 #[test]
 fn two_passes_share_one_soil_process_and_equal_their_single_runs() {
-    let truck = pass_table(
-        "truck",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let car = pass_table("car", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
-    let (scn, out) = setup(
-        "cosim-two-passes",
-        &tiny_scenario(&format!("{truck}\n{car}"), 0.5, "half"),
-    );
-    let o = run(&scn, &out, &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (car, text) = truck_and_car(0.5);
+    let (scn, out) = setup("cosim-two-passes", &text);
+    run_ok(BIN, &scn, &out, &[]);
     let s = summary(&out);
     let pids: Vec<_> = s["passes"]
         .as_array()
@@ -140,11 +132,8 @@ fn two_passes_share_one_soil_process_and_equal_their_single_runs() {
     assert_eq!(s["passes"][1]["vehicles"][0]["model"], "full-car");
     // The second pass alone, in a run of its own.
     let (scn2, out2) = setup("cosim-second-alone", &tiny_scenario(&car, 0.5, "half"));
-    let o = run(&scn2, &out2, &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let (_, a) = read_table(&out.join("car/receivers.csv"));
-    let (_, b) = read_table(&out2.join("car/receivers.csv"));
-    let d = max_rel_diff(&a, &b);
+    run_ok(BIN, &scn2, &out2, &[]);
+    let d = receivers_rel_diff(&out, &out2, "car");
     assert!(
         d < 1e-6,
         "second pass differs from its run alone by {d:e}: the reset to rest is not clean"
@@ -171,9 +160,8 @@ fn two_vehicles_at_once_superpose() {
         ("traffic-b", &b),
     ] {
         let (scn, out) = setup(name, &tiny_scenario(p, 0.5, "full"));
-        let o = run(&scn, &out, &[]);
-        assert!(o.status.success(), "{name}: {}", stderr(&o));
-        tables.push(read_table(&out.join("both/receivers.csv")).1);
+        run_ok(BIN, &scn, &out, &[]);
+        tables.push(receiver_rows(&out, "both"));
     }
     let sum: Vec<Vec<f64>> = tables[1]
         .iter()
@@ -193,35 +181,27 @@ fn two_vehicles_at_once_superpose() {
     );
 }
 
+/// The truck's pass `one` (one-way coupling) and its pass `two` (two-way),
+/// both with linear tyres.
+fn one_way_and_two_way() -> (String, String) {
+    (
+        truck_pass("one", "contact = \"linear\""),
+        truck_pass("two", "contact = \"linear\"\ncoupling = \"two-way\""),
+    )
+}
+
 #[test]
 fn two_way_coupling_changes_the_ppv_little() {
-    let one = pass_table(
-        "one",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let two = pass_table(
-        "two",
-        "contact = \"linear\"\ncoupling = \"two-way\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let (one, two) = one_way_and_two_way();
     let (scn, out) = setup(
         "cosim-two-way",
         &tiny_scenario(&format!("{one}\n{two}"), 0.6, "half"),
     );
-    let o = run(&scn, &out, &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn, &out, &[]);
     let s = summary(&out);
     assert_eq!(s["passes"][1]["coupling"], "two-way");
-    let (_, a) = read_table(&out.join("one/receivers.csv"));
-    let (_, b) = read_table(&out.join("two/receivers.csv"));
-    let d = max_rel_diff(&b, &a);
-    let pa = s["passes"][0]["receivers"][0]["ppv_mm_s"]["z"]
-        .as_f64()
-        .unwrap();
-    let pb = s["passes"][1]["receivers"][0]["ppv_mm_s"]["z"]
-        .as_f64()
-        .unwrap();
+    let d = max_rel_diff(&receiver_rows(&out, "two"), &receiver_rows(&out, "one"));
+    let (pa, pb) = (ppv_z(&s, 0), ppv_z(&s, 1));
     let change = (pb - pa).abs() / pa;
     println!(
         "two-way against one-way: PPV z at 2 m {pa:.5} -> {pb:.5} mm/s ({:.3} %), largest trace difference {d:.2e}",
@@ -266,41 +246,25 @@ fn one_way_equals_in_process_and_two_way_differs_a_little(
     name: &str,
     text: impl Fn(&str) -> String,
 ) -> PathBuf {
-    let one = pass_table(
-        "one",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let two = pass_table(
-        "two",
-        "contact = \"linear\"\ncoupling = \"two-way\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let (one, two) = one_way_and_two_way();
     let (scn, out) = setup(&format!("cosim-{name}"), &text(&format!("{one}\n{two}")));
-    let o = run(&scn, &out.join("cosim"), &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn, &out.join("cosim"), &[]);
     let (scn1, out1) = setup(&format!("cosim-{name}-local"), &text(&one));
-    let o = run(&scn1, &out1, &["--in-process"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn1, &out1, &["--in-process"]);
     let (ha, a) = read_table(&out.join("cosim/one/receivers.csv"));
     let (hb, b) = read_table(&out1.join("one/receivers.csv"));
     assert_eq!(ha, hb);
     let d = max_rel_diff(&a, &b);
-    let peak = b.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
+    let peak = peak(&b, 3);
     assert!(peak > 1e-3, "the ground moved ({peak} mm/s)");
     let s = summary(&out.join("cosim"));
-    let ppv = |p: usize| {
-        s["passes"][p]["receivers"][0]["ppv_mm_s"]["z"]
-            .as_f64()
-            .unwrap()
-    };
-    let change = (ppv(1) - ppv(0)).abs() / ppv(0);
+    let change = (ppv_z(&s, 1) - ppv_z(&s, 0)).abs() / ppv_z(&s, 0);
     println!(
         "{name}: co-simulation against in-process {d:.2e}; two-way changes PPV z at 2 m by {:.3} %",
         100.0 * change
     );
     assert!(d < 1e-6, "co-simulation differs from in-process by {d:e}");
-    let (_, c) = read_table(&out.join("cosim/two/receivers.csv"));
+    let c = receiver_rows(&out.join("cosim"), "two");
     assert!(max_rel_diff(&c, &a) > 0.0, "two-way coupling had no effect");
     assert!(
         change < 0.05,
@@ -335,10 +299,51 @@ fn shm_entries(token_hint: &str) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// `roadvib run scn --out out` started in the background (output piped),
+/// returned once its soil server runs and so does the vehicle process whose
+/// command line contains `vehicle`: (the run, the soil's id, the vehicle's).
+fn start(scn: &Path, out: &Path, vehicle: &str) -> (std::process::Child, u32, u32) {
+    let child = spawn_run(BIN, scn, out, true);
+    let orch = child.id();
+    let soil = wait_child(orch, "soil serve");
+    let vehicle = wait_child(orch, vehicle);
+    (child, soil, vehicle)
+}
+
+/// A run of one 30 s truck pass in the scratch folder `name`, started as
+/// [`start`] does and left running for 300 ms more: (the run, its output
+/// folder, the soil's id, the vehicle's).
+fn start_long_run(name: &str) -> (std::process::Child, PathBuf, u32, u32) {
+    let long = truck_pass("long", "duration_s = 30.0");
+    let (scn, out) = setup(name, &tiny_scenario(&long, 0.5, "half"));
+    let (child, soil, vehicle) = start(&scn, &out, "vehicle run");
+    std::thread::sleep(Duration::from_millis(300));
+    (child, out, soil, vehicle)
+}
+
+/// The run's token from the soil server's command line (`--run <token>`):
+/// the name of the run's shared memory.
+fn run_token(soil: u32) -> String {
+    cmdline(soil)
+        .split_whitespace()
+        .skip_while(|a| *a != "--run")
+        .nth(1)
+        .unwrap()
+        .to_string()
+}
+
+/// Waits until none of `pids` is alive, at most 5 s.
+fn wait_gone(pids: &[u32]) {
+    let t0 = Instant::now();
+    while pids.iter().any(|p| alive(*p)) && t0.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn a_killed_vehicle_fails_its_pass_and_the_next_pass_is_right() {
-    let long = pass_table("long", "", &[("volvo-fl6", 30.0, 0.0, -2.0)]);
-    let next = pass_table("next", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
+    let long = truck_pass("long", "");
+    let next = car_pass("next", "");
     let (scn, out) = setup(
         "cosim-kill-vehicle",
         &tiny_scenario(&format!("{long}\n{next}"), 0.5, "half"),
@@ -348,10 +353,7 @@ fn a_killed_vehicle_fails_its_pass_and_the_next_pass_is_right() {
         .unwrap()
         .replace("name = \"long\"\n", "name = \"long\"\nduration_s = 30.0\n");
     std::fs::write(&scn, text).unwrap();
-    let child = spawn_run(BIN, &scn, &out, true);
-    let orch = child.id();
-    let soil = wait_child(orch, "soil serve");
-    let vehicle = wait_child(orch, "--pass 0");
+    let (child, soil, vehicle) = start(&scn, &out, "--pass 0");
     std::thread::sleep(Duration::from_millis(300));
     kill(vehicle, "-9");
     let o = child.wait_with_output().expect("wait");
@@ -371,25 +373,13 @@ fn a_killed_vehicle_fails_its_pass_and_the_next_pass_is_right() {
     );
     // The next pass equals that pass run alone.
     let (scn2, out2) = setup("cosim-kill-vehicle-ref", &tiny_scenario(&next, 0.5, "half"));
-    assert!(run(&scn2, &out2, &[]).status.success());
-    let (_, a) = read_table(&out.join("next/receivers.csv"));
-    let (_, b) = read_table(&out2.join("next/receivers.csv"));
-    assert!(max_rel_diff(&a, &b) < 1e-6);
+    run_ok(BIN, &scn2, &out2, &[]);
+    assert!(receivers_rel_diff(&out, &out2, "next") < 1e-6);
 }
 
 #[test]
 fn a_killed_soil_stops_everything_within_five_seconds() {
-    let long = pass_table(
-        "long",
-        "duration_s = 30.0",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let (scn, out) = setup("cosim-kill-soil", &tiny_scenario(&long, 0.5, "half"));
-    let child = spawn_run(BIN, &scn, &out, true);
-    let orch = child.id();
-    let soil = wait_child(orch, "soil serve");
-    let vehicle = wait_child(orch, "vehicle run");
-    std::thread::sleep(Duration::from_millis(300));
+    let (child, out, soil, vehicle) = start_long_run("cosim-kill-soil");
     let t0 = Instant::now();
     kill(soil, "-9");
     let o = child.wait_with_output().expect("wait");
@@ -410,32 +400,11 @@ fn a_killed_soil_stops_everything_within_five_seconds() {
 #[test]
 fn a_killed_orchestrator_leaves_no_process_behind() {
     let _one_at_a_time = ORCHESTRATOR_KILLS.lock().unwrap_or_else(|e| e.into_inner());
-    let long = pass_table(
-        "long",
-        "duration_s = 30.0",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let (scn, out) = setup(
-        "cosim-kill-orchestrator",
-        &tiny_scenario(&long, 0.5, "half"),
-    );
-    let mut child = spawn_run(BIN, &scn, &out, true);
-    let orch = child.id();
-    let soil = wait_child(orch, "soil serve");
-    let token = cmdline(soil)
-        .split_whitespace()
-        .skip_while(|a| *a != "--run")
-        .nth(1)
-        .unwrap()
-        .to_string();
-    let vehicle = wait_child(orch, "vehicle run");
-    std::thread::sleep(Duration::from_millis(300));
-    kill(orch, "-9");
+    let (mut child, _, soil, vehicle) = start_long_run("cosim-kill-orchestrator");
+    let token = run_token(soil);
+    kill(child.id(), "-9");
     let _ = child.wait();
-    let t0 = Instant::now();
-    while (alive(soil) || alive(vehicle)) && t0.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_gone(&[soil, vehicle]);
     assert!(!alive(soil), "soil left behind");
     assert!(!alive(vehicle), "vehicle left behind");
     // The dead run's shared memory is cleaned by the next run.
@@ -443,9 +412,9 @@ fn a_killed_orchestrator_leaves_no_process_behind() {
         std::path::Path::new(&format!("/tmp/iceoryx2/roadvib/{token}")).exists(),
         "nothing left to clean?"
     );
-    let p = pass_table("p", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
+    let p = car_pass("p", "");
     let (scn2, out2) = setup("cosim-after-kill", &tiny_scenario(&p, 0.1, "half"));
-    assert!(run(&scn2, &out2, &[]).status.success());
+    run_ok(BIN, &scn2, &out2, &[]);
     assert!(
         !std::path::Path::new(&format!("/tmp/iceoryx2/roadvib/{token}")).exists(),
         "stale run not cleaned"
@@ -459,28 +428,13 @@ fn a_killed_orchestrator_leaves_no_process_behind() {
 
 #[test]
 fn ctrl_c_stops_the_run_cleanly() {
-    let long = pass_table(
-        "long",
-        "duration_s = 30.0",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let (scn, out) = setup("cosim-sigint", &tiny_scenario(&long, 0.5, "half"));
-    let child = spawn_run(BIN, &scn, &out, true);
-    let orch = child.id();
-    let soil = wait_child(orch, "soil serve");
-    let token = cmdline(soil)
-        .split_whitespace()
-        .skip_while(|a| *a != "--run")
-        .nth(1)
-        .unwrap()
-        .to_string();
-    let vehicle = wait_child(orch, "vehicle run");
-    std::thread::sleep(Duration::from_millis(300));
+    let (child, out, soil, vehicle) = start_long_run("cosim-sigint");
+    let token = run_token(soil);
     assert!(
         !shm_entries(&token).is_empty(),
         "the run uses shared memory named after its token"
     );
-    kill(orch, "-INT");
+    kill(child.id(), "-INT");
     let o = child.wait_with_output().expect("wait");
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(!alive(soil) && !alive(vehicle), "children left behind");
@@ -499,35 +453,25 @@ fn ctrl_c_stops_the_run_cleanly() {
 
 #[test]
 fn two_runs_at_once_do_not_meet() {
-    let p = pass_table(
-        "p",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let p = truck_pass("p", "contact = \"linear\"");
     let (scn_a, out_a) = setup("cosim-parallel-a", &tiny_scenario(&p, 0.5, "half"));
-    let q = pass_table("p", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
+    let q = car_pass("p", "");
     let (scn_b, out_b) = setup("cosim-parallel-b", &tiny_scenario(&q, 0.5, "half"));
     let a = spawn_run(BIN, &scn_a, &out_a, true);
     let b = spawn_run(BIN, &scn_b, &out_b, true);
     let oa = a.wait_with_output().unwrap();
     let ob = b.wait_with_output().unwrap();
-    assert!(
-        oa.status.success(),
-        "{}",
-        String::from_utf8_lossy(&oa.stderr)
-    );
-    assert!(
-        ob.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ob.stderr)
-    );
+    assert!(oa.status.success(), "{}", stderr(&oa));
+    assert!(ob.status.success(), "{}", stderr(&ob));
     // Each equals its own in-process reference.
     for (scn, out) in [(&scn_a, &out_a), (&scn_b, &out_b)] {
         let local = out.with_extension("local");
-        assert!(run(scn, &local, &["--in-process"]).status.success());
-        let (_, x) = read_table(&out.join("p/receivers.csv"));
-        let (_, y) = read_table(&local.join("p/receivers.csv"));
-        assert!(max_rel_diff(&x, &y) < 1e-6, "{}", out.display());
+        run_ok(BIN, scn, &local, &["--in-process"]);
+        assert!(
+            receivers_rel_diff(out, &local, "p") < 1e-6,
+            "{}",
+            out.display()
+        );
     }
 }
 
@@ -550,19 +494,10 @@ fn strip_run_facts(v: &mut serde_json::Value) {
 
 #[test]
 fn the_same_scenario_twice_gives_bit_identical_results() {
-    let truck = pass_table(
-        "truck",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
-    let car = pass_table("car", "", &[("passenger-car", 36.0, 0.0, -1.0)]);
-    let (scn, out) = setup(
-        "cosim-twice",
-        &tiny_scenario(&format!("{truck}\n{car}"), 0.4, "half"),
-    );
+    let (_, text) = truck_and_car(0.4);
+    let (scn, out) = setup("cosim-twice", &text);
     for k in ["a", "b"] {
-        let o = run(&scn, &out.join(k), &[]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        run_ok(BIN, &scn, &out.join(k), &[]);
     }
     for f in [
         "truck/receivers.csv",
@@ -596,22 +531,15 @@ fn an_external_command_can_play_a_vehicle() {
     // The external vehicle here is the roadvib binary itself, started as a
     // plain program from the scenario's `command` with the placeholders
     // filled in: the mechanism a vehicle written elsewhere uses.
-    let builtin = pass_table(
-        "p",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let builtin = truck_pass("p", "contact = \"linear\"");
     let external = format!(
         "{builtin}command = [\"{BIN}\", \"vehicle\", \"run\", \"--scenario\", \"{{scenario}}\", \"--run\", \"{{run}}\", \"--pass\", \"{{pass}}\", \"--vehicle\", \"{{vehicle}}\", \"--id\", \"{{id}}\", \"--out\", \"{{out}}\"]\n"
     );
     let (scn_a, out_a) = setup("cosim-external", &tiny_scenario(&external, 0.4, "half"));
     let (scn_b, out_b) = setup("cosim-external-ref", &tiny_scenario(&builtin, 0.4, "half"));
-    let o = run(&scn_a, &out_a, &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(run(&scn_b, &out_b, &[]).status.success());
-    let (_, a) = read_table(&out_a.join("p/receivers.csv"));
-    let (_, b) = read_table(&out_b.join("p/receivers.csv"));
-    assert!(max_rel_diff(&a, &b) < 1e-9);
+    run_ok(BIN, &scn_a, &out_a, &[]);
+    run_ok(BIN, &scn_b, &out_b, &[]);
+    assert!(receivers_rel_diff(&out_a, &out_b, "p") < 1e-9);
     let o = run(&scn_a, &out_a.with_extension("local"), &["--in-process"]);
     assert_eq!(
         o.status.code(),
@@ -625,11 +553,7 @@ fn a_lone_external_vehicle_that_reports_no_axle_loads_completes_its_run() {
     // The external program plays the vehicle (roadvib itself, through sh)
     // and then deletes its axle loads, as an outside program that writes
     // none; the pass name and vehicle name come from the new placeholders.
-    let builtin = pass_table(
-        "lone",
-        "contact = \"linear\"",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let builtin = truck_pass("lone", "contact = \"linear\"");
     // sh is the program's parent: it tells roadvib so (its parent check
     // would otherwise see sh, not the orchestrator).
     let script = "ROADVIB_PARENT_PID=$$ \"$0\" vehicle run --scenario \"$1\" --run \"$2\" --pass \"$3\" --vehicle \"$4\" --id \"$5\" --out \"$6\" && rm \"$6/$7/axle_loads.$8.csv\"";
@@ -640,8 +564,7 @@ fn a_lone_external_vehicle_that_reports_no_axle_loads_completes_its_run() {
         "cosim-lone-external",
         &tiny_scenario(&external, 0.3, "half"),
     );
-    let o = run(&scn, &out, &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn, &out, &[]);
     let pass = out.join("lone");
     assert!(pass.join("receivers.csv").exists());
     assert!(
@@ -665,11 +588,7 @@ fn a_lone_external_vehicle_that_reports_no_axle_loads_completes_its_run() {
 #[test]
 fn a_run_killed_in_its_second_pass_resumes_from_it() {
     let _one_at_a_time = ORCHESTRATOR_KILLS.lock().unwrap_or_else(|e| e.into_inner());
-    let first = pass_table(
-        "first",
-        "duration_s = 0.1",
-        &[("volvo-fl6", 30.0, 0.0, -2.0)],
-    );
+    let first = truck_pass("first", "duration_s = 0.1");
     // Short passes keep the test at a few seconds: the kill comes as soon
     // as the second pass's vehicle has started, long before its 0.3 s of
     // simulated time (about 3 s of wall time here) are done.
@@ -680,11 +599,9 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
     );
     let text = tiny_scenario(&format!("{first}\n{second}"), 0.5, "half");
     let (scn, out) = setup("cosim-resume", &text);
-    let child = spawn_run(BIN, &scn, &out, true);
+    let (child, soil, vehicle) = start(&scn, &out, "--pass 1");
     let orch = child.id();
-    let soil = wait_child(orch, "soil serve");
     let partial = out.parent().unwrap().join(format!(".out.partial-{orch}"));
-    let vehicle = wait_child(orch, "--pass 1");
     assert!(
         partial.join("first/PASS_COMPLETE.json").exists(),
         "the first pass is marked finished before the second starts"
@@ -693,10 +610,7 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
     kill(orch, "-9");
     let o = child.wait_with_output().expect("wait");
     assert!(!o.status.success());
-    let t0 = Instant::now();
-    while (alive(soil) || alive(vehicle)) && t0.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_gone(&[soil, vehicle]);
     assert!(!out.exists(), "a killed run must not look complete");
     assert!(
         partial.join("INCOMPLETE").exists(),
@@ -730,8 +644,7 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
     );
     assert!(partial.join("first/PASS_COMPLETE.json").exists());
 
-    let o = run(&scn, &out, &["--resume"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_ok(BIN, &scn, &out, &["--resume"]);
     assert!(!partial.exists(), "the interrupted folder was adopted");
     assert!(!out.join("INCOMPLETE").exists());
     let s = summary(&out);
@@ -750,7 +663,7 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
 
     // The same scenario run without interruption.
     let (scn2, out2) = setup("cosim-resume-clean", &text);
-    assert!(run(&scn2, &out2, &[]).status.success());
+    run_ok(BIN, &scn2, &out2, &[]);
     for pass in ["first", "second"] {
         for f in ["receivers.csv", "axle_loads.csv"] {
             let a = std::fs::read_to_string(out.join(pass).join(f)).unwrap();

@@ -72,18 +72,59 @@ fn table4_ratios(doc: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
-#[test]
-fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
-    let dir = scratch("validate");
+/// A coarse study's files: the scratch folder, the study folder, the
+/// report's path, the paper's table, and the report.
+struct Study {
+    dir: PathBuf,
+    out: PathBuf,
+    docs: PathBuf,
+    table4: PathBuf,
+    doc: String,
+}
+
+/// [`validate`] (the fast plan with `fast`) in the fresh scratch folder
+/// `name` with the paper's Table 4: it must succeed and write a report with
+/// every section.
+fn validate_coarse(fast: bool, name: &str) -> Study {
+    let dir = scratch(name);
     let out = dir.join("study");
     let docs = dir.join("docs").join("validation.md");
     let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
-    let o = validate(true, &out, &docs, &table4);
+    let o = validate(fast, &out, &docs, &table4);
     assert!(o.status.success(), "validate failed: {}", stderr(&o));
     let doc = std::fs::read_to_string(&docs).expect("report written");
     for s in SECTIONS {
         assert!(doc.contains(s), "missing section {s:?}");
     }
+    Study {
+        dir,
+        out,
+        docs,
+        table4,
+        doc,
+    }
+}
+
+/// Table 4 of the report: 6 distances x 4 speeds, each with its ratio.
+fn assert_table4_has_every_ratio(doc: &str) {
+    let ratios = table4_ratios(doc);
+    assert_eq!(ratios.len(), 6);
+    assert!(
+        ratios
+            .iter()
+            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
+    );
+}
+
+#[test]
+fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
+    let Study {
+        dir,
+        out,
+        docs,
+        table4,
+        doc,
+    } = validate_coarse(true, "validate");
     assert!(
         doc.contains("not a result"),
         "the coarse report must say it is a smoke test"
@@ -104,14 +145,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
         let bytes = std::fs::read(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert_eq!(bytes[..8], PNG_SIGNATURE, "{}", f.display());
     }
-    // Table 4: 6 distances x 4 speeds, each with its ratio
-    let ratios = table4_ratios(&doc);
-    assert_eq!(ratios.len(), 6);
-    assert!(
-        ratios
-            .iter()
-            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
-    );
+    assert_table4_has_every_ratio(&doc);
     // physics that holds on any grid: the truck's modes, and two-way coupling
     // on a stiff road changes little
     for check in [
@@ -204,16 +238,7 @@ fn coarse_fast_study_writes_every_section_and_reuses_its_runs() {
 #[test]
 #[ignore = "the full plan on the coarse grid, about 3 minutes on 2 cores"]
 fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studies() {
-    let dir = scratch("validate-full");
-    let out = dir.join("study");
-    let docs = dir.join("docs").join("validation.md");
-    let table4 = repo_root().join("scenarios/reference/table4_ppv_vz.csv");
-    let o = validate(false, &out, &docs, &table4);
-    assert!(o.status.success(), "validate failed: {}", stderr(&o));
-    let doc = std::fs::read_to_string(&docs).expect("report written");
-    for s in SECTIONS {
-        assert!(doc.contains(s), "missing section {s:?}");
-    }
+    let doc = validate_coarse(false, "validate-full").doc;
     assert!(doc.contains("Plan: **full**"));
     assert!(
         doc.contains(
@@ -222,13 +247,7 @@ fn coarse_full_study_runs_every_study_on_fd_and_table_4_from_the_per_speed_studi
         ),
         "Table 4 must name its four FD studies"
     );
-    let ratios = table4_ratios(&doc);
-    assert_eq!(ratios.len(), 6);
-    assert!(
-        ratios
-            .iter()
-            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite() && *v > 0.0))
-    );
+    assert_table4_has_every_ratio(&doc);
     assert!(
         doc.contains("The same sweep on the layered engine (study `speed-sweep-layered`)"),
         "section 3 must show the layered engine's sweep beside the FD one"

@@ -3,19 +3,15 @@
 #![allow(missing_docs)]
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use vehicle::road::{ObstacleSpec, Road, RoadSpec, TyreContact};
-use vehicle::sim::{PassInput, Stepper, simulate};
-use vehicle::{ContactLaw, Vehicle};
+use vehicle::ContactLaw;
+use vehicle::sim::{Stepper, simulate};
 
-fn load(name: &str) -> Vehicle {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../scenarios/vehicles")
-        .join(name);
-    Vehicle::from_toml_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
+// The integration tests' vehicle files, road and sweep pass.
+#[path = "../tests/ride/common.rs"]
+mod common;
+use common::{load, plateau_road, sweep_input};
 
 const STEPS: usize = 10_000;
 
@@ -48,32 +44,11 @@ fn bench_steps(c: &mut Criterion) {
 
 fn bench_sweep(c: &mut Criterion) {
     let v = load("volvo-fl6.toml");
-    let spec = RoadSpec {
-        obstacles: vec![ObstacleSpec::Plateau {
-            start_m: 10.0,
-            band: None,
-            height_m: 0.054,
-            up_ramp_m: 0.3,
-            top_m: 1.3,
-            down_ramp_m: 0.3,
-        }],
-        roughness: None,
-    };
-    let road = Road::build(&spec, Path::new(".")).unwrap();
+    let road = plateau_road(10.0);
     c.bench_function("sweep/volvo-plateau-15-30-45-60-kmh", |b| {
         b.iter(|| {
             for kmh in [15.0, 30.0, 45.0, 60.0] {
-                let speed = kmh / 3.6;
-                let input = PassInput {
-                    speed_m_s: speed,
-                    lane_offset_m: 0.0,
-                    start_y_m: 0.0,
-                    // Rear axle past the plateau end plus 3 s of decay.
-                    duration_s: (10.0 + 1.9 + 1.49) / speed + 3.0,
-                    dt_s: 0.5e-3,
-                    contact: ContactLaw::Unilateral,
-                    tyre: TyreContact::Point,
-                };
+                let input = sweep_input(kmh / 3.6);
                 black_box(simulate(&v, &road, &input).unwrap());
             }
         })

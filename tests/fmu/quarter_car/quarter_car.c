@@ -35,20 +35,15 @@ typedef struct {
     const fmi2CallbackFunctions *cb;
 } Model;
 
+#include "../quarter_car_model.h"
+
 static double tyre(const Model *m, double road, double z_u) {
-    double p = 0.5 * m->v[VR_K_T] * (road - z_u);
-    if (m->v[VR_LIFT_OFF] != 0.0 && p < 0.0) p = 0.0;
-    return p;
+    return tyre_force(m->v, road - z_u);
 }
 
 /* State derivative at road heights rl, rr. */
 static void deriv(const Model *m, const double *x, double rl, double rr, double *dx) {
-    double fs = m->v[VR_K_S] * (x[0] - x[2]) + m->v[VR_C_S] * (x[1] - x[3]);
-    double p = tyre(m, rl, x[2]) + tyre(m, rr, x[2]);
-    dx[0] = x[1];
-    dx[1] = (-fs - m->v[VR_M_S] * m->v[VR_G]) / m->v[VR_M_S];
-    dx[2] = x[3];
-    dx[3] = (fs + p - m->v[VR_M_U] * m->v[VR_G]) / m->v[VR_M_U];
+    rates(m->v, x, tyre(m, rl, x[2]) + tyre(m, rr, x[2]), dx);
 }
 
 static void outputs(Model *m) {
@@ -73,16 +68,8 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2St
     Model *m = cb->allocateMemory(1, sizeof(Model));
     if (!m) return NULL;
     m->cb = cb;
-    /* Start values: the front axle of the Volvo FL6 (physics.md section 3)
-     * with its body share, as scenarios/vehicles/quarter-car.toml. */
-    m->v[VR_M_S] = 2573.9;
-    m->v[VR_M_U] = 400.0;
-    m->v[VR_K_S] = 0.32e6;
-    m->v[VR_C_S] = 10050.0;
-    m->v[VR_K_T] = 1.5e6;
-    m->v[VR_G] = 9.81;
-    m->v[VR_CRASH_ABOVE] = -1.0;
-    m->v[VR_ERROR_ABOVE] = -1.0;
+    start_values(m->v);
+    m->v[VR_CRASH_ABOVE] = -1.0; /* the crash hook off too */
     return m;
 }
 

@@ -42,6 +42,8 @@ typedef struct {
     fmi3IntermediateUpdateCallback update;
 } Model;
 
+#include "../quarter_car_model.h"
+
 /* Tyre deflection (m, positive compressed) of wheel w (0 left, 1 right)
  * with the axle at z_u. */
 static double deflection(const Model *m, int w, double z_u) {
@@ -50,19 +52,12 @@ static double deflection(const Model *m, int w, double z_u) {
 }
 
 static double tyre(const Model *m, int w, double z_u) {
-    double p = 0.5 * m->v[VR_K_T] * deflection(m, w, z_u);
-    if (m->v[VR_LIFT_OFF] != 0.0 && p < 0.0) p = 0.0;
-    return p;
+    return tyre_force(m->v, deflection(m, w, z_u));
 }
 
 /* State derivative at the inputs now in m->v. */
 static void deriv(const Model *m, const double *x, double *dx) {
-    double fs = m->v[VR_K_S] * (x[0] - x[2]) + m->v[VR_C_S] * (x[1] - x[3]);
-    double p = tyre(m, 0, x[2]) + tyre(m, 1, x[2]);
-    dx[0] = x[1];
-    dx[1] = (-fs - m->v[VR_M_S] * m->v[VR_G]) / m->v[VR_M_S];
-    dx[2] = x[3];
-    dx[3] = (fs + p - m->v[VR_M_U] * m->v[VR_G]) / m->v[VR_M_U];
+    rates(m->v, x, tyre(m, 0, x[2]) + tyre(m, 1, x[2]), dx);
 }
 
 static void outputs(Model *m) {
@@ -98,15 +93,7 @@ FMI3_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
     m->env = env;
     m->log = log;
     m->update = update;
-    /* Start values: the front axle of the Volvo FL6 (physics.md section 3)
-     * with its body share, as scenarios/vehicles/quarter-car.toml. */
-    m->v[VR_M_S] = 2573.9;
-    m->v[VR_M_U] = 400.0;
-    m->v[VR_K_S] = 0.32e6;
-    m->v[VR_C_S] = 10050.0;
-    m->v[VR_K_T] = 1.5e6;
-    m->v[VR_G] = 9.81;
-    m->v[VR_ERROR_ABOVE] = -1.0;
+    start_values(m->v);
     return m;
 }
 

@@ -24,26 +24,19 @@ const PASS_PLOTS: [&str; 6] = [
 ];
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
+/// The tiny scenario with one truck pass (0.4 s) and the tables `more`,
+/// run co-simulated in the scratch folder `name`; returns its output folder.
+fn run_truck(name: &str, more: &str) -> PathBuf {
+    let text = tiny_scenario(&truck_pass("truck", "contact = \"linear\""), 0.4, "half") + more;
+    let (scn, out) = write_scenario(name, &text);
+    run_ok(BIN, &scn, &out, &[]);
+    out
+}
+
 /// One tiny co-simulated run (0.4 s, one truck pass), shared by the tests.
 fn run_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = scratch("report-run");
-        let text = tiny_scenario(
-            &pass_table(
-                "truck",
-                "contact = \"linear\"",
-                &[("volvo-fl6", 30.0, 0.0, -2.0)],
-            ),
-            0.4,
-            "half",
-        );
-        let scn = dir.join("scenario.toml");
-        std::fs::write(&scn, text).expect("write scenario");
-        let out = dir.join("out");
-        run_ok(BIN, &scn, &out, &[]);
-        out
-    })
+    DIR.get_or_init(|| run_truck("report-run", ""))
 }
 
 /// A copy of the run folder (files only, two levels) that a test may modify.
@@ -64,25 +57,6 @@ fn copy_tree(src: &Path, dst: &Path) {
             std::fs::copy(e.path(), &to).expect("copy");
         }
     }
-}
-
-/// Rows of a CSV with a text first column (lines starting with `#` skipped).
-fn read_text_table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .from_path(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let header = r
-        .headers()
-        .expect("header")
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.expect("row").iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
 }
 
 fn assert_png(path: &Path) {
@@ -192,20 +166,10 @@ fn report_numbers_have_the_stated_digits(md: &str) {
 /// report.md, with an r² below 1 (three PPVs off any one curve).
 #[test]
 fn attenuation_fit_with_three_receivers() {
-    let dir = scratch("report-three");
-    let text = tiny_scenario(
-        &pass_table(
-            "truck",
-            "contact = \"linear\"",
-            &[("volvo-fl6", 30.0, 0.0, -2.0)],
-        ),
-        0.4,
-        "half",
-    ) + "[[receiver]]\nname = \"x3\"\nx_m = 3.5\ny_m = 2.2\n";
-    let scn = dir.join("scenario.toml");
-    std::fs::write(&scn, text).expect("write scenario");
-    let out = dir.join("out");
-    run_ok(BIN, &scn, &out, &[]);
+    let out = run_truck(
+        "report-three",
+        "[[receiver]]\nname = \"x3\"\nx_m = 3.5\ny_m = 2.2\n",
+    );
     let att = read_json(&out.join("truck/attenuation.json"));
     let r2 = att["z"]["exponential"]["r2"].as_f64().expect("r2");
     assert!(r2 > 0.0 && r2 < 1.0, "{att}");

@@ -14,15 +14,7 @@ const TIMES: [f64; 2] = [0.2, 0.3];
 /// (x = (i + 1/2) h, y = y_min + j h with h = 0.5 m), explicit snapshot
 /// times and both VTK outputs.
 fn scenario(dir: &Path) -> PathBuf {
-    let mut text = tiny_scenario(
-        &pass_table(
-            "truck",
-            "contact = \"linear\"",
-            &[("volvo-fl6", 30.0, 0.0, -2.0)],
-        ),
-        0.35,
-        "half",
-    );
+    let mut text = truck_scenario();
     text = text.replace(
         "[soil]",
         &format!(
@@ -34,6 +26,11 @@ fn scenario(dir: &Path) -> PathBuf {
     let p = dir.join("scenario.toml");
     std::fs::write(&p, text).expect("write scenario");
     p
+}
+
+/// The tiny scenario with one truck pass of 0.35 s.
+fn truck_scenario() -> String {
+    tiny_scenario(&truck_pass("truck", "contact = \"linear\""), 0.35, "half")
 }
 
 /// Runs the scenario once in one process and once co-simulated.
@@ -353,20 +350,8 @@ fn vtk_collections_give_every_file_its_time() {
 /// ground moving; the last is at the end of this short pass.
 #[test]
 fn default_snapshots_fall_where_the_ground_moves() {
-    let dir = scratch("snapshots-default");
-    let text = tiny_scenario(
-        &pass_table(
-            "truck",
-            "contact = \"linear\"",
-            &[("volvo-fl6", 30.0, 0.0, -2.0)],
-        ),
-        0.35,
-        "half",
-    )
-    .replace("[soil]", "[output]\nsnapshots = 2\n\n[soil]");
-    let scn = dir.join("scenario.toml");
-    std::fs::write(&scn, text).unwrap();
-    let out = dir.join("out");
+    let text = truck_scenario().replace("[soil]", "[output]\nsnapshots = 2\n\n[soil]");
+    let (scn, out) = write_scenario("snapshots-default", &text);
     run_ok(BIN, &scn, &out, &["--in-process"]);
     // From the inputs: the truck's front axle (3.72 m ahead of its centre
     // of gravity, wheels 1 m either side of the centre line) reaches the

@@ -20,6 +20,14 @@ const M_S_KG: f64 = 2573.9;
 const M_U_KG: f64 = 400.0;
 const G_M_S2: f64 = 9.81;
 
+/// The outputs of both quarter-car FMUs, in the order of their descriptions.
+const OUTPUTS: [&str; 4] = [
+    "tyre_force_left_n",
+    "tyre_force_right_n",
+    "body_z_m",
+    "axle_z_m",
+];
+
 /// The axle mapping of the quarter-car FMUs' road-height inputs.
 const ROAD_MAPPING: &str = "road_inputs = [\"road_left_m\", \"road_right_m\"]\n";
 
@@ -52,11 +60,28 @@ track_m = 2.0
     )
 }
 
+/// The sprung mass (kg) the check tests give the FMU through the scenario's
+/// parameters: heavier than its start value.
+const HEAVIER_M_S_KG: f64 = 3000.0;
+
+/// [`fmu_vehicle`] named `fmu` from y = -2 m with its body made
+/// [`HEAVIER_M_S_KG`] and the parameter entries `more`.
+fn heavier_fmu_vehicle(fmu: &Path, more: &str, mapping: &str) -> String {
+    let params = format!("parameters = {{ m_s_kg = {HEAVIER_M_S_KG}{more} }}");
+    fmu_vehicle_mapped(fmu, "fmu", -2.0, &params, mapping)
+}
+
 fn builtin_vehicle(name: &str, y0: f64) -> String {
     format!(
         "[[pass.vehicle]]\nfile = \"{}/scenarios/vehicles/quarter-car.toml\"\nname = \"{name}\"\nspeed_kmh = 30.0\nstart_y_m = {y0}\n",
         repo_root().display()
     )
+}
+
+/// A `[[pass]]` table `name` with the keys `keys` (each line ended) and the
+/// vehicle tables `vehicles`.
+fn pass(name: &str, keys: &str, vehicles: &[String]) -> String {
+    format!("[[pass]]\nname = \"{name}\"\n{keys}{}", vehicles.concat())
 }
 
 /// A road-only scenario (no ground): the short sine hump at 2 m.
@@ -74,6 +99,38 @@ fn column(path: &Path, col: &str) -> Vec<f64> {
         .position(|x| x == col)
         .unwrap_or_else(|| panic!("{}: no column {col} in {h:?}", path.display()));
     rows.iter().map(|r| r[c]).collect()
+}
+
+/// `roadvib axle-loads scn --out out`.
+fn axle_loads(scn: &Path, out: &Path) -> std::process::Output {
+    let s = scn.to_string_lossy().into_owned();
+    let o = out.to_string_lossy().into_owned();
+    roadvib(BIN, &["axle-loads", &s, "--out", &o])
+}
+
+/// `roadvib check` of the road scenario with `passes`, written in the
+/// scratch folder `name`: its `--json` object and its text form, both of
+/// which must succeed.
+fn check(name: &str, passes: &str) -> (serde_json::Value, String) {
+    let (scn, _) = write_scenario(name, &road_scenario(passes));
+    let s = scn.to_string_lossy().into_owned();
+    let r = roadvib(BIN, &["check", &s, "--json"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&r)).expect("json");
+    let r = roadvib(BIN, &["check", &s]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    (v, stdout(&r))
+}
+
+/// The `name`s of the variables in the list `key` of an FMU vehicle of
+/// `check --json`.
+fn variable_names(fmu: &serde_json::Value, key: &str) -> Vec<String> {
+    fmu[key]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["name"].as_str().unwrap().to_string())
+        .collect()
 }
 
 /// Largest difference of two load histories relative to the largest
@@ -109,17 +166,23 @@ fn difference_to_builtin(label: &str, variant: FmuVariant, mapping: &str, params
             format!("parameters = {{ {} }}", all.join(", "))
         }
     };
+    let with_builtin = |name: &str, contact: &str, more: &str| {
+        pass(
+            name,
+            &format!("contact = \"{contact}\"\n"),
+            &[
+                builtin_vehicle("builtin", -2.0),
+                fmu_vehicle_mapped(&fmu, "fmu", -2.0, &with(more), mapping),
+            ],
+        )
+    };
     let passes = format!(
-        "[[pass]]\nname = \"linear\"\ncontact = \"linear\"\n{}{}\n[[pass]]\nname = \"lift-off\"\ncontact = \"unilateral\"\n{}{}",
-        builtin_vehicle("builtin", -2.0),
-        fmu_vehicle_mapped(&fmu, "fmu", -2.0, &with(""), mapping),
-        builtin_vehicle("builtin", -2.0),
-        fmu_vehicle_mapped(&fmu, "fmu", -2.0, &with("lift_off = 1.0"), mapping),
+        "{}\n{}",
+        with_builtin("linear", "linear", ""),
+        with_builtin("lift-off", "unilateral", "lift_off = 1.0")
     );
     let (scn, out) = write_scenario(label, &road_scenario(&passes));
-    let s = scn.to_string_lossy().into_owned();
-    let o = out.to_string_lossy().into_owned();
-    let r = roadvib(BIN, &["axle-loads", &s, "--out", &o]);
+    let r = axle_loads(&scn, &out);
     assert!(r.status.success(), "{label}: {}", stderr(&r));
     // The static axle load from the masses alone (static equilibrium).
     let static_n = (M_S_KG + M_U_KG) * G_M_S2;
@@ -149,23 +212,42 @@ fn difference_to_builtin(label: &str, variant: FmuVariant, mapping: &str, params
     worst
 }
 
-#[test]
-fn fmu_quarter_car_reproduces_the_builtin_axle_load_within_half_a_percent() {
-    let d = difference_to_builtin("fmu-axle-loads", FmuVariant::Good, ROAD_MAPPING, "");
+/// [`difference_to_builtin`] below half a percent of the dynamic swing;
+/// `what` names the FMU's load in the message.
+fn assert_within_half_a_percent_of_builtin(
+    label: &str,
+    variant: FmuVariant,
+    mapping: &str,
+    params: &str,
+    what: &str,
+) {
+    let d = difference_to_builtin(label, variant, mapping, params);
     assert!(
         d < 0.005,
-        "the FMI 2.0 FMU's axle load differs from the built-in quarter-car's by {:.3} % of the dynamic swing",
+        "{what} differs from the built-in quarter-car's by {:.3} % of the dynamic swing",
         100.0 * d
     );
 }
 
 #[test]
+fn fmu_quarter_car_reproduces_the_builtin_axle_load_within_half_a_percent() {
+    assert_within_half_a_percent_of_builtin(
+        "fmu-axle-loads",
+        FmuVariant::Good,
+        ROAD_MAPPING,
+        "",
+        "the FMI 2.0 FMU's axle load",
+    );
+}
+
+#[test]
 fn fmu_fmi3_quarter_car_reproduces_the_builtin_axle_load_within_half_a_percent() {
-    let d = difference_to_builtin("fmu3-axle-loads", FmuVariant::Fmi3, ROAD_MAPPING, "");
-    assert!(
-        d < 0.005,
-        "the FMI 3.0 FMU's axle load differs from the built-in quarter-car's by {:.3} % of the dynamic swing",
-        100.0 * d
+    assert_within_half_a_percent_of_builtin(
+        "fmu3-axle-loads",
+        FmuVariant::Fmi3,
+        ROAD_MAPPING,
+        "",
+        "the FMI 3.0 FMU's axle load",
     );
 }
 
@@ -174,35 +256,29 @@ fn fmu_taking_tyre_deflections_reproduces_the_builtin_axle_load() {
     // roadvib makes each deflection from the road and the FMU's axle height
     // at the window's start, so the tyre spring is coupled explicitly, one
     // window behind; the slope over the window extrapolates the axle's rate.
-    let d = difference_to_builtin(
+    assert_within_half_a_percent_of_builtin(
         "fmu3-deflection",
         FmuVariant::Fmi3,
         DEFLECTION_MAPPING,
         "deflection_input = 1.0",
-    );
-    assert!(
-        d < 0.005,
-        "the FMU fed tyre deflections differs from the built-in quarter-car by {:.3} % of the dynamic swing",
-        100.0 * d
+        "the axle load of the FMU fed tyre deflections",
     );
 }
 
 #[test]
 fn fmu_and_builtin_vehicle_share_one_cosimulated_pass() {
     let fmu = fmu(FmuVariant::Good);
-    let together = format!(
-        "[[pass]]\nname = \"together\"\ncontact = \"linear\"\n{}{}",
-        builtin_vehicle("builtin", -1.0),
-        fmu_vehicle(&fmu, "fmu", -2.0, "")
+    let linear = "contact = \"linear\"\n";
+    let together = pass(
+        "together",
+        linear,
+        &[
+            builtin_vehicle("builtin", -1.0),
+            fmu_vehicle(&fmu, "fmu", -2.0, ""),
+        ],
     );
-    let fmu_alone = format!(
-        "[[pass]]\nname = \"fmu-alone\"\n{}",
-        fmu_vehicle(&fmu, "fmu", -2.0, "")
-    );
-    let builtin_alone = format!(
-        "[[pass]]\nname = \"builtin-alone\"\ncontact = \"linear\"\n{}",
-        builtin_vehicle("builtin", -2.0)
-    );
+    let fmu_alone = pass("fmu-alone", "", &[fmu_vehicle(&fmu, "fmu", -2.0, "")]);
+    let builtin_alone = pass("builtin-alone", linear, &[builtin_vehicle("builtin", -2.0)]);
     let text = tiny_scenario(
         &format!("{together}\n{fmu_alone}\n{builtin_alone}"),
         0.6,
@@ -265,42 +341,14 @@ fn fmu_and_builtin_vehicle_share_one_cosimulated_pass() {
 #[test]
 fn fmu_check_lists_inputs_outputs_and_settled_static_loads() {
     let fmu = fmu(FmuVariant::Good);
-    let m_s = 3000.0;
-    let passes = format!(
-        "[[pass]]\nname = \"p\"\n{}",
-        fmu_vehicle(
-            &fmu,
-            "fmu",
-            -2.0,
-            &format!("parameters = {{ m_s_kg = {m_s} }}")
-        )
-    );
-    let (scn, _) = write_scenario("fmu-check", &road_scenario(&passes));
-    let s = scn.to_string_lossy().into_owned();
-    let r = roadvib(BIN, &["check", &s, "--json"]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&r)).expect("json");
+    let passes = pass("p", "", &[heavier_fmu_vehicle(&fmu, "", ROAD_MAPPING)]);
+    let (v, text) = check("fmu-check", &passes);
     let f = &v["fmu_vehicles"][0];
-    let names = |k: &str| -> Vec<String> {
-        f[k].as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x["name"].as_str().unwrap().to_string())
-            .collect()
-    };
-    assert_eq!(names("inputs"), ["road_left_m", "road_right_m"]);
-    assert_eq!(
-        names("outputs"),
-        [
-            "tyre_force_left_n",
-            "tyre_force_right_n",
-            "body_z_m",
-            "axle_z_m"
-        ]
-    );
+    assert_eq!(variable_names(f, "inputs"), ["road_left_m", "road_right_m"]);
+    assert_eq!(variable_names(f, "outputs"), OUTPUTS);
     // The parameter set in the scenario reaches the FMU: the static load is
     // that of the heavier body.
-    let expect = (m_s + M_U_KG) * G_M_S2;
+    let expect = (HEAVIER_M_S_KG + M_U_KG) * G_M_S2;
     let got = f["static_axle_loads_n"][0].as_f64().unwrap();
     assert!(
         (got - expect).abs() < 1e-4 * expect,
@@ -309,9 +357,6 @@ fn fmu_check_lists_inputs_outputs_and_settled_static_loads() {
     let wheels = f["static_wheel_loads_n"].as_array().unwrap();
     assert_eq!(wheels.len(), 2);
     // The text form names the variables with their units and the mapping.
-    let r = roadvib(BIN, &["check", &s]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let text = stdout(&r);
     assert!(
         text.contains("inputs: road_left_m [m], road_right_m [m]"),
         "{text}"
@@ -327,10 +372,7 @@ fn fmu_check_lists_inputs_outputs_and_settled_static_loads() {
 /// of `expect` in the message.
 fn refused(name: &str, variant: FmuVariant, edit: &dyn Fn(String) -> String, expect: &[&str]) {
     let fmu = fmu(variant);
-    let passes = edit(format!(
-        "[[pass]]\nname = \"p\"\n{}",
-        fmu_vehicle(&fmu, "fmu", -2.0, "")
-    ));
+    let passes = edit(pass("p", "", &[fmu_vehicle(&fmu, "fmu", -2.0, "")]));
     let (scn, _) = write_scenario(name, &road_scenario(&passes));
     let s = scn.to_string_lossy().into_owned();
     let r = roadvib(BIN, &["check", &s]);
@@ -529,43 +571,22 @@ fn fmu_fmi3_description_or_mapping_that_does_not_fit_is_refused_with_exit_2() {
 #[test]
 fn fmu_fmi3_check_lists_inputs_outputs_mappings_and_static_loads() {
     let fmu = fmu(FmuVariant::Fmi3);
-    let m_s = 3000.0;
+    let road = heavier_fmu_vehicle(&fmu, "", ROAD_MAPPING);
+    let deflection = heavier_fmu_vehicle(&fmu, ", deflection_input = 1.0", DEFLECTION_MAPPING);
     let passes = format!(
-        "[[pass]]\nname = \"road\"\n{}\n[[pass]]\nname = \"deflection\"\n{}",
-        fmu_vehicle(
-            &fmu,
-            "fmu",
-            -2.0,
-            &format!("parameters = {{ m_s_kg = {m_s} }}")
-        ),
-        fmu_vehicle_mapped(
-            &fmu,
-            "fmu",
-            -2.0,
-            &format!("parameters = {{ m_s_kg = {m_s}, deflection_input = 1.0 }}"),
-            DEFLECTION_MAPPING
-        )
+        "{}\n{}",
+        pass("road", "", &[road]),
+        pass("deflection", "", &[deflection])
     );
-    let (scn, _) = write_scenario("fmu3-check", &road_scenario(&passes));
-    let s = scn.to_string_lossy().into_owned();
-    let r = roadvib(BIN, &["check", &s, "--json"]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&r)).expect("json");
+    let (v, text) = check("fmu3-check", &passes);
     let all = v["fmu_vehicles"].as_array().unwrap();
     assert_eq!(all.len(), 2, "one entry per mapping: {v}");
-    let expect = (m_s + M_U_KG) * G_M_S2;
+    let expect = (HEAVIER_M_S_KG + M_U_KG) * G_M_S2;
     for f in all {
         assert_eq!(f["fmi_version"], "3.0", "{f}");
         assert_eq!(f["provides_intermediate_update"], true, "{f}");
-        let names = |k: &str| -> Vec<String> {
-            f[k].as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x["name"].as_str().unwrap().to_string())
-                .collect()
-        };
         assert_eq!(
-            names("inputs"),
+            variable_names(f, "inputs"),
             [
                 "road_left_m",
                 "road_right_m",
@@ -573,15 +594,7 @@ fn fmu_fmi3_check_lists_inputs_outputs_mappings_and_static_loads() {
                 "tyre_deflection_right_m"
             ]
         );
-        assert_eq!(
-            names("outputs"),
-            [
-                "tyre_force_left_n",
-                "tyre_force_right_n",
-                "body_z_m",
-                "axle_z_m"
-            ]
-        );
+        assert_eq!(variable_names(f, "outputs"), OUTPUTS);
         assert_eq!(f["inputs"][0]["type"], "Float64");
         // Either way of taking the road settles on the same static load.
         let got = f["static_axle_loads_n"][0].as_f64().unwrap();
@@ -593,9 +606,6 @@ fn fmu_fmi3_check_lists_inputs_outputs_mappings_and_static_loads() {
     assert_eq!(all[0]["wheels"][1]["input_takes"], "road_height");
     assert_eq!(all[1]["wheels"][1]["input_takes"], "tyre_deflection");
     assert_eq!(all[1]["wheels"][1]["wheel_z_output"], "axle_z_m");
-    let r = roadvib(BIN, &["check", &s]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let text = stdout(&r);
     for want in [
         "FMI 3.0",
         "inputs: road_left_m [m], road_right_m [m], tyre_deflection_left_m [m], tyre_deflection_right_m [m]",
@@ -610,14 +620,10 @@ fn fmu_fmi3_check_lists_inputs_outputs_mappings_and_static_loads() {
 #[test]
 fn fmu_fmi3_error_status_fails_the_pass_with_the_function_named() {
     let fmu = fmu(FmuVariant::Fmi3);
-    let passes = format!(
-        "[[pass]]\nname = \"error\"\n{}",
-        fmu_vehicle(&fmu, "fmu", 0.5, "parameters = { error_above_m = 0.01 }")
-    );
+    let error = fmu_vehicle(&fmu, "fmu", 0.5, "parameters = { error_above_m = 0.01 }");
+    let passes = pass("error", "", &[error]);
     let (scn, out) = write_scenario("fmu3-error", &road_scenario(&passes));
-    let s = scn.to_string_lossy().into_owned();
-    let o = out.to_string_lossy().into_owned();
-    let r = roadvib(BIN, &["axle-loads", &s, "--out", &o]);
+    let r = axle_loads(&scn, &out);
     let err = stderr(&r);
     assert!(!r.status.success(), "the pass fails: {err}");
     assert!(err.contains("fmi3DoStep returned fmi3Error"), "{err}");
@@ -633,23 +639,21 @@ fn fmu_crash_or_error_fails_its_pass_and_the_soil_serves_the_next() {
     let fmu3 = fmu(FmuVariant::Fmi3);
     // The vehicles start 1.5 m before the hump (at 2 m): they reach it
     // after 0.18 s, so short passes suffice.
-    let crash = format!(
-        "[[pass]]\nname = \"crash\"\n{}",
-        fmu_vehicle(&fmu2, "fmu", 0.5, "parameters = { crash_above_m = 0.01 }")
-    );
-    let error = format!(
-        "[[pass]]\nname = \"error\"\n{}",
-        fmu_vehicle(&fmu2, "fmu", 0.5, "parameters = { error_above_m = 0.01 }")
-    );
-    let error3 = format!(
-        "[[pass]]\nname = \"error3\"\n{}",
-        fmu_vehicle(&fmu3, "fmu3", 0.5, "parameters = { error_above_m = 0.01 }")
-    );
+    let hooked = |name: &str, fmu: &Path, vehicle: &str, hook: &str| {
+        let params = format!("parameters = {{ {hook} = 0.01 }}");
+        pass(name, "", &[fmu_vehicle(fmu, vehicle, 0.5, &params)])
+    };
+    let crash = hooked("crash", &fmu2, "fmu", "crash_above_m");
+    let error = hooked("error", &fmu2, "fmu", "error_above_m");
+    let error3 = hooked("error3", &fmu3, "fmu3", "error_above_m");
     // The FMI 3.0 FMU in its vehicle process beside a built-in vehicle.
-    let next = format!(
-        "[[pass]]\nname = \"next\"\ncontact = \"linear\"\n{}{}",
-        builtin_vehicle("builtin", 0.5),
-        fmu_vehicle(&fmu3, "fmu3", -1.0, "")
+    let next = pass(
+        "next",
+        "contact = \"linear\"\n",
+        &[
+            builtin_vehicle("builtin", 0.5),
+            fmu_vehicle(&fmu3, "fmu3", -1.0, ""),
+        ],
     );
     let text = tiny_scenario(&format!("{crash}\n{error}\n{error3}\n{next}"), 0.35, "half");
     let (scn, out) = write_scenario("fmu-crash", &text);

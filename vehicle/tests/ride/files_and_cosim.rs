@@ -2,9 +2,9 @@
 //! driving the Stepper window by window reproduces `simulate`.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use crate::common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, pass_input, plateau_road};
 use vehicle::road::{Road, RoadSpec, TyreContact};
-use vehicle::sim::{PassInput, Stepper, simulate};
+use vehicle::sim::{Stepper, simulate};
 use vehicle::{ContactLaw, ModelKind};
 
 #[test]
@@ -103,15 +103,8 @@ same_seed_both_tracks = false
 fn window_by_window_stepping_reproduces_simulate() {
     let v = load("volvo-fl6.toml");
     let road = plateau_road(10.0);
-    let input = PassInput {
-        speed_m_s: kmh(30.0),
-        lane_offset_m: 0.5,
-        start_y_m: 0.0,
-        duration_s: 3.0,
-        dt_s: 0.5e-3,
-        contact: ContactLaw::Unilateral,
-        tyre: TyreContact::Footprint { length_m: 0.25 },
-    };
+    let foot = TyreContact::Footprint { length_m: 0.25 };
+    let input = pass_input(kmh(30.0), 0.5, 3.0, ContactLaw::Unilateral, foot);
     let r = simulate(&v, &road, &input).unwrap();
     let mut st = Stepper::new(&v, ContactLaw::Unilateral, input.dt_s).unwrap();
     let wheels = v.wheels();

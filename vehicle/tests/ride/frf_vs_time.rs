@@ -1,11 +1,11 @@
 //! Time domain (Newmark) against the independent frequency-domain solution.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use crate::common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, pass_input, plateau_road};
 use vehicle::ContactLaw;
 use vehicle::frf::dynamic_axle_loads_n;
 use vehicle::road::{Band, ObstacleSpec, Road, RoadSpec, TyreContact};
-use vehicle::sim::{PassInput, PassResult, simulate};
+use vehicle::sim::{PassResult, simulate};
 
 fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
@@ -29,15 +29,7 @@ fn compare(v: &vehicle::Vehicle, r: &PassResult) -> Vec<f64> {
 #[test]
 fn volvo_plateau_30kmh_time_domain_equals_frf() {
     let v = load("volvo-fl6.toml");
-    let input = PassInput {
-        speed_m_s: kmh(30.0),
-        lane_offset_m: 0.0,
-        start_y_m: 0.0,
-        duration_s: 5.0,
-        dt_s: 0.5e-3,
-        contact: ContactLaw::Linear,
-        tyre: TyreContact::Point,
-    };
+    let input = pass_input(kmh(30.0), 0.0, 5.0, ContactLaw::Linear, TyreContact::Point);
     let r = simulate(&v, &plateau_road(10.0), &input).unwrap();
     let errs = compare(&v, &r);
     println!("relative L2 (front, rear): {errs:?}");
@@ -64,15 +56,8 @@ fn full_car_one_sided_cushion_time_domain_equals_frf() {
         roughness: None,
     };
     let road = Road::build(&spec, std::path::Path::new(".")).unwrap();
-    let input = PassInput {
-        speed_m_s: kmh(20.0),
-        lane_offset_m: 0.0,
-        start_y_m: 0.0,
-        duration_s: 8.0,
-        dt_s: 0.5e-3,
-        contact: ContactLaw::Linear,
-        tyre: TyreContact::Footprint { length_m: 0.2 },
-    };
+    let foot = TyreContact::Footprint { length_m: 0.2 };
+    let input = pass_input(kmh(20.0), 0.0, 8.0, ContactLaw::Linear, foot);
     let r = simulate(&v, &road, &input).unwrap();
     let errs = compare(&v, &r);
     println!("relative L2 (front, rear): {errs:?}");

@@ -1,21 +1,11 @@
 //! Road obstacles: shapes, exact footprint averages, bands, CSV profiles.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+use crate::common::{plateau_road, road_of, sine_hump_road};
 use vehicle::Side;
 use vehicle::road::{Band, ObstacleSpec, Road, RoadError, RoadSpec, TyreContact};
-
-fn one(o: ObstacleSpec) -> Road {
-    Road::build(
-        &RoadSpec {
-            obstacles: vec![o],
-            roughness: None,
-        },
-        Path::new("."),
-    )
-    .unwrap()
-}
 
 /// Numerical mean over [s - L/2, s + L/2] by a fine midpoint rule.
 fn numeric_mean(r: &Road, s: f64, l: f64) -> f64 {
@@ -34,29 +24,17 @@ fn numeric_mean(r: &Road, s: f64, l: f64) -> f64 {
 
 #[test]
 fn shapes_have_expected_heights() {
-    let p = one(ObstacleSpec::Plateau {
-        start_m: 10.0,
-        band: None,
-        height_m: 0.054,
-        up_ramp_m: 0.3,
-        top_m: 1.3,
-        down_ramp_m: 0.3,
-    });
+    let p = plateau_road(10.0);
     let h = |r: &Road, s: f64| r.height_m(s, 0.0, Side::Left);
     assert_eq!(h(&p, 9.99), 0.0);
     assert!((h(&p, 10.15) - 0.027).abs() < 1e-15);
     assert_eq!(h(&p, 11.0), 0.054);
     assert!((h(&p, 11.75) - 0.027).abs() < 1e-12);
     assert_eq!(h(&p, 11.91), 0.0);
-    let s = one(ObstacleSpec::SineHump {
-        start_m: 0.0,
-        band: None,
-        length_m: 0.42,
-        height_m: 0.05,
-    });
+    let s = sine_hump_road(0.0);
     assert!((h(&s, 0.21) - 0.05).abs() < 1e-15);
     assert!((h(&s, 0.105) - 0.025).abs() < 1e-12);
-    let c = one(ObstacleSpec::CircularHump {
+    let c = road_of(ObstacleSpec::CircularHump {
         start_m: 0.0,
         band: None,
         chord_m: 4.0,
@@ -72,21 +50,9 @@ fn shapes_have_expected_heights() {
 #[test]
 fn footprint_mean_is_exact_average() {
     let roads = [
-        one(ObstacleSpec::Plateau {
-            start_m: 10.0,
-            band: None,
-            height_m: 0.054,
-            up_ramp_m: 0.3,
-            top_m: 1.3,
-            down_ramp_m: 0.3,
-        }),
-        one(ObstacleSpec::SineHump {
-            start_m: 10.0,
-            band: None,
-            length_m: 0.42,
-            height_m: 0.05,
-        }),
-        one(ObstacleSpec::CircularHump {
+        plateau_road(10.0),
+        sine_hump_road(10.0),
+        road_of(ObstacleSpec::CircularHump {
             start_m: 10.0,
             band: None,
             chord_m: 3.0,
@@ -117,7 +83,7 @@ fn footprint_mean_is_exact_average() {
 
 #[test]
 fn band_obstacle_only_under_its_band() {
-    let r = one(ObstacleSpec::SineHump {
+    let r = road_of(ObstacleSpec::SineHump {
         start_m: 0.0,
         band: Some(Band {
             x_min_m: 0.5,

@@ -1,10 +1,8 @@
 //! The four-speed plateau sweep of the Volvo FL6 must take well under a second
 //! (release builds; a debug build only reports the time).
 
-use crate::common::{kmh, load, plateau_road};
-use vehicle::ContactLaw;
-use vehicle::road::TyreContact;
-use vehicle::sim::{PassInput, simulate};
+use crate::common::{kmh, load, plateau_road, sweep_input};
+use vehicle::sim::simulate;
 
 #[test]
 fn four_speed_sweep_is_fast() {
@@ -13,17 +11,7 @@ fn four_speed_sweep_is_fast() {
     let t0 = std::time::Instant::now();
     let mut peaks = Vec::new();
     for speed in [15.0, 30.0, 45.0, 60.0] {
-        let s = kmh(speed);
-        let input = PassInput {
-            speed_m_s: s,
-            lane_offset_m: 0.0,
-            start_y_m: 0.0,
-            duration_s: (10.0 + 1.9 + 1.49) / s + 3.0,
-            dt_s: 0.5e-3,
-            contact: ContactLaw::Unilateral,
-            tyre: TyreContact::Point,
-        };
-        let r = simulate(&v, &road, &input).unwrap();
+        let r = simulate(&v, &road, &sweep_input(kmh(speed))).unwrap();
         peaks.push((
             speed,
             r.axles[0].peak_n,
