@@ -13,7 +13,9 @@ use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 
-use super::{RunConfig, SetupError, Svc, create_node, open_wake_service, service_name};
+use super::{
+    RunConfig, ServiceFailure, SetupError, Svc, create_node, open_wake_service, service_name,
+};
 use crate::wire::{Control, ControlReply, WindowReply, WindowRequest, control_kind, status};
 
 /// Timeouts of a client endpoint ([`VehicleEndpoint`](super::VehicleEndpoint)
@@ -60,21 +62,11 @@ pub enum ConnectError {
     /// A service exists but cannot be opened, e.g.
     /// `IncompatibleRequestOrResponseType` when the two sides were built
     /// with different wire types.
-    #[error("opening service {service} failed: {detail}")]
-    Service {
-        /// Service name.
-        service: String,
-        /// iceoryx2's error.
-        detail: String,
-    },
+    #[error("opening service {} failed: {}", .0.service, .0.detail)]
+    Service(ServiceFailure),
     /// A port (client, notifier, listener) could not be created.
-    #[error("creating a port of {service} failed: {detail}")]
-    Port {
-        /// Service name.
-        service: String,
-        /// iceoryx2's error.
-        detail: String,
-    },
+    #[error("creating a port of {} failed: {}", .0.service, .0.detail)]
+    Port(ServiceFailure),
 }
 
 /// Errors of one exchange (a window or a command) with the soil.
@@ -159,15 +151,13 @@ impl Connection {
         options: VehicleOptions,
     ) -> Result<Self, ConnectError> {
         let node = create_node(run, node_name)?;
-        let port_err =
-            |service: String| move |detail: String| ConnectError::Port { service, detail };
 
         // Own wake service first, so the soil finds our listener.
         let wake_name = run.vehicle_wake_service_name(vehicle_id);
         let listener = open_wake_service(&node, &wake_name)?
             .listener_builder()
             .create()
-            .map_err(|e| port_err(wake_name.clone())(format!("{e:?}")))?;
+            .map_err(|e| ConnectError::Port(ServiceFailure::new(&wake_name, e)))?;
 
         let (window_service, control_service, server_node) =
             open_services(&node, run, windows, &options)?;
@@ -177,19 +167,19 @@ impl Connection {
             Some(w) => Some(
                 w.client_builder()
                     .create()
-                    .map_err(|e| port_err(window_name.clone())(format!("{e:?}")))?,
+                    .map_err(|e| ConnectError::Port(ServiceFailure::new(&window_name, e)))?,
             ),
             None => None,
         };
         let control_client = control_service
             .client_builder()
             .create()
-            .map_err(|e| port_err(control_name.clone())(format!("{e:?}")))?;
+            .map_err(|e| ConnectError::Port(ServiceFailure::new(&control_name, e)))?;
         let soil_wake = run.soil_wake_service_name();
         let soil_notifier = open_wake_service(&node, &soil_wake)?
             .notifier_builder()
             .create()
-            .map_err(|e| port_err(soil_wake.clone())(format!("{e:?}")))?;
+            .map_err(|e| ConnectError::Port(ServiceFailure::new(&soil_wake, e)))?;
 
         Ok(Self {
             run: run.clone(),
@@ -407,14 +397,14 @@ fn open_services(
         match attempt {
             Ok(v) => return Ok(v),
             Err((true, detail)) => {
-                return Err(ConnectError::Service {
+                return Err(ConnectError::Service(ServiceFailure {
                     service: if windows {
                         format!("{window_name} / {control_name}")
                     } else {
                         control_name.clone()
                     },
                     detail,
-                });
+                }));
             }
             Err((false, last)) => {
                 let waited = start.elapsed();

@@ -272,6 +272,27 @@ pub enum SetupError {
     },
 }
 
+/// A service of the run, or a port of it, that iceoryx2 could not open or
+/// create: what the `Service` and `Port` variants of [`SoilCreateError`]
+/// and [`ConnectError`] carry.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceFailure {
+    /// Service name.
+    pub service: String,
+    /// iceoryx2's error.
+    pub detail: String,
+}
+
+impl ServiceFailure {
+    /// The failure of `service` with iceoryx2's `error` in its `Debug` form.
+    pub(crate) fn new(service: &str, error: impl std::fmt::Debug) -> Self {
+        Self {
+            service: service.to_owned(),
+            detail: format!("{error:?}"),
+        }
+    }
+}
+
 pub(crate) fn service_name(name: &str) -> Result<ServiceName, SetupError> {
     ServiceName::new(name).map_err(|e| SetupError::ServiceName {
         name: name.to_owned(),
@@ -472,6 +493,26 @@ mod tests {
         let b = RunConfig::unique();
         assert_ne!(a.token(), b.token());
         assert_ne!(a.prefix(), b.prefix());
+    }
+
+    #[test]
+    fn service_failures_read_as_the_variants_say() {
+        let failure = || ServiceFailure::new("roadvib/abc-1/window", "AlreadyExists");
+        let texts = [
+            SoilCreateError::Service(failure()).to_string(),
+            SoilCreateError::Port(failure()).to_string(),
+            ConnectError::Service(failure()).to_string(),
+            ConnectError::Port(failure()).to_string(),
+        ];
+        assert_eq!(
+            texts,
+            [
+                "creating service roadvib/abc-1/window failed: \"AlreadyExists\"",
+                "creating a port of roadvib/abc-1/window failed: \"AlreadyExists\"",
+                "opening service roadvib/abc-1/window failed: \"AlreadyExists\"",
+                "creating a port of roadvib/abc-1/window failed: \"AlreadyExists\"",
+            ]
+        );
     }
 
     #[test]

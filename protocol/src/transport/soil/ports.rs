@@ -16,7 +16,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::request_response::PortFactory as RrFactory;
 
 use super::super::{
-    MAX_VEHICLES, RunConfig, SetupError, Svc, create_node, open_wake_service, service_name,
+    MAX_VEHICLES, RunConfig, ServiceFailure, SetupError, Svc, create_node, open_wake_service,
+    service_name,
 };
 use super::session::Peer;
 use crate::wire::{
@@ -35,21 +36,11 @@ pub enum SoilCreateError {
     Setup(#[from] SetupError),
     /// A service could not be created; `AlreadyExists` means another soil
     /// server already serves this run.
-    #[error("creating service {service} failed: {detail}")]
-    Service {
-        /// Service name.
-        service: String,
-        /// iceoryx2's error.
-        detail: String,
-    },
+    #[error("creating service {} failed: {}", .0.service, .0.detail)]
+    Service(ServiceFailure),
     /// A port (server, listener) could not be created.
-    #[error("creating a port of {service} failed: {detail}")]
-    Port {
-        /// Service name.
-        service: String,
-        /// iceoryx2's error.
-        detail: String,
-    },
+    #[error("creating a port of {} failed: {}", .0.service, .0.detail)]
+    Port(ServiceFailure),
 }
 
 /// Errors of receiving requests and waiting for them.
@@ -264,6 +255,28 @@ fn wake(notifier: &Option<Rc<Notifier<Svc>>>) {
     }
 }
 
+/// Creates the run's request-response service `name` for requests `Req`
+/// and replies `Resp`, with the soil as its only server and room for every
+/// client.
+fn create_service<Req, Resp>(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<RrFactory<Svc, Req, (), Resp, ()>, SoilCreateError>
+where
+    Req: std::fmt::Debug + IceoryxSend,
+    Resp: std::fmt::Debug + IceoryxSend,
+{
+    node.service_builder(&service_name(name)?)
+        .request_response::<Req, Resp>()
+        .max_servers(1)
+        .max_clients(MAX_VEHICLES)
+        .max_nodes(MAX_VEHICLES + 2)
+        .max_active_requests_per_client(2)
+        .max_response_buffer_size(2)
+        .create()
+        .map_err(|e| SoilCreateError::Service(ServiceFailure::new(name, e)))
+}
+
 /// Which request-response service a client belongs to.
 #[derive(Debug, Clone, Copy)]
 enum Which {
@@ -291,50 +304,23 @@ impl SoilPorts {
     /// Creates the run's services and becomes their only server.
     pub(super) fn new(run: &RunConfig) -> Result<Self, SoilCreateError> {
         let node = create_node(run, &run.soil_node_name())?;
-        let svc_err = |service: &str| {
-            let service = service.to_owned();
-            move |detail: String| SoilCreateError::Service { service, detail }
-        };
-        let port_err = |service: &str| {
-            let service = service.to_owned();
-            move |detail: String| SoilCreateError::Port { service, detail }
-        };
-
         let window_name = run.window_service_name();
-        let window_service = node
-            .service_builder(&service_name(&window_name)?)
-            .request_response::<WindowRequest, WindowReply>()
-            .max_servers(1)
-            .max_clients(MAX_VEHICLES)
-            .max_nodes(MAX_VEHICLES + 2)
-            .max_active_requests_per_client(2)
-            .max_response_buffer_size(2)
-            .create()
-            .map_err(|e| svc_err(&window_name)(format!("{e:?}")))?;
+        let window_service = create_service::<WindowRequest, WindowReply>(&node, &window_name)?;
         let control_name = run.control_service_name();
-        let control_service = node
-            .service_builder(&service_name(&control_name)?)
-            .request_response::<Control, ControlReply>()
-            .max_servers(1)
-            .max_clients(MAX_VEHICLES)
-            .max_nodes(MAX_VEHICLES + 2)
-            .max_active_requests_per_client(2)
-            .max_response_buffer_size(2)
-            .create()
-            .map_err(|e| svc_err(&control_name)(format!("{e:?}")))?;
+        let control_service = create_service::<Control, ControlReply>(&node, &control_name)?;
         let window_server = window_service
             .server_builder()
             .create()
-            .map_err(|e| port_err(&window_name)(format!("{e:?}")))?;
+            .map_err(|e| SoilCreateError::Port(ServiceFailure::new(&window_name, e)))?;
         let control_server = control_service
             .server_builder()
             .create()
-            .map_err(|e| port_err(&control_name)(format!("{e:?}")))?;
+            .map_err(|e| SoilCreateError::Port(ServiceFailure::new(&control_name, e)))?;
         let wake_name = run.soil_wake_service_name();
         let wake_listener = open_wake_service(&node, &wake_name)?
             .listener_builder()
             .create()
-            .map_err(|e| port_err(&wake_name)(format!("{e:?}")))?;
+            .map_err(|e| SoilCreateError::Port(ServiceFailure::new(&wake_name, e)))?;
         Ok(Self {
             run: run.clone(),
             window_service,

@@ -63,6 +63,44 @@ fn answer_ok(s: &mut Session, round: &Round) -> Vec<u32> {
     s.round_answered(round.index, &answers)
 }
 
+/// A session with vehicles `ids` attached, in that order.
+fn attached(ids: &[u32]) -> Session {
+    let mut s = session();
+    for &id in ids {
+        attach(&mut s, id);
+    }
+    s
+}
+
+/// Vehicle `id`, alone in `s`, sends windows `0..n`, each answered OK.
+fn serve_alone(s: &mut Session, id: u32, n: u64) {
+    for k in 0..n {
+        send(s, id, k).unwrap();
+        let round = s.take_round().unwrap();
+        answer_ok(s, &round);
+    }
+}
+
+/// Vehicle 1 attached alone and its window 0 taken as a round, not yet
+/// answered.
+fn one_vehicle_at_round_0() -> (Session, Round) {
+    let mut s = attached(&[1]);
+    send(&mut s, 1, 0).unwrap();
+    let round = s.take_round().unwrap();
+    (s, round)
+}
+
+/// Vehicles 1 and 2 attached, both windows 0 sent and taken as a round,
+/// not yet answered.
+fn two_vehicles_at_round_0() -> (Session, Round) {
+    let mut s = attached(&[1, 2]);
+    for id in [1, 2] {
+        send(&mut s, id, 0).unwrap();
+    }
+    let round = s.take_round().unwrap();
+    (s, round)
+}
+
 fn status_of<T: std::fmt::Debug>(r: Result<T, Refusal>) -> u32 {
     r.expect_err("a refusal").status
 }
@@ -78,8 +116,7 @@ fn a_window_before_attach_is_refused() {
 
 #[test]
 fn attach_then_detach() {
-    let mut s = session();
-    attach(&mut s, 3);
+    let mut s = attached(&[3]);
     let m = s.member(3).expect("attached");
     assert_eq!(
         (m.next_window_index, m.n_wheels, m.peer),
@@ -106,8 +143,7 @@ fn attach_then_detach() {
 
 #[test]
 fn a_double_attach_is_refused_whoever_sends_it() {
-    let mut s = session();
-    attach(&mut s, 3);
+    let mut s = attached(&[3]);
     let again = run(&mut s, &attach_request(3), peer(3)).unwrap_err();
     assert_eq!(again.status, status::ALREADY_ATTACHED);
     assert!(
@@ -141,9 +177,7 @@ fn attach_fields_are_checked() {
 
 #[test]
 fn a_window_completes_only_when_every_attached_vehicle_has_sent_it() {
-    let mut s = session();
-    attach(&mut s, 1);
-    attach(&mut s, 2);
+    let mut s = attached(&[1, 2]);
     assert_eq!(send(&mut s, 2, 0), Ok(Accepted::First));
     assert_eq!(s.take_round(), None, "vehicle 1 has not sent window 0");
     assert_eq!(send(&mut s, 1, 0), Ok(Accepted::First));
@@ -170,13 +204,8 @@ fn a_window_completes_only_when_every_attached_vehicle_has_sent_it() {
 
 #[test]
 fn a_vehicle_attaching_later_joins_at_the_soil_window() {
-    let mut s = session();
-    attach(&mut s, 1);
-    for k in 0..3 {
-        send(&mut s, 1, k).unwrap();
-        let round = s.take_round().unwrap();
-        answer_ok(&mut s, &round);
-    }
+    let mut s = attached(&[1]);
+    serve_alone(&mut s, 1, 3);
     attach(&mut s, 2);
     // Its window 0 goes with vehicle 1's window 3 into soil window 3.
     send(&mut s, 1, 3).unwrap();
@@ -187,8 +216,7 @@ fn a_vehicle_attaching_later_joins_at_the_soil_window() {
 
 #[test]
 fn out_of_order_stale_and_duplicate_windows() {
-    let mut s = session();
-    attach(&mut s, 1);
+    let mut s = attached(&[1]);
     // Ahead of the next index.
     let e = send(&mut s, 1, 2).unwrap_err();
     assert_eq!(e.status, status::OUT_OF_ORDER);
@@ -208,10 +236,7 @@ fn out_of_order_stale_and_duplicate_windows() {
 
 #[test]
 fn a_window_resent_while_its_round_is_computed_is_void_once_answered() {
-    let mut s = session();
-    attach(&mut s, 1);
-    send(&mut s, 1, 0).unwrap();
-    let round = s.take_round().unwrap();
+    let (mut s, round) = one_vehicle_at_round_0();
     // The vehicle gave up waiting and sent window 0 again.
     assert_eq!(send(&mut s, 1, 0), Ok(Accepted::Resent));
     assert_eq!(answer_ok(&mut s, &round), vec![1]);
@@ -221,10 +246,7 @@ fn a_window_resent_while_its_round_is_computed_is_void_once_answered() {
 
 #[test]
 fn a_failed_round_advances_nothing() {
-    let mut s = session();
-    attach(&mut s, 1);
-    send(&mut s, 1, 0).unwrap();
-    let round = s.take_round().unwrap();
+    let (mut s, round) = one_vehicle_at_round_0();
     assert!(s.round_answered(round.index, &[(1, false)]).is_empty());
     assert_eq!(s.soil_window(), 0);
     assert_eq!(s.member(1).unwrap().next_window_index, 0);
@@ -234,8 +256,7 @@ fn a_failed_round_advances_nothing() {
 
 #[test]
 fn window_fields_are_checked_against_the_attach_and_the_soil() {
-    let mut s = session();
-    attach(&mut s, 1);
+    let mut s = attached(&[1]);
     // Another process than the one that attached vehicle 1.
     let e = s.check_window(&header(1, 0), WHEELS, peer(2)).unwrap_err();
     assert_eq!(e.status, status::NOT_ATTACHED);
@@ -273,8 +294,7 @@ fn window_fields_are_checked_against_the_attach_and_the_soil() {
 
 #[test]
 fn a_window_length_other_than_the_soils_is_refused_with_both_lengths() {
-    let mut s = session();
-    attach(&mut s, 1);
+    let mut s = attached(&[1]);
     let mut h = header(1, 0);
     h.window_length_s = 2.0 * DT;
     let e = s.check_window(&h, WHEELS, peer(1)).unwrap_err();
@@ -334,13 +354,7 @@ fn reset_to_rest_waits_for_the_expected_vehicles() {
 
 #[test]
 fn reset_to_rest_restarts_the_soil_window_and_voids_sent_windows() {
-    let mut s = session();
-    attach(&mut s, 1);
-    attach(&mut s, 2);
-    for id in [1, 2] {
-        send(&mut s, id, 0).unwrap();
-    }
-    let round = s.take_round().unwrap();
+    let (mut s, round) = two_vehicles_at_round_0();
     answer_ok(&mut s, &round);
     send(&mut s, 1, 1).unwrap();
     let reset = command(control_kind::RESET_TO_REST, CONTROLLER_ID);
@@ -357,13 +371,8 @@ fn reset_to_rest_restarts_the_soil_window_and_voids_sent_windows() {
 
 #[test]
 fn a_round_from_before_a_reset_is_ignored() {
-    let mut s = session();
-    attach(&mut s, 1);
-    for k in 0..2 {
-        send(&mut s, 1, k).unwrap();
-        let round = s.take_round().unwrap();
-        answer_ok(&mut s, &round);
-    }
+    let mut s = attached(&[1]);
+    serve_alone(&mut s, 1, 2);
     send(&mut s, 1, 2).unwrap();
     let old = s.take_round().unwrap();
     assert_eq!(old.index, 2);
@@ -380,11 +389,8 @@ fn a_round_from_before_a_reset_is_ignored() {
 
 #[test]
 fn the_barrier_holds_a_continuing_pass_without_reset() {
-    let mut s = session();
-    attach(&mut s, 1);
-    send(&mut s, 1, 0).unwrap();
-    let round = s.take_round().unwrap();
-    answer_ok(&mut s, &round);
+    let mut s = attached(&[1]);
+    serve_alone(&mut s, 1, 1);
     run(&mut s, &command(control_kind::DETACH, 1), peer(1)).unwrap();
 
     let mut arm = command(control_kind::ARM_BARRIER, CONTROLLER_ID);
@@ -422,9 +428,7 @@ fn expected_vehicles_beyond_the_soils_clients_is_refused() {
 
 #[test]
 fn a_vehicle_dying_mid_window_frees_the_others() {
-    let mut s = session();
-    attach(&mut s, 1);
-    attach(&mut s, 2);
+    let mut s = attached(&[1, 2]);
     send(&mut s, 1, 0).unwrap();
     assert_eq!(s.take_round(), None);
     // Vehicle 2's process is gone before it sent window 0.
@@ -448,13 +452,7 @@ fn a_vehicle_dying_mid_window_frees_the_others() {
 
 #[test]
 fn a_vehicle_dying_while_its_round_is_computed_is_forgotten() {
-    let mut s = session();
-    attach(&mut s, 1);
-    attach(&mut s, 2);
-    for id in [1, 2] {
-        send(&mut s, id, 0).unwrap();
-    }
-    let round = s.take_round().unwrap();
+    let (mut s, round) = two_vehicles_at_round_0();
     s.forget_dead(|p| Some(p) != peer(2));
     // The answer to the dead vehicle is ignored; the soil window counts.
     answer_ok(&mut s, &round);
@@ -464,12 +462,7 @@ fn a_vehicle_dying_while_its_round_is_computed_is_forgotten() {
 
 #[test]
 fn a_detach_mid_pass_frees_the_others_and_voids_its_window() {
-    let mut s = session();
-    attach(&mut s, 1);
-    attach(&mut s, 2);
-    send(&mut s, 1, 0).unwrap();
-    send(&mut s, 2, 0).unwrap();
-    let round = s.take_round().unwrap();
+    let (mut s, round) = two_vehicles_at_round_0();
     answer_ok(&mut s, &round);
     send(&mut s, 2, 1).unwrap();
     // Vehicle 2 leaves with window 1 sent: that window is void.
@@ -552,8 +545,7 @@ fn run_on_arguments_and_unknown_kinds_are_refused() {
 
 #[test]
 fn after_shutdown_only_ping_and_shutdown_are_taken() {
-    let mut s = session();
-    attach(&mut s, 1);
+    let mut s = attached(&[1]);
     run(
         &mut s,
         &command(control_kind::SHUTDOWN, CONTROLLER_ID),
