@@ -2,6 +2,7 @@
 //! the FMI 2.0.x standard (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`):
 //! only what co-simulation with Real variables needs.
 
+use super::Status;
 use std::ffi::{c_char, c_int, c_uint, c_void};
 
 /// `fmi2Component`: the FMU's opaque instance pointer.
@@ -15,33 +16,8 @@ pub type Boolean = c_int;
 /// `fmi2String`.
 pub type FmiString = *const c_char;
 
-/// `fmi2Status`.
-pub type Status = c_int;
-/// `fmi2OK`.
-pub const OK: Status = 0;
-/// `fmi2Warning`.
-pub const WARNING: Status = 1;
-/// `fmi2Discard`.
-pub const DISCARD: Status = 2;
-/// `fmi2Error`.
-pub const ERROR: Status = 3;
-/// `fmi2Fatal`.
-pub const FATAL: Status = 4;
-/// `fmi2Pending`.
+/// `fmi2Pending` (asynchronous steps only), the one status FMI 3.0 dropped.
 pub const PENDING: Status = 5;
-
-/// The name of an `fmi2Status` value.
-pub fn status_name(s: Status) -> String {
-    match s {
-        OK => "fmi2OK".into(),
-        WARNING => "fmi2Warning".into(),
-        DISCARD => "fmi2Discard".into(),
-        ERROR => "fmi2Error".into(),
-        FATAL => "fmi2Fatal".into(),
-        PENDING => "fmi2Pending".into(),
-        other => format!("status {other} (not an fmi2Status)"),
-    }
-}
 
 /// `fmi2Type`: `fmi2CoSimulation`.
 pub const CO_SIMULATION: c_int = 1;
@@ -83,12 +59,10 @@ pub type Instantiate = unsafe extern "C" fn(
     Boolean,
     Boolean,
 ) -> Component;
-/// `fmi2FreeInstance`.
-pub type FreeInstance = unsafe extern "C" fn(Component);
 /// `fmi2SetupExperiment`.
 pub type SetupExperiment =
     unsafe extern "C" fn(Component, Boolean, f64, f64, Boolean, f64) -> Status;
-/// `fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`, `fmi2Terminate`.
+/// `fmi2EnterInitializationMode` (exit and terminate: [`super::InstanceCall`]).
 pub type ComponentCall = unsafe extern "C" fn(Component) -> Status;
 /// `fmi2SetReal`.
 pub type SetReal =

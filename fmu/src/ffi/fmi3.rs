@@ -2,7 +2,8 @@
 //! the FMI 3.0 standard (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h`):
 //! only what co-simulation with Float64 variables needs.
 
-use std::ffi::{c_char, c_int, c_void};
+use super::Status;
+use std::ffi::{c_char, c_void};
 
 /// `fmi3Instance`: the FMU's opaque instance pointer.
 pub type Instance = *mut c_void;
@@ -15,31 +16,6 @@ pub type ValueReference = u32;
 pub type Boolean = bool;
 /// `fmi3String`.
 pub type FmiString = *const c_char;
-
-/// `fmi3Status` (a C enum, passed as an `int`).
-pub type Status = c_int;
-/// `fmi3OK`.
-pub const OK: Status = 0;
-/// `fmi3Warning`.
-pub const WARNING: Status = 1;
-/// `fmi3Discard`.
-pub const DISCARD: Status = 2;
-/// `fmi3Error`.
-pub const ERROR: Status = 3;
-/// `fmi3Fatal`.
-pub const FATAL: Status = 4;
-
-/// The name of an `fmi3Status` value.
-pub fn status_name(s: Status) -> String {
-    match s {
-        OK => "fmi3OK".into(),
-        WARNING => "fmi3Warning".into(),
-        DISCARD => "fmi3Discard".into(),
-        ERROR => "fmi3Error".into(),
-        FATAL => "fmi3Fatal".into(),
-        other => format!("status {other} (not an fmi3Status)"),
-    }
-}
 
 /// `fmi3LogMessageCallback` (not variadic in FMI 3.0: the FMU formats
 /// the message itself).
@@ -79,14 +55,10 @@ pub type InstantiateCoSimulation = unsafe extern "C" fn(
     Option<LogMessageCallback>,
     Option<IntermediateUpdateCallback>,
 ) -> Instance;
-/// `fmi3FreeInstance`.
-pub type FreeInstance = unsafe extern "C" fn(Instance);
 /// `fmi3EnterInitializationMode`: toleranceDefined, tolerance, startTime
 /// (s), stopTimeDefined, stopTime (s).
 pub type EnterInitializationMode =
     unsafe extern "C" fn(Instance, Boolean, f64, f64, Boolean, f64) -> Status;
-/// `fmi3ExitInitializationMode`, `fmi3Terminate`.
-pub type InstanceCall = unsafe extern "C" fn(Instance) -> Status;
 /// `fmi3SetFloat64`: value references and their count, values and their
 /// count (equal for scalar variables).
 pub type SetFloat64 =

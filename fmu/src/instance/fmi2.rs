@@ -2,14 +2,19 @@
 //! `fmi2SetupExperiment`, Real variables, `fmi2SetRealInputDerivatives` for
 //! an FMU that interpolates its inputs, `fmi2DoStep`.
 
+use super::common::{Lifecycle, check, log_line, set_values};
 use super::{CallError, LoadError, Setup, c_string, c_text};
-use crate::ffi::fmi2 as ffi;
+use crate::description::FmiVersion;
+use crate::ffi::{Status, fmi2 as ffi};
 use std::ffi::c_void;
+
+/// This backend's version, for status names.
+const VERSION: FmiVersion = FmiVersion::V2;
 
 /// The FMI 2.0 functions of one loaded library.
 struct Api {
-    free_instance: ffi::FreeInstance,
-    terminate: ffi::ComponentCall,
+    /// Exit initialisation, terminate, free.
+    life: Lifecycle,
     set_real: ffi::SetReal,
     get_real: ffi::GetReal,
     set_real_input_derivatives: Option<ffi::SetRealInputDerivatives>,
@@ -26,17 +31,14 @@ struct Api {
 unsafe extern "C" fn logger(
     _env: ffi::ComponentEnvironment,
     instance: ffi::FmiString,
-    status: ffi::Status,
+    status: Status,
     category: ffi::FmiString,
     message: ffi::FmiString,
 ) {
     // SAFETY: the FMU passes NUL-terminated strings (FMI 2.0 2.1.5).
     let (instance, category, message) =
         unsafe { (c_text(instance), c_text(category), c_text(message)) };
-    eprintln!(
-        "fmu {instance} [{}] {category}: {message}",
-        ffi::status_name(status)
-    );
+    log_line(VERSION, &instance, status, &category, &message);
 }
 
 unsafe extern "C" fn allocate(n: usize, size: usize) -> *mut c_void {
@@ -54,17 +56,6 @@ unsafe extern "C" {
     fn libc_calloc(n: usize, size: usize) -> *mut c_void;
     #[link_name = "free"]
     fn libc_free(p: *mut c_void);
-}
-
-fn check(function: &'static str, status: ffi::Status, time_s: f64) -> Result<(), CallError> {
-    match status {
-        ffi::OK | ffi::WARNING => Ok(()),
-        s => Err(CallError {
-            function,
-            status: ffi::status_name(s),
-            time_s,
-        }),
-    }
 }
 
 /// A live FMI 2.0 component.
@@ -85,10 +76,8 @@ impl Fmi2 {
             unsafe { setup.symbol("fmi2SetupExperiment") }?;
         let enter_init: ffi::ComponentCall =
             unsafe { setup.symbol("fmi2EnterInitializationMode") }?;
-        let exit_init: ffi::ComponentCall = unsafe { setup.symbol("fmi2ExitInitializationMode") }?;
         let api = Api {
-            free_instance: unsafe { setup.symbol("fmi2FreeInstance") }?,
-            terminate: unsafe { setup.symbol("fmi2Terminate") }?,
+            life: Lifecycle::load(setup, VERSION)?,
             set_real: unsafe { setup.symbol("fmi2SetReal") }?,
             get_real: unsafe { setup.symbol("fmi2GetReal") }?,
             set_real_input_derivatives: if description.co_simulation.can_interpolate_inputs {
@@ -105,7 +94,7 @@ impl Fmi2 {
                     unsafe extern "C" fn(
                         ffi::ComponentEnvironment,
                         ffi::FmiString,
-                        ffi::Status,
+                        Status,
                         ffi::FmiString,
                         ffi::FmiString,
                     ),
@@ -149,13 +138,13 @@ impl Fmi2 {
         // SAFETY (all calls below): `component` is a live instance of this
         // library.
         let s = unsafe { setup_experiment(b.component, 0, 0.0, t, 0, 0.0) };
-        check("fmi2SetupExperiment", s, t)?;
+        check(VERSION, "fmi2SetupExperiment", s, t)?;
         b.set_reals("fmi2SetReal (parameters)", setup.parameters, t)?;
         let s = unsafe { enter_init(b.component) };
-        check("fmi2EnterInitializationMode", s, t)?;
+        check(VERSION, "fmi2EnterInitializationMode", s, t)?;
         b.set_reals("fmi2SetReal (initial inputs)", setup.inputs, t)?;
-        let s = unsafe { exit_init(b.component) };
-        check("fmi2ExitInitializationMode", s, t)?;
+        let s = unsafe { (b.api.life.exit_init)(b.component) };
+        check(VERSION, "fmi2ExitInitializationMode", s, t)?;
         Ok(b)
     }
 
@@ -165,14 +154,10 @@ impl Fmi2 {
         values: &[(u32, f64)],
         time_s: f64,
     ) -> Result<(), CallError> {
-        if values.is_empty() {
-            return Ok(());
-        }
-        let vr: Vec<u32> = values.iter().map(|v| v.0).collect();
-        let x: Vec<f64> = values.iter().map(|v| v.1).collect();
-        // SAFETY: a live component; pointers and length match.
-        let s = unsafe { (self.api.set_real)(self.component, vr.as_ptr(), vr.len(), x.as_ptr()) };
-        check(what, s, time_s)
+        set_values(VERSION, what, values, time_s, |vr, x| {
+            // SAFETY: a live component; pointers and length match.
+            unsafe { (self.api.set_real)(self.component, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        })
     }
 
     pub(super) fn interpolates_inputs(&self) -> bool {
@@ -187,29 +172,26 @@ impl Fmi2 {
         let Some(f) = self.api.set_real_input_derivatives else {
             return Ok(());
         };
-        if slopes.is_empty() {
-            return Ok(());
-        }
-        let vr: Vec<u32> = slopes.iter().map(|v| v.0).collect();
-        let order = vec![1; vr.len()];
-        let x: Vec<f64> = slopes.iter().map(|v| v.1).collect();
-        // SAFETY: a live component; pointers and lengths match.
-        let s = unsafe {
-            f(
-                self.component,
-                vr.as_ptr(),
-                vr.len(),
-                order.as_ptr(),
-                x.as_ptr(),
-            )
-        };
-        check("fmi2SetRealInputDerivatives", s, time_s)
+        let what = "fmi2SetRealInputDerivatives";
+        set_values(VERSION, what, slopes, time_s, |vr, x| {
+            let order = vec![1; vr.len()];
+            // SAFETY: a live component; pointers and lengths match.
+            unsafe {
+                f(
+                    self.component,
+                    vr.as_ptr(),
+                    vr.len(),
+                    order.as_ptr(),
+                    x.as_ptr(),
+                )
+            }
+        })
     }
 
     pub(super) fn do_step(&mut self, time_s: f64, step_s: f64) -> Result<(), CallError> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.do_step)(self.component, time_s, step_s, 1) };
-        check("fmi2DoStep", s, time_s)
+        check(VERSION, "fmi2DoStep", s, time_s)
     }
 
     pub(super) fn get_reals(
@@ -222,17 +204,13 @@ impl Fmi2 {
         let s = unsafe {
             (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         };
-        check("fmi2GetReal", s, time_s)
+        check(VERSION, "fmi2GetReal", s, time_s)
     }
 }
 
 impl Drop for Fmi2 {
     fn drop(&mut self) {
-        // SAFETY: the component is live and freed once; fmi2Terminate's
-        // status does not matter on the way out.
-        unsafe {
-            (self.api.terminate)(self.component);
-            (self.api.free_instance)(self.component);
-        }
+        // SAFETY: the component is live, of this library, and freed once.
+        unsafe { self.api.life.terminate_and_free(self.component) }
     }
 }

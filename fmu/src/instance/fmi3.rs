@@ -9,14 +9,18 @@
 //! ramped linearly from their values at the step's start, which is what an
 //! FMI 2.0 FMU with `canInterpolateInputs` does with the input derivatives.
 
+use super::common::{Lifecycle, check, log_line, set_values};
 use super::{CallError, LoadError, Setup, c_string, c_text};
-use crate::description::Causality;
-use crate::ffi::fmi3 as ffi;
+use crate::description::{Causality, FmiVersion};
+use crate::ffi::{Status, WARNING, fmi3 as ffi, status_name};
+
+/// This backend's version, for status names.
+const VERSION: FmiVersion = FmiVersion::V3;
 
 /// The FMI 3.0 functions of one loaded library used after instantiation.
 struct Api {
-    free_instance: ffi::FreeInstance,
-    terminate: ffi::InstanceCall,
+    /// Exit initialisation, terminate, free.
+    life: Lifecycle,
     set_float64: ffi::SetFloat64,
     get_float64: ffi::GetFloat64,
     do_step: ffi::DoStep,
@@ -43,12 +47,12 @@ struct Environment {
     /// Inside `fmi3DoStep`: the only time the ramp is answered.
     stepping: bool,
     /// The first failed status of a `fmi3SetFloat64` inside a callback.
-    failed: Option<ffi::Status>,
+    failed: Option<Status>,
 }
 
 unsafe extern "C" fn log_message(
     env: ffi::InstanceEnvironment,
-    status: ffi::Status,
+    status: Status,
     category: ffi::FmiString,
     message: ffi::FmiString,
 ) {
@@ -56,10 +60,7 @@ unsafe extern "C" fn log_message(
     // after the instance is freed; the strings are NUL-terminated.
     let name = unsafe { env.cast::<Environment>().as_ref() }.map_or("", |e| e.name.as_str());
     let (category, message) = unsafe { (c_text(category), c_text(message)) };
-    eprintln!(
-        "fmu {name} [{}] {category}: {message}",
-        ffi::status_name(status)
-    );
+    log_line(VERSION, name, status, &category, &message);
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -93,19 +94,8 @@ unsafe extern "C" fn intermediate_update(
     // SAFETY: a live instance in intermediate update mode, where the
     // required intermediate variables may be set; lengths match.
     let s = unsafe { (e.set_float64)(e.instance, e.vrs.as_ptr(), n, e.values.as_ptr(), n) };
-    if s > ffi::WARNING && e.failed.is_none() {
+    if s > WARNING && e.failed.is_none() {
         e.failed = Some(s);
-    }
-}
-
-fn check(function: &'static str, status: ffi::Status, time_s: f64) -> Result<(), CallError> {
-    match status {
-        ffi::OK | ffi::WARNING => Ok(()),
-        s => Err(CallError {
-            function,
-            status: ffi::status_name(s),
-            time_s,
-        }),
     }
 }
 
@@ -127,10 +117,8 @@ impl Fmi3 {
             unsafe { setup.symbol("fmi3InstantiateCoSimulation") }?;
         let enter_init: ffi::EnterInitializationMode =
             unsafe { setup.symbol("fmi3EnterInitializationMode") }?;
-        let exit_init: ffi::InstanceCall = unsafe { setup.symbol("fmi3ExitInitializationMode") }?;
         let api = Api {
-            free_instance: unsafe { setup.symbol("fmi3FreeInstance") }?,
-            terminate: unsafe { setup.symbol("fmi3Terminate") }?,
+            life: Lifecycle::load(setup, VERSION)?,
             set_float64: unsafe { setup.symbol("fmi3SetFloat64") }?,
             get_float64: unsafe { setup.symbol("fmi3GetFloat64") }?,
             do_step: unsafe { setup.symbol("fmi3DoStep") }?,
@@ -209,12 +197,12 @@ impl Fmi3 {
         b.set_float64("fmi3SetFloat64 (parameters)", setup.parameters, t)?;
         // SAFETY: a live instance in the Instantiated state.
         let s = unsafe { enter_init(b.instance, false, 0.0, t, false, 0.0) };
-        check("fmi3EnterInitializationMode", s, t)?;
+        check(VERSION, "fmi3EnterInitializationMode", s, t)?;
         b.set_inputs(setup.inputs, t)?;
         // SAFETY: a live instance in Initialization Mode; without event mode
         // it leaves for Step Mode.
-        let s = unsafe { exit_init(b.instance) };
-        check("fmi3ExitInitializationMode", s, t)?;
+        let s = unsafe { (b.api.life.exit_init)(b.instance) };
+        check(VERSION, "fmi3ExitInitializationMode", s, t)?;
         Ok(b)
     }
 
@@ -224,16 +212,12 @@ impl Fmi3 {
         values: &[(u32, f64)],
         time_s: f64,
     ) -> Result<(), CallError> {
-        if values.is_empty() {
-            return Ok(());
-        }
-        let vr: Vec<u32> = values.iter().map(|v| v.0).collect();
-        let x: Vec<f64> = values.iter().map(|v| v.1).collect();
-        // SAFETY: a live instance; pointers and lengths match (scalars).
-        let s = unsafe {
-            (self.api.set_float64)(self.instance, vr.as_ptr(), vr.len(), x.as_ptr(), x.len())
-        };
-        check(what, s, time_s)
+        set_values(VERSION, what, values, time_s, |vr, x| {
+            // SAFETY: a live instance; pointers and lengths match (scalars).
+            unsafe {
+                (self.api.set_float64)(self.instance, vr.as_ptr(), vr.len(), x.as_ptr(), x.len())
+            }
+        })
     }
 
     /// Sets inputs at the current communication point; a ramped input
@@ -304,11 +288,11 @@ impl Fmi3 {
             e.stepping = false;
             e.failed.take()
         };
-        check("fmi3DoStep", s, time_s)?;
+        check(VERSION, "fmi3DoStep", s, time_s)?;
         if let Some(f) = failed {
             return Err(CallError {
                 function: "fmi3SetFloat64 (inputs at an intermediate update)",
-                status: ffi::status_name(f),
+                status: status_name(VERSION, f),
                 time_s,
             });
         }
@@ -353,18 +337,17 @@ impl Fmi3 {
                 out.len(),
             )
         };
-        check("fmi3GetFloat64", s, time_s)
+        check(VERSION, "fmi3GetFloat64", s, time_s)
     }
 }
 
 impl Drop for Fmi3 {
     fn drop(&mut self) {
-        // SAFETY: the instance is live and freed once; fmi3Terminate's
-        // status does not matter on the way out. The environment is freed
-        // after the instance, which may call back until then.
+        // SAFETY: the instance is live, of this library, and freed once.
+        // The environment is freed after the instance, which may call back
+        // until then.
         unsafe {
-            (self.api.terminate)(self.instance);
-            (self.api.free_instance)(self.instance);
+            self.api.life.terminate_and_free(self.instance);
             drop(Box::from_raw(self.env));
         }
     }

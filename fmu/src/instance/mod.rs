@@ -3,6 +3,7 @@
 //! FMI version picks the backend (`fmi2`, `fmi3`) when the instance is made;
 //! from then on [`Instance`] is one interface whichever the version.
 
+mod common;
 mod fmi2;
 mod fmi3;
 

@@ -12,6 +12,7 @@
 
 mod full;
 mod half;
+mod planar;
 mod quarter;
 
 use nalgebra::{DMatrix, DVector};
@@ -154,36 +155,6 @@ pub(crate) fn add_element(m: &mut DMatrix<f64>, a: &[(usize, f64)], k: f64) {
         for &(j, aj) in a {
             m[(i, j)] += k * ai * aj;
         }
-    }
-}
-
-/// Pushes the wheels of one axle of a planar (quarter/half) model: two wheels
-/// with half the tyre stiffness each, or one wheel when the track is zero.
-pub(crate) fn planar_axle_wheels(asm: &mut Assembly, axle: usize, p: &AxleParams, dof: usize) {
-    if p.track_m > 0.0 {
-        for (side, x) in [
-            (Side::Left, -0.5 * p.track_m),
-            (Side::Right, 0.5 * p.track_m),
-        ] {
-            asm.wheels.push(WheelGeometry {
-                axle,
-                x_offset_m: x,
-                y_offset_m: p.cg_offset_m,
-                side,
-            });
-            asm.wheel_dof.push(dof);
-            asm.wheel_tyre_stiffness_n_m
-                .push(0.5 * p.tyre_stiffness_n_m);
-        }
-    } else {
-        asm.wheels.push(WheelGeometry {
-            axle,
-            x_offset_m: 0.0,
-            y_offset_m: p.cg_offset_m,
-            side: Side::Left,
-        });
-        asm.wheel_dof.push(dof);
-        asm.wheel_tyre_stiffness_n_m.push(p.tyre_stiffness_n_m);
     }
 }
 
