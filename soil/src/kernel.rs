@@ -165,6 +165,14 @@ impl Grid {
     }
 }
 
+impl Row {
+    /// The strides along x, y and depth.
+    #[inline(always)]
+    fn strides(&self) -> [isize; 3] {
+        [1, self.sy, self.sz]
+    }
+}
+
 /// One y plane of the velocity stage.
 pub(crate) struct VelItem<'a> {
     pub j: usize,
@@ -251,6 +259,60 @@ fn d<const F: bool, const O4: bool>(t: &[&[f32]; 4], i: usize, c1: f32, c2: f32)
     }
 }
 
+/// The stress each velocity's divergence differences along x, y and depth,
+/// and whether that difference is forward (taps at +1, 0, +2, -1 strides,
+/// see [`taps`]) or backward (0, -1, +1, -2): vx from sxx, sxy, sxz; vy
+/// from sxy, syy, syz; vz from sxz, syz, szz (stress index order sxx, syy,
+/// szz, sxy, sxz, syz). A CPML layer along axis a corrects velocity c with the same
+/// difference, and a forward difference puts the velocity at a half
+/// position along a, where its profiles are the `_half` ones.
+const VEL_TAPS: [[(usize, bool); 3]; 3] = [
+    [(0, false), (3, false), (4, false)],
+    [(3, true), (1, true), (5, false)],
+    [(4, true), (5, false), (2, true)],
+];
+
+/// The strain rates of the stress stage by the axis of their difference:
+/// (velocity, forward, stress fed). The first term of each axis is the
+/// normal strain rate e_aa, fed to sxx, syy and szz through column a of
+/// the stiffness; the other two feed a shear stress through its modulus
+/// (sxy = F_y vx + B_x vy, sxz = F_z vx + B_x vz, syz = F_z vy + F_y vz).
+/// As for [`VEL_TAPS`], forward differences meet the `_half` profiles. The
+/// CPML corrections read it; the interior rows ([`stress_normal`],
+/// [`stress_shear`]) write the same terms out.
+const STRESS_TAPS: [[(usize, bool, usize); 3]; 3] = [
+    [(0, true, 0), (1, false, 3), (2, false, 4)],
+    [(1, false, 1), (0, true, 3), (2, true, 5)],
+    [(2, false, 2), (0, true, 4), (1, true, 5)],
+];
+
+/// The velocities' coefficients (dt / (rho h)), by component.
+#[inline(always)]
+fn cv(c: &Coefs, comp: usize) -> &[f32] {
+    [&c.cvx, &c.cvy, &c.cvz][comp]
+}
+
+/// The shear moduli (dt / h) of stress `comp` (3 sxy, 4 sxz, 5 syz).
+#[inline(always)]
+fn cm(c: &Coefs, comp: usize) -> &[f32] {
+    [&c.cmxy, &c.cmxz, &c.cmyz][comp - 3]
+}
+
+/// The coefficients of e_aa (axis A: 0 x, 1 y, 2 depth) in sxx, syy and
+/// szz (column A of the stiffness, row k's material indexing); on the free
+/// surface's row the plane-stress ones for x and y (szz is not updated
+/// there).
+#[inline(always)]
+fn normal_column<const A: usize>(c: &Coefs, surface: bool) -> [&[f32]; 3] {
+    match (A, surface) {
+        (0, true) => [&c.ps11, &c.ps12, &c.ps12],
+        (1, true) => [&c.ps12, &c.ps22, &c.ps22],
+        (0, false) => [&c.c11, &c.c12, &c.c13],
+        (1, false) => [&c.c12, &c.c22, &c.c23],
+        _ => [&c.c13, &c.c23, &c.c33],
+    }
+}
+
 /// A CPML profile value: per node (x layers) or one per row (y, z layers).
 trait Prof: Copy {
     fn at(self, i: usize) -> f32;
@@ -268,19 +330,130 @@ impl Prof for &[f32] {
     }
 }
 
-/// psi = b psi + a d.
+/// How a region's profile arrays meet a row: per node over the row's part
+/// in an x layer, or one value for the whole row in a y or depth layer.
+trait Pick: Copy {
+    type P<'a>: Prof;
+    fn pick(self, v: &[f32]) -> Self::P<'_>;
+}
+
+/// The first `m` profile values, one per node of the part.
+#[derive(Clone, Copy)]
+struct PerNode(usize);
+impl Pick for PerNode {
+    type P<'a> = &'a [f32];
+    #[inline(always)]
+    fn pick(self, v: &[f32]) -> &[f32] {
+        &v[..self.0]
+    }
+}
+
+/// Profile value number `.0`, for the whole row.
+#[derive(Clone, Copy)]
+struct PerRow(usize);
+impl Pick for PerRow {
+    type P<'a> = f32;
+    #[inline(always)]
+    fn pick(self, v: &[f32]) -> f32 {
+        v[self.0]
+    }
+}
+
+/// The part of a row inside one CPML region: `m` nodes from node `i0` of
+/// the row, differenced with stride `s` along the region's axis.
+#[derive(Clone, Copy)]
+struct Span {
+    i0: usize,
+    m: usize,
+    s: isize,
+}
+
+impl Span {
+    /// A whole row of `n` nodes, differenced with stride `s`.
+    #[inline(always)]
+    fn row(n: usize, s: isize) -> Span {
+        Span { i0: 0, m: n, s }
+    }
+}
+
+/// The part of a row inside one CPML region: the region, how its profiles
+/// meet the row, and the span.
+#[derive(Clone, Copy)]
+struct RegionPart<'p, K> {
+    info: &'p PmlInfo,
+    pick: K,
+    sp: Span,
+}
+
+impl<K: Pick> RegionPart<'_, K> {
+    /// psi = b psi + a d along the span for a source difference that is
+    /// forward or not (the `_half` or `_int` profiles), from row start g0.
+    #[inline(always)]
+    fn psi<const F: bool, const O4: bool>(
+        &self,
+        g: &Grid,
+        q: &mut [f32],
+        src: &[f32],
+        g0: usize,
+        fwd: bool,
+    ) {
+        let (info, pick, sp) = (self.info, self.pick, self.sp);
+        let (a, b) = if fwd {
+            (pick.pick(&info.a_half), pick.pick(&info.b_half))
+        } else {
+            (pick.pick(&info.a_int), pick.pick(&info.b_int))
+        };
+        let t = taps(src, g0 + sp.i0, sp.s, sp.m, fwd);
+        let (c1, c2) = (g.c1, g.c2);
+        for i in 0..q.len() {
+            let dd = d::<F, O4>(&t, i, c1, c2);
+            q[i] = fm::<F>(b.at(i), q[i], a.at(i) * dd);
+        }
+    }
+}
+
+/// What a stage does on the part of a row inside one CPML region along
+/// axis A (0 x, 1 y, 2 depth: a constant, for the reason given at
+/// [`vel_comp`]), given the region's three memory-variable rows for that
+/// part.
+trait RegionRow {
+    fn part<const A: usize, K: Pick>(&mut self, p: RegionPart<'_, K>, q: [&mut [f32]; 3]);
+}
+
+/// Rows `pr..pr + m` of a region's three memory-variable arrays.
 #[inline(always)]
-fn psi<const F: bool, const O4: bool, P: Prof>(
-    q: &mut [f32],
-    a: P,
-    b: P,
-    t: [&[f32]; 4],
-    c1: f32,
-    c2: f32,
-) {
-    for i in 0..q.len() {
-        let dd = d::<F, O4>(&t, i, c1, c2);
-        q[i] = fm::<F>(b.at(i), q[i], a.at(i) * dd);
+fn mem_rows<'q>(p: &'q mut [&mut [f32]; 3], pr: usize, m: usize) -> [&'q mut [f32]; 3] {
+    let [a, b, c] = p;
+    [&mut a[pr..][..m], &mut b[pr..][..m], &mut c[pr..][..m]]
+}
+
+/// Visits the CPML regions that row k of plane j crosses, in order: x
+/// layers over their nodes (memory rows m long), y layers over the whole
+/// row of their planes, depth layers over the rows below their start.
+#[inline(always)]
+fn each_region<V: RegionRow>(r: Row, j: usize, k: usize, regs: &mut Regs<'_>, vis: &mut V) {
+    let n = r.n;
+    for (info, p) in regs.iter_mut() {
+        match info.axis {
+            Axis::X => {
+                let (i0, m) = (info.start, info.count);
+                let q = mem_rows(p, k * m, m);
+                let (pick, sp) = (PerNode(m), Span { i0, m, s: 1 });
+                vis.part::<0, _>(RegionPart { info, pick, sp }, q);
+            }
+            Axis::Y => {
+                let q = mem_rows(p, k * n, n);
+                let (pick, sp) = (PerRow(j - info.start), Span::row(n, r.sy));
+                vis.part::<1, _>(RegionPart { info, pick, sp }, q);
+            }
+            Axis::Z if k >= info.start => {
+                let kk = k - info.start;
+                let q = mem_rows(p, kk * n, n);
+                let (pick, sp) = (PerRow(kk), Span::row(n, r.sz));
+                vis.part::<2, _>(RegionPart { info, pick, sp }, q);
+            }
+            Axis::Z => {}
+        }
     }
 }
 
@@ -302,217 +475,183 @@ fn scale<P: Prof>(dst: &mut [f32], f: P) {
     }
 }
 
-/// The multiaxial damping of the CPML on the velocity rows of row k of
-/// plane j (`fields`: rows from the row's first node; `stag`: per field
-/// whether it sits at half positions along x, y and depth). Only the
-/// velocities: damping the stresses as well would make the layer a Maxwell
-/// body that creeps under a static wheel load (measured on the coarse
-/// FD-against-layered case: relative RMS at 16 m 22.8% against 17.4% with
-/// the velocities alone); the step only removes kinetic energy.
-#[inline(always)]
-fn multiaxial<const N: usize>(
-    g: &Grid,
-    j: usize,
-    k: usize,
-    fields: [&mut [f32]; N],
-    stag: [[bool; 3]; N],
-    regs: &Regs<'_>,
-) {
-    let n = g.nx;
-    let mut fields = fields;
-    for (info, _) in regs.iter() {
+/// The velocity stage's CPML corrections of one row: psi_c = b psi_c + a d
+/// of [`VEL_TAPS`]'s difference along the layer's axis, v_c += cv psi_c.
+struct VelPml<'r, 'a, 'v, const F: bool, const O4: bool> {
+    x: &'r VelInputs<'a>,
+    r: Row,
+    v: &'r mut [&'v mut [f32]; 3],
+}
+
+impl<const F: bool, const O4: bool> VelPml<'_, '_, '_, F, O4> {
+    /// psi_C and its correction of velocity C in a layer along axis A.
+    #[inline(always)]
+    fn comp<const A: usize, const C: usize, K: Pick>(
+        &mut self,
+        p: RegionPart<'_, K>,
+        q: &mut [f32],
+    ) {
+        let (src, fwd) = VEL_TAPS[C][A];
+        let (x, r) = (self.x, self.r);
+        p.psi::<F, O4>(x.g, q, x.s[src], r.g0, fwd);
+        let (l2, r2) = (r.lo + p.sp.i0, r.rw + p.sp.i0);
+        axpy::<F>(&mut self.v[C][l2..], &cv(x.c, C)[r2..], q);
+    }
+}
+
+impl<const F: bool, const O4: bool> RegionRow for VelPml<'_, '_, '_, F, O4> {
+    #[inline(always)]
+    fn part<const A: usize, K: Pick>(&mut self, p: RegionPart<'_, K>, q: [&mut [f32]; 3]) {
+        let [q0, q1, q2] = q;
+        self.comp::<A, 0, K>(p, q0);
+        self.comp::<A, 1, K>(p, q1);
+        self.comp::<A, 2, K>(p, q2);
+    }
+}
+
+/// The multiaxial damping of the CPML on the velocity rows (`v`: rows from
+/// the row's first node), each at its own positions ([`VEL_TAPS`]). Only
+/// the velocities: damping the stresses as well would make the layer a
+/// Maxwell body that creeps under a static wheel load (measured on the
+/// coarse FD-against-layered case: relative RMS at 16 m 22.8% against
+/// 17.4% with the velocities alone); the step only removes kinetic energy.
+struct Multiaxial<'r> {
+    v: [&'r mut [f32]; 3],
+}
+
+impl RegionRow for Multiaxial<'_> {
+    #[inline(always)]
+    fn part<const A: usize, K: Pick>(&mut self, p: RegionPart<'_, K>, _: [&mut [f32]; 3]) {
+        let (info, sp) = (p.info, p.sp);
         if info.g_int.is_empty() {
-            continue;
+            return;
         }
-        let gsel = |half: bool| if half { &info.g_half } else { &info.g_int };
-        for (f, st) in fields.iter_mut().zip(stag) {
-            match info.axis {
-                Axis::X => {
-                    let m = info.count;
-                    scale(&mut f[info.start..][..m], &gsel(st[0])[..m]);
-                }
-                Axis::Y => scale(&mut f[..n], gsel(st[1])[j - info.start]),
-                Axis::Z => {
-                    if k >= info.start {
-                        scale(&mut f[..n], gsel(st[2])[k - info.start]);
-                    }
-                }
-            }
+        for (comp, f) in self.v.iter_mut().enumerate() {
+            let half = VEL_TAPS[comp][A].1;
+            let gp = p.pick.pick(if half { &info.g_half } else { &info.g_int });
+            scale(&mut f[sp.i0..][..sp.m], gp);
         }
     }
 }
 
-/// Velocity rows k of one plane: interior then CPML corrections.
+/// The stress stage's CPML corrections of one row ([`STRESS_TAPS`] along
+/// the layer's axis), added to `out` (the six components' rows from the
+/// row's first node: the stresses themselves, or their increments when
+/// damping follows).
+struct StressPml<'r, 'a, const F: bool, const O4: bool> {
+    x: &'r StressInputs<'a>,
+    r: Row,
+    /// Row k is the free surface's.
+    surface: bool,
+    out: [&'r mut [f32]; 6],
+}
+
+impl<const F: bool, const O4: bool> StressPml<'_, '_, F, O4> {
+    /// Shear term E of axis A ([`STRESS_TAPS`]) and its correction.
+    #[inline(always)]
+    fn shear<const A: usize, const E: usize, K: Pick>(
+        &mut self,
+        p: RegionPart<'_, K>,
+        q: &mut [f32],
+    ) {
+        let (vc, fwd, comp) = STRESS_TAPS[A][E];
+        let (x, r) = (self.x, self.r);
+        p.psi::<F, O4>(x.g, q, x.v[vc], r.g0, fwd);
+        let (l2, r2) = (p.sp.i0, r.rw + p.sp.i0);
+        axpy::<F>(&mut self.out[comp][l2..], &cm(x.c, comp)[r2..], q);
+    }
+}
+
+impl<const F: bool, const O4: bool> RegionRow for StressPml<'_, '_, F, O4> {
+    #[inline(always)]
+    fn part<const A: usize, K: Pick>(&mut self, p: RegionPart<'_, K>, q: [&mut [f32]; 3]) {
+        let (x, r) = (self.x, self.r);
+        let [q0, q1, q2] = q;
+        let (vc, fwd, _) = STRESS_TAPS[A][0];
+        p.psi::<F, O4>(x.g, q0, x.v[vc], r.g0, fwd);
+        let (l2, r2) = (p.sp.i0, r.rw + p.sp.i0);
+        // szz stays zero on the free surface, except for a depth layer's
+        // e_zz (which never reaches the surface row)
+        let [kx, ky, kz] = normal_column::<A>(x.c, self.surface);
+        let [sxx, syy, szz, ..] = &mut self.out;
+        axpy::<F>(&mut sxx[l2..], &kx[r2..], q0);
+        axpy::<F>(&mut syy[l2..], &ky[r2..], q0);
+        if !(self.surface && A != 2) {
+            axpy::<F>(&mut szz[l2..], &kz[r2..], q0);
+        }
+        self.shear::<A, 1, K>(p, q1);
+        self.shear::<A, 2, K>(p, q2);
+    }
+}
+
+/// The inputs of the velocity stage: the grid, its coefficients, the
+/// stresses and the velocity's decay factor a1 (1 without damping).
+pub(crate) struct VelInputs<'a> {
+    pub g: &'a Grid,
+    pub c: &'a Coefs,
+    pub s: [&'a [f32]; 6],
+    pub a1: f32,
+}
+
+/// The inputs of the stress stage: the grid, its coefficients, the
+/// velocities and the damping constants.
+pub(crate) struct StressInputs<'a> {
+    pub g: &'a Grid,
+    pub c: &'a Coefs,
+    pub v: [&'a [f32]; 3],
+    pub dm: &'a Damp,
+}
+
+/// The interior update of velocity component C on the row (`vv`, from the
+/// row's first node) by the stress divergence of [`VEL_TAPS`].
+///
+/// The component is a constant, so that every difference's source and
+/// direction are known where the loop is compiled: chosen at run time, the
+/// taps no longer share one base pointer at fixed offsets, and the loop
+/// does not vectorise.
+#[inline(always)]
+fn vel_comp<const F: bool, const O4: bool, const C: usize>(
+    x: &VelInputs<'_>,
+    r: Row,
+    vv: &mut [f32],
+) {
+    let Row { n, g0, rw, .. } = r;
+    let (st, src) = (r.strides(), VEL_TAPS[C]);
+    let t = [
+        taps(x.s[src[0].0], g0, st[0], n, src[0].1),
+        taps(x.s[src[1].0], g0, st[1], n, src[1].1),
+        taps(x.s[src[2].0], g0, st[2], n, src[2].1),
+    ];
+    let cf = &cv(x.c, C)[rw..][..n];
+    let vv = &mut vv[..n];
+    let (c1, c2, a1) = (x.g.c1, x.g.c2, x.a1);
+    for i in 0..n {
+        let dd = d::<F, O4>(&t[0], i, c1, c2)
+            + d::<F, O4>(&t[1], i, c1, c2)
+            + d::<F, O4>(&t[2], i, c1, c2);
+        vv[i] = fm::<F>(cf[i], dd, a1 * vv[i]);
+    }
+}
+
+/// Velocity row k of one plane: interior, CPML corrections, then the
+/// multiaxial damping.
 #[inline(always)]
 fn vel_row<const F: bool, const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    s: &[&[f32]; 6],
-    a1: f32,
+    x: &VelInputs<'_>,
     j: usize,
     k: usize,
     v: &mut [&mut [f32]; 3],
     regs: &mut Regs<'_>,
 ) {
-    let r = g.row(j, k);
-    vel_interior::<F, O4>(g, c, s, a1, r, v);
-    vel_pml::<F, O4>(g, c, s, j, k, r, v, regs);
-}
-
-/// The velocity row's update by the stress divergence (all nodes).
-#[inline(always)]
-fn vel_interior<const F: bool, const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    s: &[&[f32]; 6],
-    a1: f32,
-    r: Row,
-    v: &mut [&mut [f32]; 3],
-) {
-    let Row {
-        n,
-        lo,
-        g0,
-        rw,
-        sy,
-        sz,
-        ..
-    } = r;
-    let (c1, c2) = (g.c1, g.c2);
-    let [sxx, syy, szz, sxy, sxz, syz] = *s;
-    {
-        let tx = taps(sxx, g0, 1, n, false);
-        let ty = taps(sxy, g0, sy, n, false);
-        let tz = taps(sxz, g0, sz, n, false);
-        let cf = &c.cvx[rw..][..n];
-        let vv = &mut v[0][lo..][..n];
-        for i in 0..n {
-            let dd = d::<F, O4>(&tx, i, c1, c2)
-                + d::<F, O4>(&ty, i, c1, c2)
-                + d::<F, O4>(&tz, i, c1, c2);
-            vv[i] = fm::<F>(cf[i], dd, a1 * vv[i]);
-        }
-    }
-    {
-        let tx = taps(sxy, g0, 1, n, true);
-        let ty = taps(syy, g0, sy, n, true);
-        let tz = taps(syz, g0, sz, n, false);
-        let cf = &c.cvy[rw..][..n];
-        let vv = &mut v[1][lo..][..n];
-        for i in 0..n {
-            let dd = d::<F, O4>(&tx, i, c1, c2)
-                + d::<F, O4>(&ty, i, c1, c2)
-                + d::<F, O4>(&tz, i, c1, c2);
-            vv[i] = fm::<F>(cf[i], dd, a1 * vv[i]);
-        }
-    }
-    {
-        let tx = taps(sxz, g0, 1, n, true);
-        let ty = taps(syz, g0, sy, n, false);
-        let tz = taps(szz, g0, sz, n, true);
-        let cf = &c.cvz[rw..][..n];
-        let vv = &mut v[2][lo..][..n];
-        for i in 0..n {
-            let dd = d::<F, O4>(&tx, i, c1, c2)
-                + d::<F, O4>(&ty, i, c1, c2)
-                + d::<F, O4>(&tz, i, c1, c2);
-            vv[i] = fm::<F>(cf[i], dd, a1 * vv[i]);
-        }
-    }
-}
-
-/// The velocity row's CPML corrections (the row's nodes inside an
-/// absorbing layer), then the multiaxial ones.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn vel_pml<const F: bool, const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    s: &[&[f32]; 6],
-    j: usize,
-    k: usize,
-    r: Row,
-    v: &mut [&mut [f32]; 3],
-    regs: &mut Regs<'_>,
-) {
-    let Row {
-        n,
-        lo,
-        g0,
-        rw,
-        sy,
-        sz,
-        ..
-    } = r;
-    let (c1, c2) = (g.c1, g.c2);
-    let [sxx, syy, szz, sxy, sxz, syz] = *s;
-    for (info, [p0, p1, p2]) in regs.iter_mut() {
-        match info.axis {
-            Axis::X => {
-                let m = info.count;
-                let (l2, h2, r2, pr) = (lo + info.start, g0 + info.start, rw + info.start, k * m);
-                let (ai, bi) = (&info.a_int[..m], &info.b_int[..m]);
-                let (ah, bh) = (&info.a_half[..m], &info.b_half[..m]);
-                let (q0, q1, q2) = (&mut p0[pr..][..m], &mut p1[pr..][..m], &mut p2[pr..][..m]);
-                psi::<F, O4, _>(q0, ai, bi, taps(sxx, h2, 1, m, false), c1, c2);
-                psi::<F, O4, _>(q1, ah, bh, taps(sxy, h2, 1, m, true), c1, c2);
-                psi::<F, O4, _>(q2, ah, bh, taps(sxz, h2, 1, m, true), c1, c2);
-                axpy::<F>(&mut v[0][l2..], &c.cvx[r2..], q0);
-                axpy::<F>(&mut v[1][l2..], &c.cvy[r2..], q1);
-                axpy::<F>(&mut v[2][l2..], &c.cvz[r2..], q2);
-            }
-            Axis::Y => {
-                let jj = j - info.start;
-                let pr = k * n;
-                let (ai, bi, ah, bh) = (
-                    info.a_int[jj],
-                    info.b_int[jj],
-                    info.a_half[jj],
-                    info.b_half[jj],
-                );
-                let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
-                psi::<F, O4, _>(q0, ai, bi, taps(sxy, g0, sy, n, false), c1, c2);
-                psi::<F, O4, _>(q1, ah, bh, taps(syy, g0, sy, n, true), c1, c2);
-                psi::<F, O4, _>(q2, ai, bi, taps(syz, g0, sy, n, false), c1, c2);
-                axpy::<F>(&mut v[0][lo..], &c.cvx[rw..], q0);
-                axpy::<F>(&mut v[1][lo..], &c.cvy[rw..], q1);
-                axpy::<F>(&mut v[2][lo..], &c.cvz[rw..], q2);
-            }
-            Axis::Z => {
-                if k < info.start {
-                    continue;
-                }
-                let kk = k - info.start;
-                let pr = kk * n;
-                let (ai, bi, ah, bh) = (
-                    info.a_int[kk],
-                    info.b_int[kk],
-                    info.a_half[kk],
-                    info.b_half[kk],
-                );
-                let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
-                psi::<F, O4, _>(q0, ai, bi, taps(sxz, g0, sz, n, false), c1, c2);
-                psi::<F, O4, _>(q1, ai, bi, taps(syz, g0, sz, n, false), c1, c2);
-                psi::<F, O4, _>(q2, ah, bh, taps(szz, g0, sz, n, true), c1, c2);
-                axpy::<F>(&mut v[0][lo..], &c.cvx[rw..], q0);
-                axpy::<F>(&mut v[1][lo..], &c.cvy[rw..], q1);
-                axpy::<F>(&mut v[2][lo..], &c.cvz[rw..], q2);
-            }
-        }
-    }
+    let r = x.g.row(j, k);
+    let Row { n, lo, .. } = r;
+    vel_comp::<F, O4, 0>(x, r, &mut v[0][lo..][..n]);
+    vel_comp::<F, O4, 1>(x, r, &mut v[1][lo..][..n]);
+    vel_comp::<F, O4, 2>(x, r, &mut v[2][lo..][..n]);
+    each_region(r, j, k, regs, &mut VelPml::<F, O4> { x, r, v: &mut *v });
     let [v0, v1, v2] = v;
-    multiaxial(
-        g,
-        j,
-        k,
-        [&mut v0[lo..], &mut v1[lo..], &mut v2[lo..]],
-        [
-            [false, false, false],
-            [true, true, false],
-            [true, false, true],
-        ],
-        regs,
-    );
+    let v = [&mut v0[lo..], &mut v1[lo..], &mut v2[lo..]];
+    each_region(r, j, k, regs, &mut Multiaxial { v });
 }
 
 /// s += inc, or with the Rayleigh beta term s += inc + kb (inc - prev),
@@ -601,79 +740,75 @@ fn finish<const F: bool, const D: u8>(
     }
 }
 
-/// Stress row k of one plane: interior (direct update, or through `tmp`
-/// with damping when D > 0) then CPML corrections (undamped).
+/// Stress row k of one plane: the elastic increments (added directly, or
+/// through the scratch rows with damping when D > 0), the CPML
+/// corrections, then the damping.
 #[inline(always)]
 fn stress_row<const F: bool, const O4: bool, const D: u8>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    dm: &Damp,
-    j: usize,
+    x: &StressInputs<'_>,
     k: usize,
-    s: &mut [&mut [f32]; 6],
-    prev: &mut Option<[&mut [f32]; 6]>,
-    mem: &mut [[&mut [f32]; 6]],
+    it: &mut StressItem<'_>,
     tmp: &mut Scratch,
-    regs: &mut Regs<'_>,
 ) {
+    let (g, j) = (x.g, it.j);
     let r = g.row(j, k);
     let Row { n, lo, rw, .. } = r;
+    let surface = g.fs && k == 0;
     let nt = if D > 0 { n } else { 0 };
     let [t0, t1, t2, t3, t4, t5, acc] = tmp;
-    let acc = &mut acc[..];
     let (t0, t1, t2) = (&mut t0[..nt], &mut t1[..nt], &mut t2[..nt]);
     let (t3, t4, t5) = (&mut t3[..nt], &mut t4[..nt], &mut t5[..nt]);
-    stress_normal::<F, O4, D>(g, c, v, k, r, s, [&mut *t0, &mut *t1, &mut *t2]);
-    stress_shear::<F, O4, D>(g, c, v, r, s, [&mut *t3, &mut *t4, &mut *t5]);
+    let mut t = [t0, t1, t2, t3, t4, t5];
+    {
+        let [t0, t1, t2, t3, t4, t5] = &mut t;
+        stress_normal::<F, O4, D>(x, surface, r, &mut it.s, [t0, t1, t2]);
+        stress_shear::<F, O4, D>(x, r, &mut it.s, [t3, t4, t5]);
+    }
+    if D == 0 {
+        let [s0, s1, s2, s3, s4, s5] = &mut it.s;
+        let (s0, s1, s2) = (&mut s0[lo..][..n], &mut s1[lo..][..n], &mut s2[lo..][..n]);
+        let (s3, s4, s5) = (&mut s3[lo..][..n], &mut s4[lo..][..n], &mut s5[lo..][..n]);
+        let out = [s0, s1, s2, s3, s4, s5];
+        let mut pml = StressPml::<F, O4> { x, r, surface, out };
+        each_region(r, j, k, &mut it.regs, &mut pml);
+        return;
+    }
     // The CPML corrections complete the strain rate in the stretched
     // coordinates. With damping they go into the increments, so that the
     // damping (constant-Q memory variables, Rayleigh's beta term) acts on
     // the whole stretched strain rate: applied to the unstretched part only,
     // the relaxation makes the layer non-passive (measured: a constant-Q
     // pass grew without bound in the bottom PML after 0.7 s).
-    if D > 0 {
-        stress_pml::<F, O4>(
-            g,
-            c,
-            v,
-            j,
-            k,
-            [&mut *t0, &mut *t1, &mut *t2, &mut *t3, &mut *t4, &mut *t5],
-            regs,
-        );
-        let [sxx, syy, szz, sxy, sxz, syz] = s;
-        let cg = dm.cg.as_ref().map(|rows| {
-            let (a, b) = &rows[(j & 1) | ((k & 1) << 1)];
-            (&a[..], &b[..])
-        });
-        finish::<F, D>(&mut sxx[lo..][..n], t0, 0, rw, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut syy[lo..][..n], t1, 1, rw, prev, mem, dm, cg, acc);
-        if !(g.fs && k == 0) {
-            finish::<F, D>(&mut szz[lo..][..n], t2, 2, rw, prev, mem, dm, cg, acc);
+    let [t0, t1, t2, t3, t4, t5] = &mut t;
+    let out = [
+        &mut **t0, &mut **t1, &mut **t2, &mut **t3, &mut **t4, &mut **t5,
+    ];
+    let mut pml = StressPml::<F, O4> { x, r, surface, out };
+    each_region(r, j, k, &mut it.regs, &mut pml);
+    let cg = x.dm.cg.as_ref().map(|rows| {
+        let (a, b) = &rows[(j & 1) | ((k & 1) << 1)];
+        (&a[..], &b[..])
+    });
+    for (comp, (s, inc)) in it.s.iter_mut().zip(&t).enumerate() {
+        // szz = 0 on the free surface
+        if !(surface && comp == 2) {
+            let s = &mut s[lo..][..n];
+            finish::<F, D>(s, inc, comp, rw, &mut it.prev, &mut it.mem, x.dm, cg, acc);
         }
-        finish::<F, D>(&mut sxy[lo..][..n], t3, 3, rw, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut sxz[lo..][..n], t4, 4, rw, prev, mem, dm, cg, acc);
-        finish::<F, D>(&mut syz[lo..][..n], t5, 5, rw, prev, mem, dm, cg, acc);
-    } else {
-        let [sxx, syy, szz, sxy, sxz, syz] = s;
-        stress_pml::<F, O4>(
-            g,
-            c,
-            v,
-            j,
-            k,
-            [
-                &mut sxx[lo..][..n],
-                &mut syy[lo..][..n],
-                &mut szz[lo..][..n],
-                &mut sxy[lo..][..n],
-                &mut sxz[lo..][..n],
-                &mut syz[lo..][..n],
-            ],
-            regs,
-        );
     }
+}
+
+/// Node i's elastic increments, each `(stress row, scratch row, value)`:
+/// kept in the scratch rows for the damping (D > 0) or added to the
+/// stresses. (A macro, so that the loops compile exactly as written out.)
+macro_rules! put {
+    ($d:expr, $i:expr, $(($s:ident, $t:ident, $v:ident)),+) => {
+        if $d > 0 {
+            $($t[$i] = $v;)+
+        } else {
+            $($s[$i] += $v;)+
+        }
+    };
 }
 
 /// The normal stresses' elastic increments of the row: added to the
@@ -681,10 +816,8 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
 /// surface's row takes the plane-stress form and szz = 0.
 #[inline(always)]
 fn stress_normal<const F: bool, const O4: bool, const D: u8>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    k: usize,
+    x: &StressInputs<'_>,
+    surface: bool,
     r: Row,
     s: &mut [&mut [f32]; 6],
     [t0, t1, t2]: [&mut [f32]; 3],
@@ -698,25 +831,20 @@ fn stress_normal<const F: bool, const O4: bool, const D: u8>(
         sz,
         ..
     } = r;
-    let (c1, c2) = (g.c1, g.c2);
-    let [vx, vy, vz] = *v;
+    let (c, c1, c2) = (x.c, x.g.c1, x.g.c2);
+    let [vx, vy, vz] = x.v;
     let [sxx, syy, szz, _, _, _] = s;
     let (sxx, syy) = (&mut sxx[lo..][..n], &mut syy[lo..][..n]);
     let tx = taps(vx, g0, 1, n, true);
     let ty = taps(vy, g0, sy, n, false);
-    if g.fs && k == 0 {
+    if surface {
         let (p11, p12, p22) = (&c.ps11[..n], &c.ps12[..n], &c.ps22[..n]);
         for i in 0..n {
             let ex = d::<F, O4>(&tx, i, c1, c2);
             let ey = d::<F, O4>(&ty, i, c1, c2);
             let a = fm::<F>(p11[i], ex, p12[i] * ey);
             let b = fm::<F>(p22[i], ey, p12[i] * ex);
-            if D > 0 {
-                (t0[i], t1[i]) = (a, b);
-            } else {
-                sxx[i] += a;
-                syy[i] += b;
-            }
+            put!(D, i, (sxx, t0, a), (syy, t1, b));
         }
         szz[lo..][..n].fill(0.0);
     } else {
@@ -733,13 +861,7 @@ fn stress_normal<const F: bool, const O4: bool, const D: u8>(
                 fm::<F>(c12[i], ex, fm::<F>(c22[i], ey, c23[i] * ez)),
                 fm::<F>(c13[i], ex, fm::<F>(c23[i], ey, c33[i] * ez)),
             );
-            if D > 0 {
-                (t0[i], t1[i], t2[i]) = (a, b, e);
-            } else {
-                sxx[i] += a;
-                syy[i] += b;
-                szz[i] += e;
-            }
+            put!(D, i, (sxx, t0, a), (syy, t1, b), (szz, t2, e));
         }
     }
 }
@@ -748,25 +870,15 @@ fn stress_normal<const F: bool, const O4: bool, const D: u8>(
 /// [`stress_normal`].
 #[inline(always)]
 fn stress_shear<const F: bool, const O4: bool, const D: u8>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
+    x: &StressInputs<'_>,
     r: Row,
     s: &mut [&mut [f32]; 6],
     [t3, t4, t5]: [&mut [f32]; 3],
 ) {
-    let Row {
-        n,
-        lo,
-        g0,
-        rw,
-        sy,
-        sz,
-        ..
-    } = r;
-    let (c1, c2) = (g.c1, g.c2);
-    let [vx, vy, vz] = *v;
+    let (n, g0, rw, [_, sy, sz]) = (r.n, r.g0, r.rw, r.strides());
+    let [vx, vy, vz] = x.v;
     let [_, _, _, sxy, sxz, syz] = s;
+    let lo = r.lo;
     let (sxy, sxz, syz) = (
         &mut sxy[lo..][..n],
         &mut sxz[lo..][..n],
@@ -776,136 +888,34 @@ fn stress_shear<const F: bool, const O4: bool, const D: u8>(
     let (xy_a, xy_b) = (taps(vx, g0, sy, n, true), taps(vy, g0, 1, n, false));
     let (xz_a, xz_b) = (taps(vx, g0, sz, n, true), taps(vz, g0, 1, n, false));
     let (yz_a, yz_b) = (taps(vy, g0, sz, n, true), taps(vz, g0, sy, n, true));
-    let (cxy, cxz, cyz) = (&c.cmxy[rw..][..n], &c.cmxz[rw..][..n], &c.cmyz[rw..][..n]);
+    let (cxy, cxz, cyz) = (
+        &x.c.cmxy[rw..][..n],
+        &x.c.cmxz[rw..][..n],
+        &x.c.cmyz[rw..][..n],
+    );
+    let (c1, c2) = (x.g.c1, x.g.c2);
     for i in 0..n {
         let a = cxy[i] * (d::<F, O4>(&xy_a, i, c1, c2) + d::<F, O4>(&xy_b, i, c1, c2));
         let b = cxz[i] * (d::<F, O4>(&xz_a, i, c1, c2) + d::<F, O4>(&xz_b, i, c1, c2));
         let e = cyz[i] * (d::<F, O4>(&yz_a, i, c1, c2) + d::<F, O4>(&yz_b, i, c1, c2));
-        if D > 0 {
-            (t3[i], t4[i], t5[i]) = (a, b, e);
-        } else {
-            sxy[i] += a;
-            sxz[i] += b;
-            syz[i] += e;
-        }
+        put!(D, i, (sxy, t3, a), (sxz, t4, b), (syz, t5, e));
     }
 }
 
-/// The CPML corrections of stress row k of plane j, added to `out` (the
-/// six components' rows, index 0 at the row's first node: the stresses
-/// themselves, or their increments when damping follows).
+/// The depth blocks of the cache blocking: rows k0..k0 + kb at a time
+/// ([`Tuning::k_block_rows`]), each over every plane of the work item.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn stress_pml<const F: bool, const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    j: usize,
-    k: usize,
-    out: [&mut [f32]; 6],
-    regs: &mut Regs<'_>,
-) {
-    // `out` rows start at the row's first node: no `lo` offset here.
-    let Row {
-        n, g0, rw, sy, sz, ..
-    } = g.row(j, k);
-    let (c1, c2) = (g.c1, g.c2);
-    let [vx, vy, vz] = *v;
-    let [sxx, syy, szz, sxy, sxz, syz] = out;
-    for (info, [p0, p1, p2]) in regs.iter_mut() {
-        match info.axis {
-            Axis::X => {
-                let m = info.count;
-                let i0 = info.start;
-                let (l2, h2, r2, pr) = (i0, g0 + i0, rw + i0, k * m);
-                // the coefficients of exx in sxx, syy, szz
-                let (kx, ky, kz) = if g.fs && k == 0 {
-                    (&c.ps11[i0..], &c.ps12[i0..], &c.ps12[i0..])
-                } else {
-                    (&c.c11[r2..], &c.c12[r2..], &c.c13[r2..])
-                };
-                let (ai, bi) = (&info.a_int[..m], &info.b_int[..m]);
-                let (ah, bh) = (&info.a_half[..m], &info.b_half[..m]);
-                let (q0, q1, q2) = (&mut p0[pr..][..m], &mut p1[pr..][..m], &mut p2[pr..][..m]);
-                psi::<F, O4, _>(q0, ah, bh, taps(vx, h2, 1, m, true), c1, c2);
-                axpy::<F>(&mut sxx[l2..], kx, q0);
-                axpy::<F>(&mut syy[l2..], ky, q0);
-                if !(g.fs && k == 0) {
-                    axpy::<F>(&mut szz[l2..], kz, q0);
-                }
-                psi::<F, O4, _>(q1, ai, bi, taps(vy, h2, 1, m, false), c1, c2);
-                axpy::<F>(&mut sxy[l2..], &c.cmxy[r2..], q1);
-                psi::<F, O4, _>(q2, ai, bi, taps(vz, h2, 1, m, false), c1, c2);
-                axpy::<F>(&mut sxz[l2..], &c.cmxz[r2..], q2);
-            }
-            Axis::Y => {
-                let jj = j - info.start;
-                let pr = k * n;
-                // the coefficients of eyy in sxx, syy, szz
-                let (kx, ky, kz) = if g.fs && k == 0 {
-                    (&c.ps12[..], &c.ps22[..], &c.ps22[..])
-                } else {
-                    (&c.c12[rw..], &c.c22[rw..], &c.c23[rw..])
-                };
-                let (ai, bi, ah, bh) = (
-                    info.a_int[jj],
-                    info.b_int[jj],
-                    info.a_half[jj],
-                    info.b_half[jj],
-                );
-                let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
-                psi::<F, O4, _>(q0, ai, bi, taps(vy, g0, sy, n, false), c1, c2);
-                axpy::<F>(&mut sxx[..], kx, q0);
-                axpy::<F>(&mut syy[..], ky, q0);
-                if !(g.fs && k == 0) {
-                    axpy::<F>(&mut szz[..], kz, q0);
-                }
-                psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sy, n, true), c1, c2);
-                axpy::<F>(&mut sxy[..], &c.cmxy[rw..], q1);
-                psi::<F, O4, _>(q2, ah, bh, taps(vz, g0, sy, n, true), c1, c2);
-                axpy::<F>(&mut syz[..], &c.cmyz[rw..], q2);
-            }
-            Axis::Z => {
-                if k < info.start {
-                    continue;
-                }
-                let kk = k - info.start;
-                let pr = kk * n;
-                // the coefficients of ezz in sxx, syy, szz
-                let (kx, ky, kz) = (&c.c13[rw..], &c.c23[rw..], &c.c33[rw..]);
-                let (ai, bi, ah, bh) = (
-                    info.a_int[kk],
-                    info.b_int[kk],
-                    info.a_half[kk],
-                    info.b_half[kk],
-                );
-                let (q0, q1, q2) = (&mut p0[pr..][..n], &mut p1[pr..][..n], &mut p2[pr..][..n]);
-                psi::<F, O4, _>(q0, ai, bi, taps(vz, g0, sz, n, false), c1, c2);
-                axpy::<F>(&mut sxx[..], kx, q0);
-                axpy::<F>(&mut syy[..], ky, q0);
-                axpy::<F>(&mut szz[..], kz, q0);
-                psi::<F, O4, _>(q1, ah, bh, taps(vx, g0, sz, n, true), c1, c2);
-                axpy::<F>(&mut sxz[..], &c.cmxz[rw..], q1);
-                psi::<F, O4, _>(q2, ah, bh, taps(vy, g0, sz, n, true), c1, c2);
-                axpy::<F>(&mut syz[..], &c.cmyz[rw..], q2);
-            }
-        }
-    }
+fn blocked(g: &Grid) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let (nz, kb) = (g.nz, g.kb);
+    (0..nz).step_by(kb).map(move |k0| k0..(k0 + kb).min(nz))
 }
 
 #[inline(always)]
-fn vel_chunk_impl<const F: bool, const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    s: &[&[f32]; 6],
-    a1: f32,
-    items: &mut [VelItem<'_>],
-) {
-    let kbl = g.kb;
-    for k0 in (0..g.nz).step_by(kbl) {
+fn vel_chunk_impl<const F: bool, const O4: bool>(x: &VelInputs<'_>, items: &mut [VelItem<'_>]) {
+    for ks in blocked(x.g) {
         for it in items.iter_mut() {
-            for k in k0..(k0 + kbl).min(g.nz) {
-                vel_row::<F, O4>(g, c, s, a1, it.j, k, &mut it.v, &mut it.regs);
+            for k in ks.clone() {
+                vel_row::<F, O4>(x, it.j, k, &mut it.v, &mut it.regs);
             }
         }
     }
@@ -913,31 +923,15 @@ fn vel_chunk_impl<const F: bool, const O4: bool>(
 
 #[inline(always)]
 fn stress_chunk_impl<const F: bool, const O4: bool, const D: u8>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    dm: &Damp,
+    x: &StressInputs<'_>,
     items: &mut [StressItem<'_>],
     tmp: &mut Scratch,
 ) {
-    debug_assert!(D == DAMP_NONE || tmp.iter().all(|t| t.len() >= g.nx));
-    let kbl = g.kb;
-    for k0 in (0..g.nz).step_by(kbl) {
+    debug_assert!(D == DAMP_NONE || tmp.iter().all(|t| t.len() >= x.g.nx));
+    for ks in blocked(x.g) {
         for it in items.iter_mut() {
-            for k in k0..(k0 + kbl).min(g.nz) {
-                stress_row::<F, O4, D>(
-                    g,
-                    c,
-                    v,
-                    dm,
-                    it.j,
-                    k,
-                    &mut it.s,
-                    &mut it.prev,
-                    &mut it.mem,
-                    tmp,
-                    &mut it.regs,
-                );
+            for k in ks.clone() {
+                stress_row::<F, O4, D>(x, k, it, tmp);
             }
         }
     }
@@ -945,60 +939,44 @@ fn stress_chunk_impl<const F: bool, const O4: bool, const D: u8>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn vel_chunk_avx2<const O4: bool>(
-    g: &Grid,
-    c: &Coefs,
-    s: &[&[f32]; 6],
-    a1: f32,
-    items: &mut [VelItem<'_>],
-) {
-    vel_chunk_impl::<true, O4>(g, c, s, a1, items);
+fn vel_chunk_avx2<const O4: bool>(x: &VelInputs<'_>, items: &mut [VelItem<'_>]) {
+    vel_chunk_impl::<true, O4>(x, items);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn stress_chunk_avx2<const O4: bool, const D: u8>(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    dm: &Damp,
+    x: &StressInputs<'_>,
     items: &mut [StressItem<'_>],
     tmp: &mut Scratch,
 ) {
-    stress_chunk_impl::<true, O4, D>(g, c, v, dm, items, tmp);
+    stress_chunk_impl::<true, O4, D>(x, items, tmp);
 }
 
 /// Velocity stage over a run of consecutive planes.
-pub(crate) fn vel_chunk(g: &Grid, c: &Coefs, s: &[&[f32]; 6], a1: f32, items: &mut [VelItem<'_>]) {
+pub(crate) fn vel_chunk(x: &VelInputs<'_>, items: &mut [VelItem<'_>]) {
     let _ftz = FlushDenormals::new();
     #[cfg(target_arch = "x86_64")]
-    if g.simd {
-        // SAFETY: `g.simd` is only set when `simd_available()` found AVX2 and FMA.
+    if x.g.simd {
+        // SAFETY: `simd` is only set when `simd_available()` found AVX2 and FMA.
         unsafe {
-            if g.o4 {
-                vel_chunk_avx2::<true>(g, c, s, a1, items);
+            if x.g.o4 {
+                vel_chunk_avx2::<true>(x, items);
             } else {
-                vel_chunk_avx2::<false>(g, c, s, a1, items);
+                vel_chunk_avx2::<false>(x, items);
             }
         }
         return;
     }
-    if g.o4 {
-        vel_chunk_impl::<false, true>(g, c, s, a1, items);
+    if x.g.o4 {
+        vel_chunk_impl::<false, true>(x, items);
     } else {
-        vel_chunk_impl::<false, false>(g, c, s, a1, items);
+        vel_chunk_impl::<false, false>(x, items);
     }
 }
 
 /// Stress stage over a run of consecutive planes.
-pub(crate) fn stress_chunk(
-    g: &Grid,
-    c: &Coefs,
-    v: &[&[f32]; 3],
-    dm: &Damp,
-    items: &mut [StressItem<'_>],
-    tmp: &mut Scratch,
-) {
+pub(crate) fn stress_chunk(x: &StressInputs<'_>, items: &mut [StressItem<'_>], tmp: &mut Scratch) {
     let _ftz = FlushDenormals::new();
     let damp = match items.first() {
         Some(it) if it.prev.is_some() => DAMP_RAYLEIGH,
@@ -1007,19 +985,19 @@ pub(crate) fn stress_chunk(
     };
     macro_rules! run {
         ($f:ident $(, $t:tt)*) => {
-            match (g.o4, damp) {
-                (true, DAMP_RAYLEIGH) => $f::<$($t,)* true, DAMP_RAYLEIGH>(g, c, v, dm, items, tmp),
-                (true, DAMP_Q) => $f::<$($t,)* true, DAMP_Q>(g, c, v, dm, items, tmp),
-                (true, _) => $f::<$($t,)* true, DAMP_NONE>(g, c, v, dm, items, tmp),
-                (false, DAMP_RAYLEIGH) => $f::<$($t,)* false, DAMP_RAYLEIGH>(g, c, v, dm, items, tmp),
-                (false, DAMP_Q) => $f::<$($t,)* false, DAMP_Q>(g, c, v, dm, items, tmp),
-                (false, _) => $f::<$($t,)* false, DAMP_NONE>(g, c, v, dm, items, tmp),
+            match (x.g.o4, damp) {
+                (true, DAMP_RAYLEIGH) => $f::<$($t,)* true, DAMP_RAYLEIGH>(x, items, tmp),
+                (true, DAMP_Q) => $f::<$($t,)* true, DAMP_Q>(x, items, tmp),
+                (true, _) => $f::<$($t,)* true, DAMP_NONE>(x, items, tmp),
+                (false, DAMP_RAYLEIGH) => $f::<$($t,)* false, DAMP_RAYLEIGH>(x, items, tmp),
+                (false, DAMP_Q) => $f::<$($t,)* false, DAMP_Q>(x, items, tmp),
+                (false, _) => $f::<$($t,)* false, DAMP_NONE>(x, items, tmp),
             }
         };
     }
     #[cfg(target_arch = "x86_64")]
-    if g.simd {
-        // SAFETY: `g.simd` is only set when `simd_available()` found AVX2 and FMA.
+    if x.g.simd {
+        // SAFETY: `simd` is only set when `simd_available()` found AVX2 and FMA.
         unsafe {
             run!(stress_chunk_avx2);
         }

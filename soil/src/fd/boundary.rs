@@ -63,44 +63,24 @@ impl Simulation {
     }
 
     pub(super) fn stage_velocity_ghosts(&mut self) {
-        let g = &self.geo;
-        let (nx, ny) = (g.nx, g.ny);
-        let (px, _, _) = g.padded();
-        let pl = g.plane_len();
-        let nz = g.nz;
-        let (x_sym, per_x) = (g.x_sym, g.periodic_x);
-        let items = plane_sets(&mut self.st.v, pl, HALO, ny);
-        let row = move |k: isize| ((k + HALO as isize) as usize) * px + HALO;
-        let fs = g.free_surface;
+        let gr = GhostRows::new(&self.geo);
+        let items = plane_sets(&mut self.st.v, self.geo.plane_len(), HALO, self.geo.ny);
         self.exec.for_each(items, |[vx, vy, vz]| {
             // free surface: vx, vy symmetric about k = 0; vz(-1/2) = vz(1/2)
-            let (r1, rm1, r0) = (row(1), row(-1), row(0));
-            if fs {
+            let (r1, rm1, r0) = (gr.row(1), gr.row(-1), gr.row(0));
+            let nx = gr.nx;
+            if gr.fs {
                 vx.copy_within(r1..r1 + nx, rm1);
                 vy.copy_within(r1..r1 + nx, rm1);
                 vz.copy_within(r0..r0 + nx, rm1);
             }
-            for k in -1..nz as isize {
-                let b = row(k);
-                if x_sym {
-                    vx[b] = 0.0;
-                    vx[b - 1] = -vx[b + 1];
-                    vx[b - 2] = -vx[b + 2];
-                    for f in [&mut *vy, &mut *vz] {
-                        f[b - 1] = f[b];
-                        f[b - 2] = f[b + 1];
-                    }
-                } else if per_x {
-                    for f in [&mut *vx, &mut *vy, &mut *vz] {
-                        f[b - 1] = f[b + nx - 1];
-                        f[b - 2] = f[b + nx - 2];
-                        f[b + nx] = f[b];
-                        f[b + nx + 1] = f[b + 1];
-                    }
-                }
+            for k in -1..gr.nz as isize {
+                // vx is normal to the symmetry plane
+                gr.x_edges([&mut *vx, &mut *vy, &mut *vz], [true, false, false], k);
             }
         });
-        if g.periodic_y {
+        if self.geo.periodic_y {
+            let (pl, ny) = (self.geo.plane_len(), self.geo.ny);
             for f in self.st.v.iter_mut() {
                 periodic_planes(f, pl, ny);
             }
@@ -108,19 +88,13 @@ impl Simulation {
     }
 
     pub(super) fn stage_stress_ghosts(&mut self) {
-        let g = &self.geo;
-        let (nx, ny) = (g.nx, g.ny);
-        let (px, _, _) = g.padded();
-        let pl = g.plane_len();
-        let nz = g.nz;
-        let (x_sym, per_x) = (g.x_sym, g.periodic_x);
-        let items = plane_sets(&mut self.st.s, pl, HALO, ny);
-        let row = move |k: isize| ((k + HALO as isize) as usize) * px + HALO;
-        let fs = g.free_surface;
+        let gr = GhostRows::new(&self.geo);
+        let items = plane_sets(&mut self.st.s, self.geo.plane_len(), HALO, self.geo.ny);
         self.exec.for_each(items, |[sxx, syy, szz, sxy, sxz, syz]| {
+            let row = |k| gr.row(k);
             let (r0, r1, r2, rm1, rm2) = (row(0), row(1), row(2), row(-1), row(-2));
-            if fs {
-                for i in 0..nx {
+            if gr.fs {
+                for i in 0..gr.nx {
                     szz[r0 + i] = 0.0;
                     szz[rm1 + i] = -szz[r1 + i];
                     szz[rm2 + i] = -szz[r2 + i];
@@ -130,33 +104,73 @@ impl Simulation {
                     syz[rm2 + i] = -syz[r1 + i];
                 }
             }
-            for k in 0..nz as isize {
-                let b = row(k);
-                if x_sym {
-                    for f in [&mut *sxx, &mut *syy, &mut *szz, &mut *syz] {
-                        f[b - 1] = f[b];
-                        f[b - 2] = f[b + 1];
-                    }
-                    for f in [&mut *sxy, &mut *sxz] {
-                        f[b] = 0.0;
-                        f[b - 1] = -f[b + 1];
-                        f[b - 2] = -f[b + 2];
-                    }
-                } else if per_x {
-                    for f in [
-                        &mut *sxx, &mut *syy, &mut *szz, &mut *sxy, &mut *sxz, &mut *syz,
-                    ] {
-                        f[b - 1] = f[b + nx - 1];
-                        f[b - 2] = f[b + nx - 2];
-                        f[b + nx] = f[b];
-                        f[b + nx + 1] = f[b + 1];
-                    }
-                }
+            for k in 0..gr.nz as isize {
+                // sxy and sxz are odd about the symmetry plane
+                let odd = [false, false, false, true, true, false];
+                let f = [
+                    &mut *sxx, &mut *syy, &mut *szz, &mut *sxy, &mut *sxz, &mut *syz,
+                ];
+                gr.x_edges(f, odd, k);
             }
         });
-        if g.periodic_y {
+        if self.geo.periodic_y {
+            let (pl, ny) = (self.geo.plane_len(), self.geo.ny);
             for f in self.st.s.iter_mut() {
                 periodic_planes(f, pl, ny);
+            }
+        }
+    }
+}
+
+/// The ghost nodes of one y plane's rows: where row k starts in the padded
+/// plane, and how its x ends are filled (the symmetry plane x = 0, on
+/// which the fields normal to it are odd and the others even, or periodic
+/// x).
+#[derive(Clone, Copy)]
+struct GhostRows {
+    nx: usize,
+    nz: usize,
+    px: usize,
+    x_sym: bool,
+    per_x: bool,
+    fs: bool,
+}
+
+impl GhostRows {
+    fn new(g: &crate::model::Geometry) -> Self {
+        GhostRows {
+            nx: g.nx,
+            nz: g.nz,
+            px: g.padded().0,
+            x_sym: g.x_sym,
+            per_x: g.periodic_x,
+            fs: g.free_surface,
+        }
+    }
+
+    /// The index of row k's first node (k = -1, -2: the ghost rows above
+    /// the surface).
+    fn row(&self, k: isize) -> usize {
+        ((k + HALO as isize) as usize) * self.px + HALO
+    }
+
+    /// Fills the x ghosts of row k of each field: mirrored about the
+    /// symmetry plane (odd fields are zero on it), or wrapped around.
+    fn x_edges<const N: usize>(&self, fields: [&mut [f32]; N], odd: [bool; N], k: isize) {
+        let (b, nx) = (self.row(k), self.nx);
+        for (f, odd) in fields.into_iter().zip(odd) {
+            if self.x_sym && odd {
+                f[b] = 0.0;
+                f[b - 1] = -f[b + 1];
+                f[b - 2] = -f[b + 2];
+            } else if self.x_sym {
+                f[b - 1] = f[b];
+                f[b - 2] = f[b + 1];
+            } else if self.per_x {
+                f[b - 1] = f[b + nx - 1];
+                f[b - 2] = f[b + nx - 2];
+                f[b + nx] = f[b];
+                f[b + nx + 1] = f[b + 1];
             }
         }
     }

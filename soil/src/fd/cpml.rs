@@ -135,26 +135,25 @@ pub(super) fn cpml_region(
 /// their zeroed memory variables.
 pub(super) fn regions(cp: &CpmlParams, geo: &Geometry) -> (Vec<PmlInfo>, Vec<PmlPsi>) {
     let (nx, ny, nzz) = (geo.nx, geo.ny, geo.nz);
+    // each absorbing face: its axis, cells, the nodes along the axis and
+    // whether it is the low end (the depth has only its bottom face)
+    let faces = [
+        (Axis::X, geo.pml_xlo, nx, true),
+        (Axis::X, geo.pml_xhi, nx, false),
+        (Axis::Y, geo.pml_ylo, ny, true),
+        (Axis::Y, geo.pml_yhi, ny, false),
+        (Axis::Z, geo.pml_z, nzz, false),
+    ];
     let mut pml_info = vec![];
-    if geo.pml_xlo > 0 {
-        let b = geo.pml_xlo as f64;
-        pml_info.push(cpml_region(cp, Axis::X, 0, geo.pml_xlo, |p| b - p));
-    }
-    if geo.pml_xhi > 0 {
-        let start = nx - 1 - geo.pml_xhi;
-        pml_info.push(cpml_region(cp, Axis::X, start, geo.pml_xhi, |p| p));
-    }
-    if geo.pml_ylo > 0 {
-        let b = geo.pml_ylo as f64;
-        pml_info.push(cpml_region(cp, Axis::Y, 0, geo.pml_ylo, |p| b - p));
-    }
-    if geo.pml_yhi > 0 {
-        let start = ny - 1 - geo.pml_yhi;
-        pml_info.push(cpml_region(cp, Axis::Y, start, geo.pml_yhi, |p| p));
-    }
-    if geo.pml_z > 0 {
-        let start = nzz - 1 - geo.pml_z;
-        pml_info.push(cpml_region(cp, Axis::Z, start, geo.pml_z, |p| p));
+    for (axis, cells, n, low) in faces {
+        if cells == 0 {
+            continue;
+        }
+        // the depth into the layer of node position p along the axis, in cells
+        let b = cells as f64;
+        let into = move |p: f64| if low { b - p } else { p };
+        let start = if low { 0 } else { n - 1 - cells };
+        pml_info.push(cpml_region(cp, axis, start, cells, into));
     }
     let pml_psi = pml_info
         .iter()

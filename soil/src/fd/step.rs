@@ -246,11 +246,15 @@ impl Simulation {
             .enumerate()
             .map(|(j, (v, regs))| VelItem { j, v, regs })
             .collect();
-        let (kg, c, a1) = (&self.kg, &self.c, self.a1);
+        let x = kernel::VelInputs {
+            g: &self.kg,
+            c: &self.c,
+            s,
+            a1: self.a1,
+        };
         let per = ny.div_ceil(self.chunks).max(1);
         let work: Vec<&mut [VelItem]> = items.chunks_mut(per).collect();
-        self.exec
-            .for_each(work, |ch| kernel::vel_chunk(kg, c, &s, a1, ch));
+        self.exec.for_each(work, |ch| kernel::vel_chunk(&x, ch));
     }
 
     /// Stage 5: stress update (free-surface row, Rayleigh beta term or
@@ -292,7 +296,12 @@ impl Simulation {
                 regs,
             })
             .collect();
-        let (kg, c, dm) = (&self.kg, &self.c, &self.damp);
+        let x = kernel::StressInputs {
+            g: &self.kg,
+            c: &self.c,
+            v,
+            dm: &self.damp,
+        };
         let per = ny.div_ceil(self.chunks).max(1);
         // one scratch per work item: a missing one would skip planes
         assert!(
@@ -301,9 +310,8 @@ impl Simulation {
         );
         let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
             items.chunks_mut(per).zip(self.scratch.iter_mut()).collect();
-        self.exec.for_each(work, |(ch, tmp)| {
-            kernel::stress_chunk(kg, c, &v, dm, ch, tmp)
-        });
+        self.exec
+            .for_each(work, |(ch, tmp)| kernel::stress_chunk(&x, ch, tmp));
     }
 
     pub(super) fn stage_loads(&mut self, src: &[PointSource]) {
