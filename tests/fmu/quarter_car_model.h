@@ -38,4 +38,14 @@ static inline void rates(const double *v, const double *x, double p, double *dx)
     dx[3] = (fs + p - v[VR_M_U] * v[VR_G]) / v[VR_M_U];
 }
 
+/* Unloaded springs over the road height r (m): both masses at r, at rest
+ * (not the static equilibrium, which the importer finds by letting the
+ * model settle). */
+static inline void unloaded_state(double *x, double r) {
+    x[0] = r;
+    x[1] = 0.0;
+    x[2] = r;
+    x[3] = 0.0;
+}
+
 #endif

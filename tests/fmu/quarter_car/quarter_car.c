@@ -89,10 +89,8 @@ FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; r
 
 FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Model *m = c;
-    /* Unloaded springs over the mean initial road: not the static
-     * equilibrium, which the master finds by letting the model settle. */
-    double r = 0.5 * (m->v[VR_ROAD_L] + m->v[VR_ROAD_R]);
-    m->x[0] = r; m->x[1] = 0.0; m->x[2] = r; m->x[3] = 0.0;
+    /* over the mean initial road */
+    unloaded_state(m->x, 0.5 * (m->v[VR_ROAD_L] + m->v[VR_ROAD_R]));
     outputs(m);
     return fmi2OK;
 }

@@ -109,11 +109,10 @@ FMI3_EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean t
 
 FMI3_EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
     Model *m = c;
-    /* Unloaded springs over the mean initial road (over height 0 when the
-     * road is not known, with deflection inputs): not the static
-     * equilibrium, which the importer finds by letting the model settle. */
+    /* over the mean initial road, or over height 0 when the road is not
+     * known (deflection inputs) */
     double r = m->v[VR_DEFLECTION_INPUT] != 0.0 ? 0.0 : 0.5 * (m->v[VR_ROAD_L] + m->v[VR_ROAD_R]);
-    m->x[0] = r; m->x[1] = 0.0; m->x[2] = r; m->x[3] = 0.0;
+    unloaded_state(m->x, r);
     outputs(m);
     return fmi3OK;
 }

@@ -17,17 +17,18 @@ const BIN: &str = env!("CARGO_BIN_EXE_roadvib-under-test");
 fn rayleigh(vs: f64, vp: f64) -> f64 {
     let e = (vs / vp).powi(2);
     let f = |x: f64| (2.0 - x).powi(2) - 4.0 * (1.0 - x).sqrt() * (1.0 - x * e).sqrt();
-    let (mut a, mut b) = (1e-3, 1.0 - 1e-14);
-    assert!(f(a) * f(b) < 0.0, "no bracket");
-    for _ in 0..200 {
-        let c = 0.5 * (a + b);
-        if f(a) * f(c) <= 0.0 {
-            b = c;
+    let (mut lo, mut hi) = (1e-3, 1.0 - 1e-14);
+    assert!(f(lo) * f(hi) < 0.0, "no bracket");
+    let sign_lo = f(lo).signum();
+    while hi - lo > 1e-15 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid).signum() == sign_lo {
+            lo = mid;
         } else {
-            a = c;
+            hi = mid;
         }
     }
-    vs * (0.5 * (a + b)).sqrt()
+    vs * (0.5 * (lo + hi)).sqrt()
 }
 
 /// vs, vp of a layer given by E (MPa), Poisson ratio, density.

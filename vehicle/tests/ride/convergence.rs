@@ -1,7 +1,7 @@
 //! Time-step convergence of the Newmark integrator on the smooth sine hump.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use crate::common::{kmh, load, sine_hump_road};
+use crate::common::{kmh, load, pass_input, sine_hump_road};
 use vehicle::ContactLaw;
 use vehicle::road::TyreContact;
 use vehicle::sim::{PassInput, simulate};
@@ -27,13 +27,14 @@ fn refined_peak(x: &[f64]) -> f64 {
 fn run(dt: f64) -> (Vec<f64>, Vec<f64>) {
     let v = load("volvo-fl6.toml");
     let input = PassInput {
-        speed_m_s: kmh(30.0),
-        lane_offset_m: 0.0,
-        start_y_m: 0.0,
-        duration_s: 2.048,
         dt_s: dt,
-        contact: ContactLaw::Linear,
-        tyre: TyreContact::Point,
+        ..pass_input(
+            kmh(30.0),
+            0.0,
+            2.048,
+            ContactLaw::Linear,
+            TyreContact::Point,
+        )
     };
     let r = simulate(&v, &sine_hump_road(10.0), &input).unwrap();
     (r.time_s, r.axles[0].load_n.clone())

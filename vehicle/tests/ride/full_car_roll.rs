@@ -1,7 +1,7 @@
 //! Full car: a symmetric obstacle excites no roll, a one-track obstacle does.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use crate::common::{kmh, load};
+use crate::common::{kmh, load, pass_input};
 use vehicle::ContactLaw;
 use vehicle::road::{Band, ObstacleSpec, Road, RoadSpec, TyreContact};
 use vehicle::sim::{PassInput, simulate};
@@ -24,13 +24,14 @@ fn road(band: Option<Band>) -> Road {
 fn max_roll(band: Option<Band>) -> (f64, vehicle::sim::PassResult) {
     let v = load("passenger-car.toml");
     let input = PassInput {
-        speed_m_s: kmh(25.0),
-        lane_offset_m: 0.0,
-        start_y_m: 0.0,
-        duration_s: 4.0,
         dt_s: 1e-3,
-        contact: ContactLaw::Unilateral,
-        tyre: TyreContact::Point,
+        ..pass_input(
+            kmh(25.0),
+            0.0,
+            4.0,
+            ContactLaw::Unilateral,
+            TyreContact::Point,
+        )
     };
     let r = simulate(&v, &road(band), &input).unwrap();
     let roll = r.dof_names.iter().position(|n| n == "phi").unwrap();

@@ -1,21 +1,13 @@
 //! Lift-off over the validation plateau at 30 km/h (physics.md section 3).
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
 
-use crate::common::{kmh, load, plateau_road};
+use crate::common::{kmh, load, pass_input, plateau_road};
 use vehicle::ContactLaw;
 use vehicle::road::TyreContact;
 use vehicle::sim::{PassInput, simulate};
 
 fn input(contact: ContactLaw) -> PassInput {
-    PassInput {
-        speed_m_s: kmh(30.0),
-        lane_offset_m: 0.0,
-        start_y_m: 0.0,
-        duration_s: 4.0,
-        dt_s: 0.5e-3,
-        contact,
-        tyre: TyreContact::Point,
-    }
+    pass_input(kmh(30.0), 0.0, 4.0, contact, TyreContact::Point)
 }
 
 #[test]
