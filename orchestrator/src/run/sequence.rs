@@ -21,9 +21,10 @@ pub struct PassContext<'a> {
     pub index: usize,
     /// The pass.
     pub pass: &'a PassSpec,
-    /// Its folder (it exists).
+    /// Its result folder `<run>/<pass>/`, made before the pass starts.
     pub dir: &'a Path,
-    /// How it finds the ground.
+    /// How it finds the ground: at rest (reset first), or as the previous
+    /// pass left it.
     pub start: PassStart,
     /// Its simulated duration, s.
     pub duration_s: f64,

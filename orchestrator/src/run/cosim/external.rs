@@ -14,15 +14,19 @@ use vehicle::sim::{PassDriver, WheelPaths};
 /// What the orchestrator knows about the run when it starts a vehicle.
 #[derive(Debug, Clone)]
 pub struct RunFacts<'a> {
-    /// The run token.
+    /// The run token: it names every shared-memory service of this run, so
+    /// that two runs on one machine never meet, and it starts with the
+    /// orchestrator's process id in hex (how a later run finds a stale one).
     pub token: &'a str,
-    /// The (temporary) run folder.
+    /// The run folder, still under its temporary name while the run lasts
+    /// (`io::output_dir`); the vehicle's road file and log go below it.
     pub out: &'a Path,
     /// The scenario file as given on the command line.
     pub scenario: &'a Path,
-    /// iceoryx2 node id of the soil server (`UniqueNodeId::value`).
+    /// iceoryx2 node id of the soil server (`UniqueNodeId::value`), and its
+    /// process id: how an outside vehicle tells that the soil is alive (by
+    /// its node, or by its process where a binding can only watch those).
     pub soil_node_id: u128,
-    /// Process id of the soil server.
     pub soil_pid: u32,
 }
 
