@@ -74,8 +74,8 @@ pub fn simd_available() -> bool {
 /// MXCSR bits 15 and 6), the previous mode restored on drop. Waves leave
 /// exponentially small tails ahead of their fronts and in the CPML; in the
 /// subnormal range (< 1.2e-38) every operation on them costs ~100 cycles,
-/// which made long runs 1.6x slower than short ones. Flushing them changes
-/// nothing physical.
+/// which made long runs much slower than short ones (soil/PERFORMANCE.md).
+/// Flushing them changes nothing physical.
 struct FlushDenormals {
     #[cfg(target_arch = "x86_64")]
     saved: u32,
@@ -259,11 +259,11 @@ fn d<const F: bool, const O4: bool>(t: &[&[f32]; 4], i: usize, c1: f32, c2: f32)
     }
 }
 
-/// The stress each velocity's divergence differences along x, y and depth,
-/// and whether that difference is forward (taps at +1, 0, +2, -1 strides,
-/// see [`taps`]) or backward (0, -1, +1, -2): vx from sxx, sxy, sxz; vy
-/// from sxy, syy, syz; vz from sxz, syz, szz (stress index order sxx, syy,
-/// szz, sxy, sxz, syz). A CPML layer along axis a corrects velocity c with the same
+/// For each velocity, the stresses its divergence differences along x, y
+/// and depth, and whether each difference is forward (taps at +1, 0, +2,
+/// -1 strides, see [`taps`]) or backward (0, -1, +1, -2): vx from sxx,
+/// sxy, sxz; vy from sxy, syy, syz; vz from sxz, syz, szz (stress index
+/// order sxx, syy, szz, sxy, sxz, syz). A CPML layer along axis a corrects velocity c with the same
 /// difference, and a forward difference puts the velocity at a half
 /// position along a, where its profiles are the `_half` ones.
 const VEL_TAPS: [[(usize, bool); 3]; 3] = [
@@ -277,31 +277,36 @@ const VEL_TAPS: [[(usize, bool); 3]; 3] = [
 /// normal strain rate e_aa, fed to sxx, syy and szz through column a of
 /// the stiffness; the other two feed a shear stress through its modulus
 /// (sxy = F_y vx + B_x vy, sxz = F_z vx + B_x vz, syz = F_z vy + F_y vz).
-/// As for [`VEL_TAPS`], forward differences meet the `_half` profiles. The
-/// CPML corrections read it; the interior rows ([`stress_normal`],
-/// [`stress_shear`]) write the same terms out.
+/// As for [`VEL_TAPS`], forward differences meet the `_half` profiles. (The
+/// first term's stress index, a, is not read: that term feeds all three.)
+/// The CPML corrections read the table; the interior rows
+/// ([`stress_normal`], [`stress_shear`]) write the same terms out; a
+/// mismatch would show as reflection or growth in the CPML tests.
 const STRESS_TAPS: [[(usize, bool, usize); 3]; 3] = [
     [(0, true, 0), (1, false, 3), (2, false, 4)],
     [(1, false, 1), (0, true, 3), (2, true, 5)],
     [(2, false, 2), (0, true, 4), (1, true, 5)],
 ];
 
-/// The velocities' coefficients (dt / (rho h)), by component.
+/// The velocities' coefficients, dt / (rho h) times Rayleigh's mass-term
+/// factor 1 / (1 + alpha dt / 2) (1 without it), by component.
 #[inline(always)]
 fn cv(c: &Coefs, comp: usize) -> &[f32] {
     [&c.cvx, &c.cvy, &c.cvz][comp]
 }
 
-/// The shear moduli (dt / h) of stress `comp` (3 sxy, 4 sxz, 5 syz).
+/// The shear moduli of stress `comp` (3 sxy, 4 sxz, 5 syz), scaled by
+/// dt / h.
 #[inline(always)]
 fn cm(c: &Coefs, comp: usize) -> &[f32] {
     [&c.cmxy, &c.cmxz, &c.cmyz][comp - 3]
 }
 
 /// The coefficients of e_aa (axis A: 0 x, 1 y, 2 depth) in sxx, syy and
-/// szz (column A of the stiffness, row k's material indexing); on the free
-/// surface's row the plane-stress ones for x and y (szz is not updated
-/// there).
+/// szz: column A of the stiffness, indexed like the material arrays (node
+/// i of row k at k nx + i); on the free surface's row the plane-stress
+/// ones for x and y, one row long, which the same index reaches because
+/// the surface row is k = 0 (szz is not updated there).
 #[inline(always)]
 fn normal_column<const A: usize>(c: &Coefs, surface: bool) -> [&[f32]; 3] {
     match (A, surface) {
@@ -429,7 +434,8 @@ fn mem_rows<'q>(p: &'q mut [&mut [f32]; 3], pr: usize, m: usize) -> [&'q mut [f3
 
 /// Visits the CPML regions that row k of plane j crosses, in order: x
 /// layers over their nodes (memory rows m long), y layers over the whole
-/// row of their planes, depth layers over the rows below their start.
+/// row of their planes, depth layers over the rows at and below their
+/// start.
 #[inline(always)]
 fn each_region<V: RegionRow>(r: Row, j: usize, k: usize, regs: &mut Regs<'_>, vis: &mut V) {
     let n = r.n;
@@ -512,9 +518,9 @@ impl<const F: bool, const O4: bool> RegionRow for VelPml<'_, '_, '_, F, O4> {
 /// The multiaxial damping of the CPML on the velocity rows (`v`: rows from
 /// the row's first node), each at its own positions ([`VEL_TAPS`]). Only
 /// the velocities: damping the stresses as well would make the layer a
-/// Maxwell body that creeps under a static wheel load (measured on the
-/// coarse FD-against-layered case: relative RMS at 16 m 22.8% against
-/// 17.4% with the velocities alone); the step only removes kinetic energy.
+/// Maxwell body that creeps under a static wheel load (seen on the coarse
+/// FD-against-layered case, soil/PERFORMANCE.md); the step only removes
+/// kinetic energy.
 struct Multiaxial<'r> {
     v: [&'r mut [f32]; 3],
 }
@@ -570,8 +576,8 @@ impl<const F: bool, const O4: bool> RegionRow for StressPml<'_, '_, F, O4> {
         let (vc, fwd, _) = STRESS_TAPS[A][0];
         p.psi::<F, O4>(x.g, q0, x.v[vc], r.g0, fwd);
         let (l2, r2) = (p.sp.i0, r.rw + p.sp.i0);
-        // szz stays zero on the free surface, except for a depth layer's
-        // e_zz (which never reaches the surface row)
+        // a depth layer always feeds szz; the x and y layers skip it on the
+        // free surface's row, where szz stays zero
         let [kx, ky, kz] = normal_column::<A>(x.c, self.surface);
         let [sxx, syy, szz, ..] = &mut self.out;
         axpy::<F>(&mut sxx[l2..], &kx[r2..], q0);
@@ -777,8 +783,8 @@ fn stress_row<const F: bool, const O4: bool, const D: u8>(
     // coordinates. With damping they go into the increments, so that the
     // damping (constant-Q memory variables, Rayleigh's beta term) acts on
     // the whole stretched strain rate: applied to the unstretched part only,
-    // the relaxation makes the layer non-passive (measured: a constant-Q
-    // pass grew without bound in the bottom PML after 0.7 s).
+    // the relaxation makes the layer non-passive (a constant-Q pass grew
+    // without bound in the bottom PML, soil/PERFORMANCE.md).
     let [t0, t1, t2, t3, t4, t5] = &mut t;
     let out = [
         &mut **t0, &mut **t1, &mut **t2, &mut **t3, &mut **t4, &mut **t5,

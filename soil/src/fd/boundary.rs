@@ -123,9 +123,9 @@ impl Simulation {
 }
 
 /// The ghost nodes of one y plane's rows: where row k starts in the padded
-/// plane, and how its x ends are filled (the symmetry plane x = 0, on
-/// which the fields normal to it are odd and the others even, or periodic
-/// x).
+/// plane, and how its x ends are filled: mirrored about the symmetry
+/// plane x = 0, on which the odd fields (vx; sxy and sxz) are zero and the
+/// others even, or periodic x.
 #[derive(Clone, Copy)]
 struct GhostRows {
     nx: usize,

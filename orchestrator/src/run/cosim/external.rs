@@ -23,10 +23,11 @@ pub struct RunFacts<'a> {
     pub out: &'a Path,
     /// The scenario file as given on the command line.
     pub scenario: &'a Path,
-    /// iceoryx2 node id of the soil server (`UniqueNodeId::value`), and its
-    /// process id: how an outside vehicle tells that the soil is alive (by
-    /// its node, or by its process where a binding can only watch those).
+    /// iceoryx2 node id of the soil server (`UniqueNodeId::value`): how an
+    /// outside vehicle finds the soil and tells that it is alive.
     pub soil_node_id: u128,
+    /// Process id of the soil server, for a binding that can watch
+    /// processes but not iceoryx2 nodes.
     pub soil_pid: u32,
 }
 
