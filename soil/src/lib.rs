@@ -36,9 +36,10 @@
 //!   ~9x of Rayleigh's beta term on the validation ground. Like the beta term,
 //!   it is not applied to the CPML corrections.
 //! * Coarse-grained constant Q (`memory = "coarse-grained"`, Day & Bradley
-//!   2001): one standard linear solid per cell, the 8 mechanisms of an L = 8
-//!   fit spread over each 2x2x2 cube by index parity, weights 8 Y_l; 6
-//!   memory fields instead of 6 L ([`coarse`]).
+//!   2001): one standard linear solid per cell, the 4 mechanisms of an L = 4
+//!   fit spread over each 2x2x2 cube by index parity (two cells each,
+//!   weights 4 Y_l) and fitted to the cube's harmonic-average modulus
+//!   (Graves & Day 2003); 6 memory fields instead of 6 L ([`coarse`]).
 //!
 //! Axes: the grid works with depth positive down internally; everything
 //! public is in the physics.md axes (x from the road centre line, y along

@@ -383,7 +383,7 @@ pub struct Plan {
     /// otherwise).
     pub q_relaxation_hz: Vec<f64>,
     /// Constant Q: anelastic coefficients Y_l of the mechanisms (coarse
-    /// grained: of the L = 8 fit; each cell carries one, weight 8 Y_l).
+    /// grained: of the L = 4 fit; each cell carries one, weight 4 Y_l).
     pub q_weights: Vec<f64>,
     /// Constant Q: unrelaxed over elastic (band-centre) modulus, >= 1.
     pub q_modulus_factor: f64,
@@ -392,11 +392,11 @@ pub struct Plan {
     /// & Bradley's design).
     pub q_fit_max_error: f64,
     /// Constant Q with coarse-grained memory variables ([`crate::coarse`]):
-    /// one mechanism per cell, cell weights 8 `q_weights`, 6 memory fields.
+    /// one mechanism per cell, cell weights 4 `q_weights`, 6 memory fields.
     pub q_coarse_grained: bool,
     /// Coarse-grained: largest relative error over the band of the 1/Q of the
     /// cube's harmonic-average modulus (Graves & Day 2003's effective medium,
-    /// which departs from the design below Q ~ 20); 0 otherwise.
+    /// which the weights are fitted to); 0 otherwise.
     pub q_cube_harmonic_error: f64,
     /// Physical x range (m).
     pub x_range_m: (f64, f64),
@@ -649,7 +649,13 @@ pub(crate) fn q_least_squares(omega: &[f64], qi: f64, w: impl Fn(usize, usize) -
             }
         }
     }
-    // Gaussian elimination with partial pivoting
+    solve(ata, atb)
+}
+
+/// x with A x = b (dense, Gaussian elimination with partial pivoting).
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn solve(mut ata: Vec<Vec<f64>>, atb: Vec<f64>) -> Vec<f64> {
+    let l = atb.len();
     let mut y = atb;
     for c in 0..l {
         let p = (c..l)

@@ -148,13 +148,14 @@ pub struct DampingSpec {
     #[serde(default)]
     pub f2_hz: Option<f64>,
     /// Relaxation mechanisms of `"constant-q"` (1 to 5, default 3; not
-    /// with `memory = "coarse-grained"`, which always has 8).
+    /// with `memory = "coarse-grained"`, which always has 4).
     #[serde(default)]
     pub mechanisms: Option<usize>,
-    /// Memory variables of `"constant-q"`: `"full"` (default: every cell
-    /// carries all `mechanisms`, 6 f32 fields each) or `"coarse-grained"`
-    /// (Day & Bradley 2001: one mechanism per cell, 8 spread over each
-    /// 2x2x2 cube, 6 fields in all; see [`crate::coarse`]). Kept as text so
+    /// Memory variables of `"constant-q"`: `"coarse-grained"` (the default:
+    /// Day & Bradley 2001, one mechanism per cell, 4 spread over each 2x2x2
+    /// cube, 6 f32 fields in all; see [`crate::coarse`]) or `"full"` (every
+    /// cell carries all `mechanisms`, 6 fields each; the default when
+    /// `mechanisms` is given). Kept as text so
     /// that an unknown value is a [`SpecError`] naming the key.
     #[serde(default)]
     pub memory: Option<String>,
@@ -164,17 +165,21 @@ pub struct DampingSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub enum QMemory {
     /// Every mechanism in every cell.
-    #[default]
     Full,
     /// One mechanism per cell, chosen by the cell's parity (Day & Bradley).
+    #[default]
     CoarseGrained,
 }
 
 impl DampingSpec {
-    /// The memory layout of constant Q, validating `memory`.
+    /// The memory layout of constant Q, validating `memory`: coarse grained
+    /// unless `memory = "full"`, or `mechanisms` is given without `memory`
+    /// (a mechanism count is the full model's key).
     pub fn q_memory(&self) -> Result<QMemory, SpecError> {
         match self.memory.as_deref() {
-            None | Some("full") => Ok(QMemory::Full),
+            None if self.mechanisms.is_some() => Ok(QMemory::Full),
+            None => Ok(QMemory::CoarseGrained),
+            Some("full") => Ok(QMemory::Full),
             Some("coarse-grained") => Ok(QMemory::CoarseGrained),
             Some(other) => Err(SpecError::new(
                 "soil.damping.memory",
@@ -846,7 +851,7 @@ impl SoilSpec {
                 return Err(SpecError::new(
                     "soil.damping.mechanisms",
                     m,
-                    "must be left out with memory = \"coarse-grained\" (always 8 mechanisms, one per cell of each 2x2x2 cube)",
+                    "must be left out with memory = \"coarse-grained\" (always 4 mechanisms, two cells each of every 2x2x2 cube)",
                 ));
             }
             if d.kind != DampingKind::ConstantQ {

@@ -63,7 +63,7 @@ impl Simulation {
             .collect();
         let yl = &self.plan.q_weights;
         let relax = 1.0 / (1.0 - yl.iter().sum::<f64>());
-        // coarse grained: the cell's one mechanism, weight 8 Y_l
+        // coarse grained: the cell's one mechanism, weight 4 Y_l
         let cells = self
             .plan
             .q_coarse_grained

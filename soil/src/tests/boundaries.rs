@@ -224,7 +224,7 @@ fn half_domain_equals_full_domain_for_symmetric_load() {
 fn energy_never_grows_with_constant_q() {
     let damping = DampingSpec {
         mechanisms: Some(3),
-        ..constant_q(0.05, 2.0, 20.0, None)
+        ..constant_q(0.05, 2.0, 20.0, Some("full"))
     };
     let e = energy_run_damped(Lateral::Rigid, Bottom::Rigid, true, 1500, damping);
     assert_energy_falls("energy with constant Q (ratio 0.05, 2-20 Hz)", &e, 0.5);

@@ -6,37 +6,34 @@ use super::{
     PAR, assert_energy_falls, base, constant_q, periodic_column, ricker, run_load, set_box,
     surface_line, wheel,
 };
-use crate::coarse::{self, CUBE, mechanism_of};
+use crate::coarse::{self, CUBE, MECHANISMS, mechanism_of};
 use crate::spec::{DampingSpec, SoilSpec};
 use crate::{BuildError, Parallelism, ReceiverSpec, Simulation, plan};
 
-/// The parity map is one-to-one over the cube, and every face holds two of
-/// the four lower and two of the four upper mechanisms.
+/// Every mechanism sits in two cells of the cube, and every plane of cells
+/// normal to an axis holds all four.
 #[test]
 fn coarse_mechanisms_fill_the_cube_with_balanced_faces() {
-    let mut seen = [false; CUBE];
-    for c in 0..8 {
-        let l = mechanism_of(c & 1, (c >> 1) & 1, c >> 2);
-        assert!(!seen[l]);
-        seen[l] = true;
-    }
+    let cell = |c: usize| mechanism_of(c & 1, (c >> 1) & 1, c >> 2);
+    let mut count = [0; MECHANISMS];
+    (0..CUBE).for_each(|c| count[cell(c)] += 1);
+    assert_eq!(count, [CUBE / MECHANISMS; MECHANISMS]);
     for axis in 0..3 {
         for side in 0..2 {
-            let low = (0..8)
+            let mut seen = [false; MECHANISMS];
+            (0..CUBE)
                 .filter(|c| (c >> axis) & 1 == side)
-                .filter(|&c| mechanism_of(c & 1, (c >> 1) & 1, c >> 2) < 4)
-                .count();
-            assert_eq!(low, 2, "axis {axis} side {side}");
+                .for_each(|c| seen[cell(c)] = true);
+            assert!(seen.iter().all(|&s| s), "axis {axis} side {side}");
         }
     }
 }
 
 /// The fit, through the kernel's own constants: per row parity and node,
-/// the trapezoidal (a, b) are inverted to (w, weight) and the 2x2x2 cube's
-/// arithmetic-average modulus (the closed form of the sum of the cells'
-/// standard linear solids) gives 1/Q within the full model's 5% of 2 ratio
-/// over the band. The harmonic average (Graves & Day's effective medium)
-/// is printed beside it.
+/// the trapezoidal (a, b) are inverted to (w, weight), and the 2x2x2 cube's
+/// harmonic-average modulus (Graves & Day's effective medium, the fit's
+/// design) gives 1/Q within the full model's 5% of 2 ratio over the band.
+/// The arithmetic average (Day & Bradley's design) is printed beside it.
 #[test]
 fn coarse_cube_average_is_constant_q_over_the_band() {
     for (ratio, f1, f2) in [(0.03, 2.0, 40.0), (0.01, 2.0, 40.0), (0.03, 5.0, 40.0)] {
@@ -48,11 +45,11 @@ fn coarse_cube_average_is_constant_q_over_the_band() {
             .unwrap_or_else(|e| panic!("{e}"));
         let p = sim.plan();
         assert!(p.q_coarse_grained);
-        assert_eq!(p.q_relaxation_hz.len(), CUBE);
+        assert_eq!(p.q_relaxation_hz.len(), MECHANISMS);
         let dt = sim.dt_s();
         let rows = sim.damp.cg.as_ref().expect("coarse-grained constants");
-        let mut cells = [(0.0, 0.0); CUBE];
-        let mut filled = [false; CUBE];
+        let mut cells = [(0.0, 0.0); MECHANISMS];
+        let mut filled = [false; MECHANISMS];
         for (par, (a, b)) in rows.iter().enumerate() {
             for i in 0..2 {
                 let (a, b) = (a[i] as f64, b[i] as f64);
@@ -76,11 +73,12 @@ fn coarse_cube_average_is_constant_q_over_the_band() {
                 // one SLS: M / M_U = 1 - y wl / (wl + i w)
                 let d = wl * wl + w * w;
                 let (r, i) = (1.0 - yl * wl * wl / d, yl * wl * w / d);
-                re += r / 8.0;
-                im += i / 8.0;
+                let n = MECHANISMS as f64;
+                re += r / n;
+                im += i / n;
                 let m2 = r * r + i * i;
-                hre += r / m2 / 8.0;
-                him -= i / m2 / 8.0;
+                hre += r / m2 / n;
+                him -= i / m2 / n;
             }
             ea = ea.max((im / re / qi - 1.0).abs());
             eh = eh.max((-him / hre / qi - 1.0).abs());
@@ -94,14 +92,15 @@ fn coarse_cube_average_is_constant_q_over_the_band() {
                 .collect::<Vec<_>>(),
             p.q_weights
                 .iter()
-                .map(|y| (8000.0 * y).round() / 1000.0)
+                .map(|y| (MECHANISMS as f64 * 1000.0 * y).round() / 1000.0)
                 .collect::<Vec<_>>(),
             100.0 * ea,
             100.0 * p.q_fit_max_error,
             100.0 * eh,
             100.0 * p.q_cube_harmonic_error
         );
-        assert!(ea < 0.05, "arithmetic cube average off by {ea}");
+        assert!(eh < 0.05, "harmonic cube average off by {eh}");
+        assert!((eh - p.q_cube_harmonic_error).abs() < 1e-3);
         assert!((ea - p.q_fit_max_error).abs() < 1e-3);
     }
 }
@@ -280,12 +279,14 @@ fn model_speed(q: &crate::model::QFit, vp: f64, w: f64) -> f64 {
 /// as [`model_speed`].
 fn cube_harmonic_speed(q: &crate::model::QFit, vp: f64, w: f64) -> f64 {
     let (mut hr, mut hi) = (0.0, 0.0);
-    for (wl, yl) in coarse::cell_mechanisms(q) {
+    let cells = coarse::cell_mechanisms(q);
+    let n = cells.len() as f64;
+    for (wl, yl) in cells {
         let d = wl * wl + w * w;
         let (re, im) = (1.0 - yl * wl * wl / d, yl * wl * w / d);
         let m2 = re * re + im * im;
-        hr += re / m2 / 8.0;
-        hi -= im / m2 / 8.0;
+        hr += re / m2 / n;
+        hi -= im / m2 / n;
     }
     // m = 1 / (hr + i hi)
     let m2 = hr * hr + hi * hi;
@@ -311,14 +312,14 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
         let q_target = 0.5 / ratio;
         let full_fit = crate::model::constant_q_fit(ratio, 2.0, 40.0, 3);
         let cg_fit = coarse::fit(ratio, 2.0, 40.0).unwrap();
-        let (qf, cf) = plane_wave(None, ratio, &freqs);
+        let (qf, cf) = plane_wave(Some("full"), ratio, &freqs);
         let (qc, cc) = plane_wave(Some("coarse-grained"), ratio, &freqs);
-        let (qe, ce) = plane_wave(None, 1e-7, &freqs);
+        let (qe, ce) = plane_wave(Some("full"), 1e-7, &freqs);
         for (n, f) in freqs.iter().enumerate() {
             let w = 2.0 * std::f64::consts::PI * f;
             println!(
                 "plane P {f:>4} Hz, Q target {q_target:.1}: Q full {:.2} ({:+.1}%), coarse {:.2} ({:+.1}%); \
-                 c full {:.2} (fit {:.2}), coarse {:.2} (fit {:.2}), elastic run {:.2} m/s (Q {:.0})",
+                 c full {:.2} (fit {:.2}), coarse {:.2}, elastic run {:.2} m/s (Q {:.0})",
                 qf[n],
                 100.0 * (qf[n] / q_target - 1.0),
                 qc[n],
@@ -326,7 +327,6 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
                 cf[n],
                 model_speed(&full_fit, 400.0, w),
                 cc[n],
-                model_speed(&cg_fit, 400.0, w),
                 ce[n],
                 qe[n]
             );
@@ -334,37 +334,30 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
             // elastic run bounds the grid's own dispersion
             check((qf[n] / q_target - 1.0).abs() < 0.10, format!("Q full {f}"));
             check((ce[n] / 400.0 - 1.0).abs() < 1e-3, format!("c elastic {f}"));
-            let (cf_fit, cc_fit) = (
-                model_speed(&full_fit, 400.0, w),
-                model_speed(&cg_fit, 400.0, w),
-            );
+            let cf_fit = model_speed(&full_fit, 400.0, w);
             check((cf[n] / cf_fit - 1.0).abs() < 2e-3, format!("c full {f}"));
-            // the coarse-grained medium attenuates between its cube's
-            // arithmetic (design) and harmonic (Graves & Day) averages
+            // the coarse-grained medium follows its cube's harmonic
+            // average (Graves & Day), the fit's design
             let cells = coarse::cell_mechanisms(&cg_fit);
             let (qa, qh) = coarse::cube_inverse_q(&cells, w);
+            let ch = cube_harmonic_speed(&cg_fit, 400.0, w);
             println!(
-                "  coarse: Q of the cube's arithmetic average {:.2}, harmonic {:.2}; c fit {cc_fit:.2}",
+                "  coarse: Q of the cube's arithmetic average {:.2}, harmonic {:.2}; c of the harmonic average {ch:.2}",
                 1.0 / qa,
                 1.0 / qh
             );
+            // Q within 5% of the closed form (half the full model's bar)
             check(
-                qc[n] < 1.10 / qa && qc[n] > 0.9 / qh,
+                (qc[n] / q_target - 1.0).abs() < 0.05,
                 format!("Q coarse {f}"),
             );
-            // and within the full model's 10% of the closed form
+            // the phase speed within 0.3% of the harmonic average's and of
+            // the full model's closed form (the grid's own dispersion, the
+            // elastic run's, is below 0.01% here)
+            check((cc[n] / ch - 1.0).abs() < 3e-3, format!("c coarse {f}"));
             check(
-                (qc[n] / q_target - 1.0).abs() < 0.10,
-                format!("Q coarse {f}"),
-            );
-            // phase speed: between the cube's harmonic-average speed (the
-            // softest) and the arithmetic design's
-            let ch = cube_harmonic_speed(&cg_fit, 400.0, w);
-            println!("  coarse: c of the harmonic average {ch:.2}");
-            // (with the 0.2% the full model meets against its closed form)
-            check(
-                cc[n] > ch * 0.998 && cc[n] < cc_fit * 1.002,
-                format!("c coarse {f}"),
+                (cc[n] / cf_fit - 1.0).abs() < 3e-3,
+                format!("c coarse vs full {f}"),
             );
         }
     }
@@ -428,7 +421,7 @@ fn surface_traces(ratio: f64) -> Vec<(f64, f64, f64)> {
         );
         sim.traces().to_vec()
     };
-    let (a, b) = (run(None), run(Some("coarse-grained")));
+    let (a, b) = (run(Some("full")), run(Some("coarse-grained")));
     rs.iter()
         .enumerate()
         .map(|(n, &r)| {
@@ -456,13 +449,10 @@ fn coarse_and_full_surface_traces_agree_at_q50() {
     }
 }
 
-/// The same at the validation ground's Q 16.7: known to FAIL (measured
-/// 6.7% and 12.6% at 1/2 and 1 wavelength against the 3.4% and 5.7%
-/// bounds): below Q ~ 20 the
-/// coarse-grained medium is ~1% slower than the full one (the plane-wave
-/// test), and the Rayleigh pulse's phase feels it. Kept, not loosened.
+/// The same at the validation ground's Q 16.7, where Day & Bradley's
+/// arithmetic weights made the coarse-grained medium ~1% slower than the
+/// full one and the Rayleigh pulse's phase felt it (6.7% and 12.6%).
 #[test]
-#[ignore = "known limit: exceeds the a-priori bound at Q 16.7"]
 fn coarse_and_full_surface_traces_agree_at_q17() {
     for (r, rel, bound) in surface_traces(0.03) {
         assert!(rel < bound, "r = {r}: {rel} >= {bound}");

@@ -503,12 +503,16 @@ fn reset_returns_to_rest_and_repeats_exactly() {
 }
 
 /// Constant Q on the validation ground: the stable step is nearly the
-/// undamped one (Rayleigh's beta term cuts it ~9x); memory is stated.
+/// undamped one (Rayleigh's beta term cuts it ~9x); memory is stated. The
+/// full model (3 mechanisms, 18 fields) against Rayleigh's 6 fields; the
+/// default, coarse grained, has 6 too.
 #[test]
 fn constant_q_keeps_the_time_step() {
     let ray = plan(&example(), &[], 0.0005).unwrap();
+    let constant_q = EXAMPLE.replace("\"rayleigh\"", "\"constant-q\"");
     let toml_q: SoilSpec =
-        toml::from_str(&EXAMPLE.replace("\"rayleigh\"", "\"constant-q\"")).unwrap();
+        toml::from_str(&constant_q.replace("[damping]\n", "[damping]\nmemory = \"full\"\n"))
+            .unwrap();
     assert_eq!(toml_q.damping.kind, DampingKind::ConstantQ);
     let q = plan(&toml_q, &[], 0.0005).unwrap();
     println!("rayleigh   {}", serde_json_like(&ray));
@@ -527,4 +531,13 @@ fn constant_q_keeps_the_time_step() {
     // the damping's fields hold the grid's own nodes, without the halo
     let per_field = q.cells * 4;
     assert_eq!(q.memory_bytes - ray.memory_bytes, 12 * per_field);
+    let default: SoilSpec = toml::from_str(&constant_q).unwrap();
+    let cg = plan(&default, &[], 0.0005).unwrap();
+    assert!(cg.q_coarse_grained && !q.q_coarse_grained);
+    assert_eq!(cg.memory_bytes, ray.memory_bytes);
+    assert!(cg.damping_dt_factor > 0.9 && cg.q_cube_harmonic_error < 0.05);
+    // a mechanism count asks for the full model
+    let three: SoilSpec =
+        toml::from_str(&constant_q.replace("[damping]\n", "[damping]\nmechanisms = 3\n")).unwrap();
+    assert!(!plan(&three, &[], 0.0005).unwrap().q_coarse_grained);
 }

@@ -36,7 +36,7 @@ fn simd_and_baseline_kernels_agree() {
     for (order, damped, memory) in [
         (4, None, None),
         (4, Some(DampingKind::Rayleigh), None),
-        (4, Some(DampingKind::ConstantQ), None),
+        (4, Some(DampingKind::ConstantQ), Some("full")),
         (4, Some(DampingKind::ConstantQ), Some("coarse-grained")),
         (2, None, None),
     ] {

@@ -213,7 +213,7 @@ fn constant_q_free_decay_at_three_frequencies() {
     let hh = 20.0 + 0.125;
     let damping = DampingSpec {
         mechanisms: Some(3),
-        ..constant_q(xi, 4.0, 32.0, None)
+        ..constant_q(xi, 4.0, 32.0, Some("full"))
     };
     for mode in [1, 2, 3] {
         let f = (2 * mode - 1) as f64 * 400.0 / (4.0 * hh);
