@@ -36,9 +36,10 @@
 //!   normal to an axis a plane wave along x, y or depth crosses identical
 //!   planes.
 //! * The harmonic average is the medium the grid follows: on a plane P
-//!   wave at Q 16.7 (the validation ground's ratio 0.03) with Day &
-//!   Bradley's arithmetic weights, the measured Q and phase speed fall on
-//!   the harmonic average's (`tests/coarse.rs`). Fitted to it, the measured
+//!   wave at Q 16.7 (the validation ground's ratio 0.03), a build of this
+//!   layout with Day & Bradley's arithmetic weights measured Q and phase
+//!   speeds on the harmonic average's closed form (soil/PERFORMANCE.md).
+//!   Fitted to it (`tests/coarse.rs`), the measured
 //!   Q is within 3% of the target at 10-30 Hz and the phase speed within
 //!   0.2% of the full model's; surface traces of a point load agree with the
 //!   full model's to 1.4% and 2.6% RMS at 1/2 and 1 shear wavelength.

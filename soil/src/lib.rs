@@ -24,7 +24,8 @@
 //!   The stable step is reduced to dt0 (sqrt(1 + q^2) - q), q = beta/dt0
 //!   ([`model::damping_dt_factor`]). The beta term is not applied to the
 //!   CPML correction terms.
-//! * Constant-Q damping (`kind = "constant-q"`): a generalised Maxwell body
+//! * Constant-Q damping (`kind = "constant-q"`), the full model
+//!   (`memory = "full"`): a generalised Maxwell body
 //!   of L standard linear solids (default 3) with relaxation frequencies
 //!   w_l log-spaced over [0.8 f1, f2 / 0.8] and weights Y_l fitted by least
 //!   squares to 1/Q = 2 ratio over f1..f2 ([`model::constant_q_fit`]).
@@ -35,8 +36,8 @@
 //!   unrelaxed modulus M_U is ~5-10% above the band-centre one), against the
 //!   ~9x of Rayleigh's beta term on the validation ground. Like the beta term,
 //!   it is not applied to the CPML corrections.
-//! * Coarse-grained constant Q (`memory = "coarse-grained"`, Day & Bradley
-//!   2001): one standard linear solid per cell, the 4 mechanisms of an L = 4
+//! * Coarse-grained constant Q (the default, `memory = "coarse-grained"`,
+//!   Day & Bradley 2001): one standard linear solid per cell, the 4 mechanisms of an L = 4
 //!   fit spread over each 2x2x2 cube by index parity (two cells each,
 //!   weights 4 Y_l) and fitted to the cube's harmonic-average modulus
 //!   (Graves & Day 2003); 6 memory fields instead of 6 L ([`coarse`]).

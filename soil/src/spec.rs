@@ -124,9 +124,10 @@ pub enum DampingKind {
     /// Blanch & Symes 1994), fitted to constant Q by least squares. The given
     /// wave speeds are the phase speeds at the band centre sqrt(f1 f2). The
     /// stable step shrinks only by sqrt(relaxed / unrelaxed modulus), a few
-    /// per cent ([`crate::Plan::damping_dt_factor`]); memory: 6 f32 fields per
-    /// mechanism on the whole grid ([`crate::Plan::memory_bytes`]), or 6 in
-    /// all with `memory = "coarse-grained"` ([`crate::coarse`]).
+    /// per cent ([`crate::Plan::damping_dt_factor`]). By default the memory
+    /// variables are coarse grained (one mechanism per cell, 6 f32 fields in
+    /// all, [`crate::coarse`]); `memory = "full"` puts every mechanism in
+    /// every cell (6 fields per mechanism, [`crate::Plan::memory_bytes`]).
     #[serde(rename = "constant-q")]
     ConstantQ,
 }

@@ -164,9 +164,9 @@ density_kg_m3 = 1900.0
 const SUBGRADE: &str = subgrade_toml!();
 
 /// The layered engine's damping made the FD engine's: the FD constant-Q
-/// model (generalised Maxwell body fitted to Q = 1 / (2 ratio) over
-/// f1..f2) takes the given wave speeds as the phase speeds at the band
-/// centre sqrt(f1 f2) (crate::model::constant_q_fit); the layered engine's
+/// model (by default coarse grained, crate::coarse: standard linear solids
+/// fitted to Q = 1 / (2 ratio) over f1..f2) takes the given wave speeds as
+/// the phase speeds at the band centre sqrt(f1 f2); the layered engine's
 /// causal constant Q (Kjartansson) has the given moduli (times 1 + 2 i xi)
 /// at `damping_reference_hz`. With the reference at the same band centre
 /// both engines model the same dispersive ground (the phase speeds there
@@ -506,12 +506,14 @@ fn check(report: &Report) {
 /// layer. The load runs over y +-7 m in y +-9 m (2 m from the layer): the
 /// hump pulse at 0.84 s and its 0.5 s of ringing end before the
 /// switch-off ramp starts at 1.28 s. Against the converged layered
-/// reference ([`thin_layer_options`]), measured 2026-12-23: PPV vz
-/// FD/layered 1.002 and 1.014, relative RMS of the vz difference 2.7 % and
-/// 4.4 % (asserted within 5 % and below 10 %); PPV vx FD/layered 0.863 and
-/// 0.894 (asserted within 20 %: the horizontal component is not converged
-/// at this spacing, `vx_against_the_top_block_spacing`). The history of
-/// these numbers is in `soil/PERFORMANCE.md`.
+/// reference ([`thin_layer_options`]), measured 2026-12-24 with the
+/// default coarse-grained constant Q: PPV vz FD/layered 1.000 and 1.012,
+/// relative RMS of the vz difference 2.3 % and 2.6 % (asserted within 5 %
+/// and below 10 %); PPV vx FD/layered 0.856 and 0.872 (asserted within
+/// 20 %: the horizontal component is not converged at this spacing,
+/// `vx_against_the_top_block_spacing`). With the full model (2026-12-23):
+/// vz 1.002 and 1.014, RMS 2.7 % and 4.4 %, vx 0.863 and 0.894. The
+/// history of these numbers is in `soil/PERFORMANCE.md`.
 #[test]
 fn fd_matches_layered_on_the_coarse_grid() {
     let report = compare(&COARSE);

@@ -36,7 +36,13 @@ fn coarse_mechanisms_fill_the_cube_with_balanced_faces() {
 /// The arithmetic average (Day & Bradley's design) is printed beside it.
 #[test]
 fn coarse_cube_average_is_constant_q_over_the_band() {
-    for (ratio, f1, f2) in [(0.03, 2.0, 40.0), (0.01, 2.0, 40.0), (0.03, 5.0, 40.0)] {
+    // the last: the band of `roadvib validate --coarse`'s smoke grid
+    for (ratio, f1, f2) in [
+        (0.03, 2.0, 40.0),
+        (0.01, 2.0, 40.0),
+        (0.03, 5.0, 40.0),
+        (0.03, 2.0, 10.0),
+    ] {
         let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
         set_box(&mut s, 1.0, 1.0, 1.0);
         s.allow_under_resolved = true;
@@ -57,6 +63,12 @@ fn coarse_cube_average_is_constant_q_over_the_band() {
                 let w = wd / dt;
                 let y = -b * (1.0 + 0.5 * wd) / w;
                 let l = mechanism_of(i, par & 1, par >> 1);
+                // the two cells of a mechanism carry the same constants
+                if filled[l] {
+                    assert!(
+                        (cells[l].0 / w - 1.0).abs() < 1e-5 && (cells[l].1 / y - 1.0).abs() < 1e-5
+                    );
+                }
                 cells[l] = (w, y);
                 filled[l] = true;
                 assert!(y > 0.0 && y < 1.0, "cell weight {y}");
@@ -351,12 +363,13 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
                 (qc[n] / q_target - 1.0).abs() < 0.05,
                 format!("Q coarse {f}"),
             );
-            // the phase speed within 0.3% of the harmonic average's and of
-            // the full model's closed form (the grid's own dispersion, the
+            // the phase speed within 0.2% of the harmonic average's and of
+            // the full model's closed form (the old bound on the harmonic
+            // side) (the grid's own dispersion, the
             // elastic run's, is below 0.01% here)
-            check((cc[n] / ch - 1.0).abs() < 3e-3, format!("c coarse {f}"));
+            check((cc[n] / ch - 1.0).abs() < 2e-3, format!("c coarse {f}"));
             check(
-                (cc[n] / cf_fit - 1.0).abs() < 3e-3,
+                (cc[n] / cf_fit - 1.0).abs() < 2e-3,
                 format!("c coarse vs full {f}"),
             );
         }
@@ -395,7 +408,8 @@ fn coarse_energy_never_grows_and_is_conserved_as_ratio_vanishes() {
 }
 
 /// Full (3 mechanisms) against coarse-grained surface traces of a point
-/// load on a homogeneous half-space, at 1/2 and 1 shear wavelength:
+/// load on a homogeneous half-space, at 1/2 and 1 shear wavelength along x
+/// and along y (the mechanisms alternate in other pairs along each axis):
 /// (r, relative RMS difference of vz, bound). The two media differ by their
 /// 1/Q (measured on the plane wave at Q 50: ~2% apart), so the Rayleigh
 /// pulse's amplitude differs by about exp(pi (r / lambda) d(1/Q)) - 1: the
@@ -408,7 +422,8 @@ fn surface_traces(ratio: f64) -> Vec<(f64, f64, f64)> {
     let f0 = 20.0;
     let lambda = 100.0 / f0;
     let rs = [0.5 * lambda, lambda];
-    let rec = surface_line("r", &rs);
+    let mut rec = surface_line("r", &rs);
+    rec.extend(super::receivers_at("ry", &rs.map(|r| (0.0, r, 0.0))));
     let run = |memory: Option<&str>| {
         let mut s = s.clone();
         s.damping = constant_q(ratio, 2.0, 40.0, memory);
@@ -423,6 +438,7 @@ fn surface_traces(ratio: f64) -> Vec<(f64, f64, f64)> {
     };
     let (a, b) = (run(Some("full")), run(Some("coarse-grained")));
     rs.iter()
+        .chain(&rs)
         .enumerate()
         .map(|(n, &r)| {
             let (x, y) = (&a[n].vz, &b[n].vz);
@@ -431,8 +447,9 @@ fn surface_traces(ratio: f64) -> Vec<(f64, f64, f64)> {
             let rel = (num / den).sqrt();
             let bound = std::f64::consts::PI * (r / lambda) * 2.0 * ratio * 0.25 + 0.01;
             println!(
-                "full vs coarse, Q {:.1}, r = {r:.2} m ({:.1} lambda_s): relative RMS difference {:.2}% (bound {:.2}%)",
+                "full vs coarse, Q {:.1}, r = {r:.2} m along {} ({:.1} lambda_s): relative RMS difference {:.2}% (bound {:.2}%)",
                 0.5 / ratio,
+                if n < rs.len() { "x" } else { "y" },
                 r / lambda,
                 100.0 * rel,
                 100.0 * bound

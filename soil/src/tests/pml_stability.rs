@@ -27,7 +27,8 @@ const CI_HALF_M: f64 = 3.0;
 /// a small half domain (`half_m` from the road centre, y +-`half_m`: 3 m
 /// in CI since 2026-12-19, 4 m before, 6 m until 2026-12-16, cut for the CI
 /// budget; the 3 m CPMLs around it are the same) with 12-cell CPMLs,
-/// constant Q of 3% (the FD-against-layered setting).
+/// constant Q of 3% (the FD-against-layered setting; coarse grained, the
+/// default).
 fn ground(pavement: bool, depth_m: f64, multiaxial: f64, half_m: f64) -> SoilSpec {
     let mut s = base(0.25, 400.0, 200.0, 2000.0, 40.0);
     set_box(&mut s, half_m, half_m, depth_m);
@@ -106,6 +107,16 @@ fn check_decays(name: &str, e: &[(f64, f64)], t_end_s: f64) {
 fn cpml_is_stable_under_a_stiff_surface_layer() {
     let e = energy_history(&ground(true, 6.0, 0.1, CI_HALF_M), 0.6);
     check_decays("pavement, multiaxial 0.1", &e, 0.6);
+}
+
+/// The same with the full constant-Q model (every mechanism in every
+/// cell), which the grounds above no longer take by default.
+#[test]
+fn cpml_is_stable_under_a_stiff_surface_layer_with_full_constant_q() {
+    let mut s = ground(true, 6.0, 0.1, CI_HALF_M);
+    s.damping.memory = Some("full".into());
+    let e = energy_history(&s, 0.6);
+    check_decays("pavement, multiaxial 0.1, full constant Q", &e, 0.6);
 }
 
 /// The domain ends at 6 m depth, so the interface to the stiff layer 5 (at
