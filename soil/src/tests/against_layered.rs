@@ -24,7 +24,7 @@
 //! f_max, applied to the FD trace too).
 //!
 //! Two grids: the validation grid (h = 0.25 m, 40 Hz, the validation
-//! scenario's domain; `#[ignore]`, about 20 minutes on 2 cores) and a
+//! scenario's domain; `#[ignore]`, about 10 minutes on 2 cores) and a
 //! coarse one run in CI (h = 0.5 m, 20 Hz, the same points per wavelength,
 //! a smaller domain). The layered reference's sublayers are graded ten
 //! times finer than the engine's default ([`thin_layer_options`]): at 20 Hz
@@ -588,10 +588,12 @@ fn fd_matches_layered_horizontally_on_a_homogeneous_half_space() {
 const VALIDATION_GRID: Case = case("validation grid", 0.25, 40.0, (26.0, 14.0, 15.0), 11.0);
 
 /// PPV vz of [`VALIDATION_GRID`] against the layered engine. Measured
-/// 2026-12-23 on the automatic blocks: vz FD/layered 1.014 at 8 m and
-/// 0.963 at 16 m, relative RMS 3.6 % and 5.1 %; vx 1.124 and 0.952.
+/// 2026-12-24 on the automatic blocks with the default coarse-grained
+/// constant Q: vz FD/layered 1.009 at 8 m and 0.955 at 16 m, relative RMS
+/// 4.5 % and 6.3 %; vx 1.121 and 0.929 (2026-12-23, the full model: vz
+/// 1.014 and 0.963, RMS 3.6 % and 5.1 %, vx 1.124 and 0.952).
 #[test]
-#[ignore = "validation grid, about 20 minutes on 2 cores"]
+#[ignore = "validation grid, about 10 minutes on 2 cores"]
 fn fd_matches_layered_on_the_validation_grid() {
     check(&compare(&VALIDATION_GRID));
 }
