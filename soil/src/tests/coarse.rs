@@ -153,6 +153,9 @@ fn coarse_bad_input_names_the_key() {
         ..low
     };
     assert_eq!(key(&s), "soil.damping.ratio");
+    // the same without a memory key: coarse grained is the default
+    s.damping.memory = None;
+    assert_eq!(key(&s), "soil.damping.ratio");
     // Q = 2.5 is fine with every mechanism in every cell
     s.damping.memory = Some("full".into());
     assert_eq!(key(&s), "ok");
