@@ -3,10 +3,14 @@
 //! the same C signature, the way out of an instance, and setting
 //! (value reference, value) pairs through the two arrays the C calls take.
 
-use super::{CallError, LoadError, Setup};
+use super::{CallError, LoadError, Setup, c_string};
 use crate::description::FmiVersion;
 use crate::ffi::{self, FreeInstance, InstanceCall, Status};
+use std::ffi::CString;
 use std::ffi::c_void;
+
+/// What a call into the FMU gives: nothing, or the error naming the status.
+pub(super) type Called = Result<(), CallError>;
 
 /// `Ok` when FMI `version`'s `function`, called at FMU time `time_s` (s),
 /// returned OK or Warning; otherwise the error naming the status.
@@ -111,4 +115,28 @@ pub(super) fn set_values(
     }
     let (vr, x): (Vec<u32>, Vec<f64>) = values.iter().copied().unzip();
     check(version, what, set(&vr, &x), time_s)
+}
+
+/// The C strings an instantiation call is handed, alive for the call: the
+/// instance name, the FMU's token (`guid` in FMI 2.0, `instantiationToken`
+/// in FMI 3.0: the description's `guid` attribute either way) and where its
+/// resources are (a `file:` URI in FMI 2.0, a path in FMI 3.0).
+pub(super) struct InstanceStrings {
+    /// The instance name (the vehicle's).
+    pub name: CString,
+    /// The description's token.
+    pub token: CString,
+    /// The resources folder, as the version spells it.
+    pub resources: CString,
+}
+
+impl InstanceStrings {
+    /// The strings of `setup`'s instance with the resources at `resources`.
+    pub(super) fn new(setup: &Setup, resources: &str) -> InstanceStrings {
+        InstanceStrings {
+            name: c_string(setup.name),
+            token: c_string(&setup.description().guid),
+            resources: c_string(resources),
+        }
+    }
 }

@@ -2,8 +2,8 @@
 //! `fmi2SetupExperiment`, Real variables, `fmi2SetRealInputDerivatives` for
 //! an FMU that interpolates its inputs, `fmi2DoStep`.
 
-use super::common::{Lifecycle, check, log_line, set_values};
-use super::{CallError, LoadError, Setup, c_string, c_text};
+use super::common::{Called, InstanceStrings, Lifecycle, check, log_line, set_values};
+use super::{CallError, LoadError, Setup, c_text};
 use crate::description::FmiVersion;
 use crate::ffi::{Status, fmi2 as ffi};
 use std::ffi::c_void;
@@ -106,17 +106,15 @@ impl Fmi2 {
             step_finished: None,
             component_environment: std::ptr::null_mut(),
         });
-        let c_name = c_string(setup.name);
-        let c_guid = c_string(&description.guid);
-        let c_res = c_string(&setup.unpacked.resource_uri());
+        let strings = InstanceStrings::new(setup, &setup.unpacked.resource_uri());
         // SAFETY: the strings are copied by the FMU (FMI 2.0 2.1.5); the
         // callbacks are kept in `Fmi2` for the component's lifetime.
         let component = unsafe {
             instantiate(
-                c_name.as_ptr(),
+                strings.name.as_ptr(),
                 ffi::CO_SIMULATION,
-                c_guid.as_ptr(),
-                c_res.as_ptr(),
+                strings.token.as_ptr(),
+                strings.resources.as_ptr(),
                 &*callbacks,
                 0,
                 0,
@@ -153,7 +151,7 @@ impl Fmi2 {
         what: &'static str,
         values: &[(u32, f64)],
         time_s: f64,
-    ) -> Result<(), CallError> {
+    ) -> Called {
         set_values(VERSION, what, values, time_s, |vr, x| {
             // SAFETY: a live component; pointers and length match.
             unsafe { (self.api.set_real)(self.component, vr.as_ptr(), vr.len(), x.as_ptr()) }
@@ -194,12 +192,7 @@ impl Fmi2 {
         check(VERSION, "fmi2DoStep", s, time_s)
     }
 
-    pub(super) fn get_reals(
-        &mut self,
-        vrs: &[u32],
-        out: &mut [f64],
-        time_s: f64,
-    ) -> Result<(), CallError> {
+    pub(super) fn get_reals(&mut self, vrs: &[u32], out: &mut [f64], time_s: f64) -> Called {
         // SAFETY: a live component; pointers and length match.
         let s = unsafe {
             (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())

@@ -9,8 +9,8 @@
 //! ramped linearly from their values at the step's start, which is what an
 //! FMI 2.0 FMU with `canInterpolateInputs` does with the input derivatives.
 
-use super::common::{Lifecycle, check, log_line, set_values};
-use super::{CallError, LoadError, Setup, c_string, c_text};
+use super::common::{Called, InstanceStrings, Lifecycle, check, log_line, set_values};
+use super::{CallError, LoadError, Setup, c_text};
 use crate::description::{Causality, FmiVersion};
 use crate::ffi::{Status, WARNING, fmi3 as ffi, status_name};
 
@@ -118,10 +118,10 @@ impl Fmi3 {
         let enter_init: ffi::EnterInitializationMode =
             unsafe { setup.symbol("fmi3EnterInitializationMode") }?;
         let api = Api {
-            life: Lifecycle::load(setup, VERSION)?,
             set_float64: unsafe { setup.symbol("fmi3SetFloat64") }?,
             get_float64: unsafe { setup.symbol("fmi3GetFloat64") }?,
             do_step: unsafe { setup.symbol("fmi3DoStep") }?,
+            life: Lifecycle::load(setup, VERSION)?,
         };
         // The inputs are ramped inside a step only if the FMU calls back and
         // lets every one of them be set there.
@@ -155,17 +155,15 @@ impl Fmi3 {
             stepping: false,
             failed: None,
         }));
-        let c_name = c_string(setup.name);
-        let c_token = c_string(&description.guid);
-        let c_res = c_string(&setup.unpacked.resource_path());
+        let strings = InstanceStrings::new(setup, &setup.unpacked.resource_path());
         // SAFETY: the FMU copies the strings it keeps (FMI 3.0 requires it); `env`
         // lives until after fmi3FreeInstance; the required variables'
         // array is read during the call only.
         let instance = unsafe {
             instantiate(
-                c_name.as_ptr(),
-                c_token.as_ptr(),
-                c_res.as_ptr(),
+                strings.name.as_ptr(),
+                strings.token.as_ptr(),
+                strings.resources.as_ptr(),
                 false,
                 false,
                 false,
@@ -206,12 +204,7 @@ impl Fmi3 {
         Ok(b)
     }
 
-    fn set_float64(
-        &mut self,
-        what: &'static str,
-        values: &[(u32, f64)],
-        time_s: f64,
-    ) -> Result<(), CallError> {
+    fn set_float64(&mut self, what: &'static str, values: &[(u32, f64)], time_s: f64) -> Called {
         set_values(VERSION, what, values, time_s, |vr, x| {
             // SAFETY: a live instance; pointers and lengths match (scalars).
             unsafe {
@@ -321,12 +314,7 @@ impl Fmi3 {
         Ok(())
     }
 
-    pub(super) fn get_float64(
-        &mut self,
-        vrs: &[u32],
-        out: &mut [f64],
-        time_s: f64,
-    ) -> Result<(), CallError> {
+    pub(super) fn get_float64(&mut self, vrs: &[u32], out: &mut [f64], time_s: f64) -> Called {
         // SAFETY: a live instance; pointers and lengths match (scalars).
         let s = unsafe {
             (self.api.get_float64)(

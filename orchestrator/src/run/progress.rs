@@ -42,6 +42,8 @@ pub struct RunShare {
     pub number: usize,
     /// Passes in the run.
     pub passes: usize,
+    /// Simulated time of this pass, s.
+    pub sim_s: f64,
     /// Simulated time of the passes after this one, s.
     pub later_sim_s: f64,
 }
@@ -53,6 +55,7 @@ impl RunShare {
         RunShare {
             number: index + 1,
             passes: durations_s.len().max(index + 1),
+            sim_s: durations_s.get(index).copied().unwrap_or(0.0),
             later_sim_s: durations_s.iter().skip(index + 1).sum(),
         }
     }
@@ -93,23 +96,13 @@ impl Progress {
     /// Progress of pass `name` alone, `duration_s` of simulated time, on a
     /// soil model of `cells` cells stepped by `dt_s` (0 cells: no Mcell/s).
     pub fn new(name: &str, duration_s: f64, dt_s: f64, cells: usize) -> Progress {
-        Progress::in_run(
-            name,
-            duration_s,
-            dt_s,
-            cells,
-            RunShare::of(0, &[duration_s]),
-        )
+        Progress::in_run(name, dt_s, cells, RunShare::of(0, &[duration_s]))
     }
 
-    /// Progress of pass `name` as [`Self::new`], with its place in the run.
-    pub fn in_run(
-        name: &str,
-        duration_s: f64,
-        dt_s: f64,
-        cells: usize,
-        share: RunShare,
-    ) -> Progress {
+    /// Progress of pass `name` as [`Self::new`], with its place in the run
+    /// (which gives its simulated time, `share.sim_s`).
+    pub fn in_run(name: &str, dt_s: f64, cells: usize, share: RunShare) -> Progress {
+        let duration_s = share.sim_s;
         let enabled = std::env::var("ROADVIB_PROGRESS").map_or(true, |v| v != "off");
         let bar = (enabled && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::with_draw_target(
@@ -260,6 +253,7 @@ mod tests {
             RunShare {
                 number: 1,
                 passes: 3,
+                sim_s: 2.0,
                 later_sim_s: 4.0
             }
         );
@@ -277,7 +271,7 @@ mod tests {
     /// Plain lines name the pass, its place in the run and both times left.
     #[test]
     fn the_plain_line_shows_the_run() {
-        let mut p = Progress::in_run("a", 2.0, 1e-3, 1000, RunShare::of(1, &[1.0, 2.0, 4.0]));
+        let mut p = Progress::in_run("a", 1e-3, 1000, RunShare::of(1, &[1.0, 2.0, 4.0]));
         p.sim_s = 1.0;
         let line = p.line();
         assert!(

@@ -26,9 +26,8 @@ pub struct PassContext<'a> {
     /// How it finds the ground: at rest (reset first), or as the previous
     /// pass left it.
     pub start: PassStart,
-    /// Its simulated duration, s.
-    pub duration_s: f64,
-    /// Where it stands in the run (for the progress display).
+    /// Where it stands in the run, its simulated duration included (for the
+    /// progress display).
     pub share: RunShare,
 }
 
@@ -36,13 +35,7 @@ impl PassContext<'_> {
     /// The progress display of the pass, for a ground of time step `dt_s`
     /// and `cells` cells.
     pub fn progress(&self, dt_s: f64, cells: usize) -> Progress {
-        Progress::in_run(
-            &self.pass.name,
-            self.duration_s,
-            dt_s,
-            cells,
-            self.share.clone(),
-        )
+        Progress::in_run(&self.pass.name, dt_s, cells, self.share.clone())
     }
 }
 
@@ -99,7 +92,6 @@ pub fn run_passes(
                     pass,
                     dir: &dir,
                     start: PassStart::of(scn, p),
-                    duration_s: durations[p],
                     share: RunShare::of(p, &durations),
                 };
                 let result = backend.run_pass(&ctx)?;

@@ -23,12 +23,18 @@ pub struct RunFacts<'a> {
     pub out: &'a Path,
     /// The scenario file as given on the command line.
     pub scenario: &'a Path,
-    /// iceoryx2 node id of the soil server (`UniqueNodeId::value`): how an
-    /// outside vehicle finds the soil and tells that it is alive.
-    pub soil_node_id: u128,
-    /// Process id of the soil server, for a binding that can watch
-    /// processes but not iceoryx2 nodes.
-    pub soil_pid: u32,
+    /// The soil server of the run.
+    pub soil: SoilServer,
+}
+
+/// How an outside vehicle finds the soil server and tells that it is alive.
+#[derive(Debug, Clone, Copy)]
+pub struct SoilServer {
+    /// iceoryx2 node id (`UniqueNodeId::value`).
+    pub node_id: u128,
+    /// Process id, for a binding that can watch processes but not iceoryx2
+    /// nodes.
+    pub pid: u32,
 }
 
 /// One external vehicle of one pass: its environment (names and values)
@@ -169,9 +175,9 @@ pub fn prepare(
         ("ROADVIB_SOIL_LOAD", sim.soil_load.as_str().to_string()),
         ("ROADVIB_STATIC_RAMP_S", sim.static_ramp_s.to_string()),
         ("ROADVIB_ROAD_FILE", road_file.display().to_string()),
-        ("ROADVIB_SOIL_NODE_ID", facts.soil_node_id.to_string()),
+        ("ROADVIB_SOIL_NODE_ID", facts.soil.node_id.to_string()),
         ("ROADVIB_SOIL_NODE_NAME", "roadvib-soil".to_string()),
-        ("ROADVIB_SOIL_PID", facts.soil_pid.to_string()),
+        ("ROADVIB_SOIL_PID", facts.soil.pid.to_string()),
     ];
     env.extend(more.into_iter().map(|(k, val)| (k.to_string(), val)));
     Ok(ExternalVehicle { env, road_file })

@@ -92,8 +92,10 @@ impl<'a> Cosim<'a> {
             token: self.run.token(),
             out: self.out,
             scenario: self.scenario_path,
-            soil_node_id: s.ctl.soil_node_id(),
-            soil_pid: self.soil_pid,
+            soil: external::SoilServer {
+                node_id: s.ctl.soil_node_id(),
+                pid: self.soil_pid,
+            },
         };
         let mut vehicles = (0..pass.vehicles.len())
             .map(|v| orchestrate::spawn_vehicle(scn, &facts, p, v, ctx.dir))
