@@ -114,7 +114,7 @@ pub fn fit(ratio: f64, f1: f64, f2: f64) -> Result<QFit, SpecError> {
             "soil.damping.ratio",
             ratio,
             format!(
-                "too low a Q for memory = \"coarse-grained\": a cell's weight 4 Y_l = {lowest_weight:.3} \
+                "too low a Q for memory = \"coarse-grained\" (constant Q's default): a cell's weight 4 Y_l = {lowest_weight:.3} \
                  must be < 1 (positive relaxed modulus); use a smaller ratio or memory = \"full\""
             ),
         )),
@@ -122,7 +122,7 @@ pub fn fit(ratio: f64, f1: f64, f2: f64) -> Result<QFit, SpecError> {
             "soil.damping.f2_hz",
             f2,
             format!(
-                "memory = \"coarse-grained\": no positive 4-mechanism fit over {f1}..{f2} Hz; \
+                "memory = \"coarse-grained\" (constant Q's default): no positive 4-mechanism fit over {f1}..{f2} Hz; \
                  use a wider band or memory = \"full\""
             ),
         )),

@@ -153,9 +153,20 @@ fn coarse_bad_input_names_the_key() {
         ..low
     };
     assert_eq!(key(&s), "soil.damping.ratio");
-    // the same without a memory key: coarse grained is the default
+    // the same without a memory key: coarse grained is the default, and the
+    // message says so and names the way out
     s.damping.memory = None;
     assert_eq!(key(&s), "soil.damping.ratio");
+    match plan(&s, &[], 0.0005) {
+        Err(BuildError::Spec(e)) => {
+            let text = e.to_string();
+            assert!(
+                text.contains("constant Q's default") && text.contains("memory = \"full\""),
+                "{text}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
     // Q = 2.5 is fine with every mechanism in every cell
     s.damping.memory = Some("full".into());
     assert_eq!(key(&s), "ok");
