@@ -214,7 +214,12 @@ pub enum GridKind {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BlockSpec {
-    /// Depth of the block's top (m), a multiple of the spacing above.
+    /// Depth of the block's top (m), a multiple of the spacing above. Keep
+    /// the block's first two cells inside one layer, as `kind = "auto"`
+    /// does: an interface with a layer boundary there can blow up (on the
+    /// pavement's horizontal layers, a 0.125 m top block over a 0.25 m
+    /// block from 0.75 m, with the loam boundary at 1.1 m, did after 1.1 s;
+    /// soil/PERFORMANCE.md).
     pub top_m: f64,
     /// Spacing ratio to the block above: 2 or 3.
     pub factor: usize,

@@ -747,9 +747,17 @@ fn vx_against_the_top_block_spacing() {
 fn layered_vx_against_its_sublayers() {
     let gradings: [&[(f64, f64)]; 2] = [
         &[(0.3, 1.0), (0.1, 1.0), (0.03, 0.3), (0.01, 0.3)],
-        &[(0.3, 1.0), (0.1, 1.0), (0.03, 0.3)],
+        &[(0.3, 1.0), (0.1, 1.0), (0.03, 0.3), (0.01, 0.3)],
     ];
+    // FDCMP_REF_HZ: one band only ("20" or "40"; default both)
+    let only = std::env::var("FDCMP_REF_HZ").ok();
     for (case, gradings) in [COARSE, VALIDATION_GRID].into_iter().zip(gradings) {
+        if only
+            .as_deref()
+            .is_some_and(|f| f.parse::<f64>().ok() != Some(case.f_max_hz))
+        {
+            continue;
+        }
         let c = Case {
             receivers_x_m: &CONVERGENCE_X,
             ..case
@@ -779,6 +787,48 @@ fn layered_vx_against_its_sublayers() {
                     pz / fz
                 );
             }
+        }
+    }
+}
+
+/// The horizontal component against the top block's spacing on the
+/// validation grid (40 Hz, the validation scenario's domain, the absorbing
+/// layer 3 m thick): the automatic blocks under h = 0.25 m, and a top block
+/// of h = 0.125 m over the top 0.75 m (the pavement's 0.6 m and a row of
+/// loam 1) above blocks of 0.25 m to 2.5 m and 0.5 m below. A study,
+/// printed and not asserted: it fails only if a run blows up (its numbers
+/// are in `soil/PERFORMANCE.md`); `FDCMP_TOP` selects the spacings (a
+/// comma list, default "0.125").
+#[test]
+#[ignore = "convergence study: 10 minutes (0.25 m) and 40 minutes (0.125 m) on 2 cores"]
+fn vx_on_the_validation_grid_against_the_top_block() {
+    let which = std::env::var("FDCMP_TOP").unwrap_or_else(|_| "0.125".into());
+    for h in which.split(',') {
+        let c = match h.trim() {
+            "0.25" => Case {
+                name: "validation grid, top block 0.25 m",
+                ..VALIDATION_GRID
+            },
+            "0.125" => Case {
+                name: "validation grid, top block 0.125 m over 1.625 m",
+                h_m: 0.125,
+                pml_cells: 24,
+                grid: "[grid]\nkind = \"blocks\"\n[[grid.block]]\ntop_m = 1.625\nfactor = 2\n[[grid.block]]\ntop_m = 3.625\nfactor = 2\n",
+                ..VALIDATION_GRID
+            },
+            other => panic!("FDCMP_TOP: {other} is not 0.25 or 0.125"),
+        };
+        let report = compare(&Case {
+            receivers_x_m: &CONVERGENCE_X,
+            ..c
+        });
+        for &(x, pf, pl, rel, rx) in &report {
+            println!(
+                "  {}: x = {x} m: vz FD/layered {:.4} (relative RMS {:.1}%), vx FD/layered {rx:.4}",
+                c.name,
+                pf / pl,
+                100.0 * rel
+            );
         }
     }
 }
