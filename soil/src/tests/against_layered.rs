@@ -794,13 +794,15 @@ fn layered_vx_against_its_sublayers() {
 /// The horizontal component against the top block's spacing on the
 /// validation grid (40 Hz, the validation scenario's domain, the absorbing
 /// layer 3 m thick): the automatic blocks under h = 0.25 m, and a top block
-/// of h = 0.125 m over the top 0.75 m (the pavement's 0.6 m and a row of
-/// loam 1) above blocks of 0.25 m to 2.5 m and 0.5 m below. A study,
-/// printed and not asserted: it fails only if a run blows up (its numbers
-/// are in `soil/PERFORMANCE.md`); `FDCMP_TOP` selects the spacings (a
-/// comma list, default "0.125").
+/// of h = 0.125 m over the top 1.625 m above a block of 0.25 m to 3.625 m
+/// and 0.5 m below. Each block's first two cells lie in one layer (loam 3,
+/// layer 4): with the 0.25 m block from 0.75 m, the loam boundary at 1.1 m
+/// in its first cells, the run blew up after 1.1 s. A study, printed and
+/// not asserted: it fails only if a run blows up (its numbers are in
+/// `soil/PERFORMANCE.md`); `FDCMP_TOP` selects the spacings (a comma list,
+/// default "0.125").
 #[test]
-#[ignore = "convergence study: 10 minutes (0.25 m) and 40 minutes (0.125 m) on 2 cores"]
+#[ignore = "convergence study: 10 minutes (0.25 m) and 35 minutes (0.125 m) alone on 2 cores"]
 fn vx_on_the_validation_grid_against_the_top_block() {
     let which = std::env::var("FDCMP_TOP").unwrap_or_else(|_| "0.125".into());
     for h in which.split(',') {
