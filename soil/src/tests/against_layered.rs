@@ -797,10 +797,13 @@ fn layered_vx_against_its_sublayers() {
 /// of h = 0.125 m over the top 1.625 m above a block of 0.25 m to 3.625 m
 /// and 0.5 m below. Each block's first two cells lie in one layer (loam 3,
 /// layer 4): with the 0.25 m block from 0.75 m, the loam boundary at 1.1 m
-/// in its first cells, the run blew up after 1.1 s. A study, printed and
-/// not asserted: it fails only if a run blows up (its numbers are in
-/// `soil/PERFORMANCE.md`); `FDCMP_TOP` selects the spacings (a comma list,
-/// default "0.125").
+/// in its first cells, the run blew up after 1.1 s. This layout blew up
+/// too, after 0.43 s in the y absorbing layer under the pavement layers:
+/// the CPML defect that 24 absorbing cells show on this ground at 0.25 m
+/// as well. So the 0.125 m case cannot run through until that is fixed. A
+/// study, printed and not asserted: it fails only if a run blows up (its
+/// numbers are in `soil/PERFORMANCE.md`); `FDCMP_TOP` selects the spacings
+/// (a comma list, default "0.125").
 #[test]
 #[ignore = "convergence study: 10 minutes (0.25 m) and 35 minutes (0.125 m) alone on 2 cores"]
 fn vx_on_the_validation_grid_against_the_top_block() {
