@@ -118,9 +118,10 @@ pub(super) fn set_values(
 }
 
 /// The C strings an instantiation call is handed, alive for the call: the
-/// instance name, the FMU's token (`guid` in FMI 2.0, `instantiationToken`
-/// in FMI 3.0: the description's `guid` attribute either way) and where its
-/// resources are (a `file:` URI in FMI 2.0, a path in FMI 3.0).
+/// instance name, the FMU's token (the attribute `guid` in FMI 2.0,
+/// `instantiationToken` in FMI 3.0: the description's `guid` field either
+/// way) and where its resources are (a `file:` URI in FMI 2.0, a path in
+/// FMI 3.0).
 pub(super) struct InstanceStrings {
     /// The instance name (the vehicle's).
     pub name: CString,

@@ -19,11 +19,12 @@ const VERSION: FmiVersion = FmiVersion::V3;
 
 /// The FMI 3.0 functions of one loaded library used after instantiation.
 struct Api {
-    /// Exit initialisation, terminate, free.
-    life: Lifecycle,
     set_float64: ffi::SetFloat64,
     get_float64: ffi::GetFloat64,
     do_step: ffi::DoStep,
+    /// Exit initialisation, terminate, free (loaded after the functions
+    /// above, so a missing one of those is named first).
+    life: Lifecycle,
 }
 
 /// What the callbacks see (the instance environment): the instance's name
