@@ -19,7 +19,7 @@ pub(super) fn check(
     function: &'static str,
     status: Status,
     time_s: f64,
-) -> Result<(), CallError> {
+) -> Called {
     match status {
         ffi::OK | ffi::WARNING => Ok(()),
         s => Err(CallError {
@@ -109,7 +109,7 @@ pub(super) fn set_values(
     values: &[(u32, f64)],
     time_s: f64,
     set: impl FnOnce(&[u32], &[f64]) -> Status,
-) -> Result<(), CallError> {
+) -> Called {
     if values.is_empty() {
         return Ok(());
     }

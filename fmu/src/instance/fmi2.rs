@@ -3,7 +3,7 @@
 //! an FMU that interpolates its inputs, `fmi2DoStep`.
 
 use super::common::{Called, InstanceStrings, Lifecycle, check, log_line, set_values};
-use super::{CallError, LoadError, Setup, c_text};
+use super::{LoadError, Setup, c_text};
 use crate::description::FmiVersion;
 use crate::ffi::{Status, fmi2 as ffi};
 use std::ffi::c_void;
@@ -162,11 +162,7 @@ impl Fmi2 {
         self.api.set_real_input_derivatives.is_some()
     }
 
-    pub(super) fn set_input_slopes(
-        &mut self,
-        slopes: &[(u32, f64)],
-        time_s: f64,
-    ) -> Result<(), CallError> {
+    pub(super) fn set_input_slopes(&mut self, slopes: &[(u32, f64)], time_s: f64) -> Called {
         let Some(f) = self.api.set_real_input_derivatives else {
             return Ok(());
         };
@@ -186,7 +182,7 @@ impl Fmi2 {
         })
     }
 
-    pub(super) fn do_step(&mut self, time_s: f64, step_s: f64) -> Result<(), CallError> {
+    pub(super) fn do_step(&mut self, time_s: f64, step_s: f64) -> Called {
         // SAFETY: a live component.
         let s = unsafe { (self.api.do_step)(self.component, time_s, step_s, 1) };
         check(VERSION, "fmi2DoStep", s, time_s)

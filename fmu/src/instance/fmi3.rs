@@ -216,11 +216,7 @@ impl Fmi3 {
 
     /// Sets inputs at the current communication point; a ramped input
     /// starts its next ramp there, flat until its slope is set.
-    pub(super) fn set_inputs(
-        &mut self,
-        values: &[(u32, f64)],
-        time_s: f64,
-    ) -> Result<(), CallError> {
+    pub(super) fn set_inputs(&mut self, values: &[(u32, f64)], time_s: f64) -> Called {
         self.set_float64("fmi3SetFloat64", values, time_s)?;
         // SAFETY: no call into the FMU is running, so no other reference.
         let e = unsafe { &mut *self.env };
@@ -250,7 +246,7 @@ impl Fmi3 {
         }
     }
 
-    pub(super) fn do_step(&mut self, time_s: f64, step_s: f64) -> Result<(), CallError> {
+    pub(super) fn do_step(&mut self, time_s: f64, step_s: f64) -> Called {
         // SAFETY: no call into the FMU is running.
         unsafe {
             let e = &mut *self.env;

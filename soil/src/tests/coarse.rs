@@ -378,8 +378,7 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
                 format!("Q coarse {f}"),
             );
             // the phase speed within 0.2% of the harmonic average's and of
-            // the full model's closed form (the old bound on the harmonic
-            // side) (the grid's own dispersion, the
+            // the full model's closed form (the grid's own dispersion, the
             // elastic run's, is below 0.01% here)
             check((cc[n] / ch - 1.0).abs() < 2e-3, format!("c coarse {f}"));
             check(
