@@ -62,8 +62,8 @@ pub mod spec;
 mod tests;
 
 pub use engine::{EngineError, SoilEngine};
-pub use fd::decomp;
 pub use fd::{BlowUp, Simulation};
+pub use fd::{decomp, halo};
 pub use kernel::{Tuning, simd_available};
 pub use load::{PointSource, WheelId, WheelLoad};
 pub use model::{BlockReport, LayerReport, Plan};

@@ -94,7 +94,9 @@ pub fn derive(
         .iter()
         .map(|p| {
             json!({"name": p.name, "h_m": p.h_m, "nodes": [p.nx, p.ny, p.nz],
-                   "substeps_per_step": p.substeps})
+                   "substeps_per_step": p.substeps, "halo_planes": p.halo_planes,
+                   "velocity_exchanges_per_step": p.velocity_exchanges,
+                   "stress_exchanges_per_step": p.stress_exchanges})
         })
         .collect();
     Ok(json!({

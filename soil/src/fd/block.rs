@@ -139,6 +139,7 @@ impl Simulation {
             fp: (spec.footprint_x_m, spec.footprint_y_m),
             blow_every: spec.blowup_check_steps,
             blow_v: spec.blowup_velocity_m_s,
+            slab: None,
         }
     }
 }

@@ -64,7 +64,13 @@ impl Simulation {
 
     pub(super) fn stage_velocity_ghosts(&mut self) {
         let gr = GhostRows::new(&self.geo);
-        let items = plane_sets(&mut self.st.v, self.geo.plane_len(), HALO, self.geo.ny);
+        let own = self.own_planes();
+        let items: Vec<_> = plane_sets(&mut self.st.v, self.geo.plane_len(), HALO, self.geo.ny)
+            .into_iter()
+            .enumerate()
+            .filter(|(j, _)| own.contains(j))
+            .map(|(_, p)| p)
+            .collect();
         self.exec.for_each(items, |[vx, vy, vz]| {
             // free surface: vx, vy symmetric about k = 0; vz(-1/2) = vz(1/2)
             let (r1, rm1, r0) = (gr.row(1), gr.row(-1), gr.row(0));
@@ -89,7 +95,13 @@ impl Simulation {
 
     pub(super) fn stage_stress_ghosts(&mut self) {
         let gr = GhostRows::new(&self.geo);
-        let items = plane_sets(&mut self.st.s, self.geo.plane_len(), HALO, self.geo.ny);
+        let own = self.own_planes();
+        let items: Vec<_> = plane_sets(&mut self.st.s, self.geo.plane_len(), HALO, self.geo.ny)
+            .into_iter()
+            .enumerate()
+            .filter(|(j, _)| own.contains(j))
+            .map(|(_, p)| p)
+            .collect();
         self.exec.for_each(items, |[sxx, syy, szz, sxy, sxz, syz]| {
             let row = |k| gr.row(k);
             let (r0, r1, r2, rm1, rm2) = (row(0), row(1), row(2), row(-1), row(-2));

@@ -64,8 +64,11 @@
 //! the whole model's fastest P wave; `tests::blocks` checks it node by
 //! node).
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
+use super::halo::{Slab, exchange, planes};
 use crate::model::{Geometry, HALO};
 
 /// Offsets (x, y, depth) of the velocity components in cells (see
@@ -441,15 +444,37 @@ impl Fill {
     /// finer block), else on the destination's. With `add`, the result is
     /// added to the rows' values. Serial: [`run`] runs the fields in
     /// parallel.
-    fn apply(&self, dst: &mut [f32], dg: &Geometry, src: &[f32], sg: &Geometry, add: bool) {
+    fn apply(
+        &self,
+        dst: &mut [f32],
+        (dg, own): (&Geometry, Range<usize>),
+        src: &[f32],
+        sg: &Geometry,
+        add: bool,
+    ) {
         let (pl, px) = (dg.plane_len(), dg.padded().0);
         let (ty, n, nr) = (self.y.taps, sg.nx, self.rows.len());
         let x_first = self.planes.len() < dg.ny;
         // the length of the rows combined in depth
         let n1 = if x_first { dg.nx } else { n };
         let mut depth = vec![0.0f32; self.planes.len() * nr * n1];
+        // the source planes the destination's own planes read (a slab of a
+        // split grid fills only its own)
+        let reads = |j: usize| {
+            let (nodes, w) = (&self.y.nodes[j][..ty], &self.y.w[j][..ty]);
+            nodes
+                .iter()
+                .zip(w)
+                .filter(|(_, w)| **w != 0.0)
+                .map(|(n, _)| *n)
+        };
+        let first = own.clone().flat_map(reads).min().unwrap_or(0);
+        let last = own.clone().flat_map(reads).max().unwrap_or(0);
         let in_depth = |tmp: &mut Vec<f32>, (p, out): (usize, &mut [f32])| {
             let jp = self.planes[p] as isize;
+            if !(first..=last).contains(&self.planes[p]) {
+                return;
+            }
             for ((_, ks, wz), o) in self.rows.iter().zip(out.chunks_mut(n1)) {
                 let acc: &mut [f32] = if x_first { &mut tmp[..] } else { &mut o[..] };
                 acc.fill(0.0);
@@ -505,12 +530,12 @@ impl Fill {
                 }
             }
         };
-        let planes = &mut dst[HALO * pl..][..dg.ny * pl];
+        let planes = &mut dst[(HALO + own.start) * pl..][..own.len() * pl];
         let mut scratch = (tmp, vec![0.0f32; dg.nx]);
         planes
             .chunks_mut(pl)
             .enumerate()
-            .for_each(|jp| one(&mut scratch, jp));
+            .for_each(|(j, plane)| one(&mut scratch, (own.start + j, plane)));
     }
 
     /// `out` (the destination's nodes along x) interpolated from `row`
@@ -562,12 +587,13 @@ pub(crate) struct Interface {
 fn run<'f, const N: usize>(
     fills: impl IntoIterator<Item = &'f Fill>,
     dst: &mut [Vec<f32>; N],
-    dg: &Geometry,
+    (dg, ds): (&Geometry, &Option<Slab>),
     src: &[Vec<f32>; N],
     sg: &Geometry,
     par: bool,
     add: bool,
 ) {
+    let own = planes(ds, dg);
     // one fill per field: the work items write disjoint fields
     let mut fields: Vec<Option<&mut Vec<f32>>> = dst.iter_mut().map(Some).collect();
     let work: Vec<(&Fill, &mut Vec<f32>)> = fills
@@ -580,7 +606,8 @@ fn run<'f, const N: usize>(
             )
         })
         .collect();
-    let one = |(f, d): (&Fill, &mut Vec<f32>)| f.apply(d, dg, &src[f.field], sg, add);
+    let one =
+        |(f, d): (&Fill, &mut Vec<f32>)| f.apply(d, (dg, own.clone()), &src[f.field], sg, add);
     if par {
         work.into_par_iter().for_each(one);
     } else {
@@ -636,6 +663,12 @@ impl Interface {
         }
     }
 
+    /// Whether the lower block's ghost row next to the interface is
+    /// filtered in depth (factor 2), reading the upper block's ghost rows.
+    pub(crate) fn filtered(&self) -> bool {
+        !self.v.low8.is_empty()
+    }
+
     /// The fills of the 3 velocities (N = 3) or the 6 stresses (N = 6).
     fn set<const N: usize>(&self) -> &FillSet {
         if N == V_OFFSETS.len() {
@@ -645,6 +678,7 @@ impl Interface {
         }
     }
 
+    #[cfg(test)]
     /// Fill both blocks' ghost rows of the 3 velocities or the 6 stresses
     /// across the interface, both blocks at the same time.
     pub(crate) fn fill<const N: usize>(
@@ -655,12 +689,32 @@ impl Interface {
         lg: &Geometry,
         par: bool,
     ) {
-        let f = self.set::<N>();
-        run(&f.low, lower, lg, upper, ug, par, false);
-        run(&f.up, upper, ug, lower, lg, par, false);
-        run(&f.low8, lower, lg, upper, ug, par, false);
+        self.fill_slabs(upper, (ug, &None), lower, (lg, &None), par);
     }
 
+    /// [`Self::fill`] on the blocks' slabs of a split grid: each pass
+    /// reads the other block's planes next to the slab's faces as the
+    /// previous pass left them, so they are exchanged before it.
+    pub(crate) fn fill_slabs<const N: usize>(
+        &self,
+        upper: &mut [Vec<f32>; N],
+        (ug, us): (&Geometry, &Option<Slab>),
+        lower: &mut [Vec<f32>; N],
+        (lg, ls): (&Geometry, &Option<Slab>),
+        par: bool,
+    ) {
+        let f = self.set::<N>();
+        exchange(us, ug, upper);
+        run(&f.low, lower, (lg, ls), upper, ug, par, false);
+        exchange(ls, lg, lower);
+        run(&f.up, upper, (ug, us), lower, lg, par, false);
+        if !f.low8.is_empty() {
+            exchange(us, ug, upper);
+            run(&f.low8, lower, (lg, ls), upper, ug, par, false);
+        }
+    }
+
+    #[cfg(test)]
     /// Fill both blocks' velocity ghost rows across the interface.
     pub(crate) fn velocity(
         &self,
@@ -673,6 +727,7 @@ impl Interface {
         self.fill(upper, ug, lower, lg, par);
     }
 
+    #[cfg(test)]
     /// Fill both blocks' stress ghost rows across the interface.
     pub(crate) fn stress(
         &self,
@@ -694,7 +749,7 @@ impl Interface {
         upper: &[Vec<f32>; N],
         ug: &Geometry,
         lower: &mut [Vec<f32>; N],
-        lg: &Geometry,
+        lg: (&Geometry, &Option<Slab>),
         own_taps: bool,
         par: bool,
     ) {
@@ -712,7 +767,7 @@ impl Interface {
     pub(crate) fn to_upper<const N: usize>(
         &self,
         upper: &mut [Vec<f32>; N],
-        ug: &Geometry,
+        ug: (&Geometry, &Option<Slab>),
         lower: &[Vec<f32>; N],
         lg: &Geometry,
         filtered_only: bool,
@@ -730,7 +785,7 @@ impl Interface {
         upper: &[Vec<f32>; N],
         ug: &Geometry,
         lower: &mut [Vec<f32>; N],
-        lg: &Geometry,
+        lg: (&Geometry, &Option<Slab>),
         par: bool,
     ) {
         run(&self.set::<N>().low8_ghost, lower, lg, upper, ug, par, true);

@@ -325,7 +325,7 @@ impl LocalStep {
         gather(
             &top.geo,
             &top.st.s,
-            &self.sub.geo,
+            (&self.sub.geo, self.own()),
             &mut self.s_now,
             self.off,
         );
@@ -336,7 +336,7 @@ impl LocalStep {
         gather(
             &top.geo,
             &top.st.v,
-            &self.sub.geo,
+            (&self.sub.geo, self.own()),
             &mut self.v_now,
             self.off,
         );
@@ -353,7 +353,7 @@ impl LocalStep {
             }
         }
         scatter(
-            &self.sub.geo,
+            (&self.sub.geo, self.own()),
             &self.sub.st.v,
             &top.geo,
             &mut top.st.v,
@@ -367,7 +367,7 @@ impl LocalStep {
         gather(
             &top.geo,
             &top.st.s,
-            &self.sub.geo,
+            (&self.sub.geo, self.own()),
             &mut self.s_next,
             self.off,
         );
@@ -378,14 +378,14 @@ impl LocalStep {
             self.stress_substep(m);
         }
         scatter(
-            &self.sub.geo,
+            (&self.sub.geo, self.own()),
             &self.sub.st.s,
             &top.geo,
             &mut top.st.s,
             self.off,
         );
         for (d, m) in top.st.mem.iter_mut().zip(&self.sub.st.mem) {
-            scatter_own(&self.sub.geo, m, &top.geo, d, self.off);
+            scatter_own((&self.sub.geo, self.own()), m, &top.geo, d, self.off);
         }
     }
 
@@ -411,12 +411,12 @@ impl LocalStep {
     fn velocity_substep(&mut self, m: usize) {
         let (p, mid) = (self.p, (self.p - 1) / 2);
         let th = m as f32 / p as f32;
-        let sg = self.sub.geo.clone();
+        let (sg, own) = (self.sub.geo.clone(), self.own());
         let s = &mut self.sub.st.s;
         if m <= mid {
-            fill_halo(&sg, s, &self.s_now, &self.s_prev, 1.0 + th, -th);
+            fill_halo((&sg, own), s, &self.s_now, &self.s_prev, 1.0 + th, -th);
         } else {
-            fill_halo(&sg, s, &self.s_now, &self.s_next, 1.0 - th, th);
+            fill_halo((&sg, own), s, &self.s_now, &self.s_next, 1.0 - th, th);
         }
         self.sub.stage_velocity();
         self.sub.stage_loads_scaled(&self.src.0, 1.0 - th as f64);
@@ -430,9 +430,9 @@ impl LocalStep {
     fn stress_substep(&mut self, m: usize) {
         // v(n - 1/2) + tv (v(n + 1/2) - v(n - 1/2)) at n + (m + 1/2)/p
         let tv = (m as f32 + 0.5) / self.p as f32 + 0.5;
-        let sg = self.sub.geo.clone();
+        let (sg, own) = (self.sub.geo.clone(), self.own());
         fill_halo(
-            &sg,
+            (&sg, own),
             &mut self.sub.st.v,
             &self.v_prev,
             &self.v_now,
@@ -441,6 +441,11 @@ impl LocalStep {
         );
         self.sub.stage_stress();
         self.sub.stage_stress_ghosts();
+    }
+
+    /// The region's own y planes on a slab of a split grid (None: all).
+    fn own(&self) -> Own {
+        self.sub.slab.as_ref().map(|s| s.own.0..s.own.1)
     }
 
     /// The point sources that fall on the region's nodes, in its indices.
@@ -461,20 +466,28 @@ impl LocalStep {
     }
 }
 
+/// The y planes a copy between the region and the top block covers: a
+/// slab's own, or (None) the whole grid's.
+type Own = Option<std::ops::Range<usize>>;
+
 /// The top block's fields `src` (geometry `geo`) over the whole padded box
 /// of the region (geometry `sg`, column 0 at the top block's `off`), into
 /// `dst` in the region's layout.
 fn gather<const N: usize>(
     geo: &Geometry,
     src: &[Vec<f32>; N],
-    sg: &Geometry,
+    (sg, own): (&Geometry, Own),
     dst: &mut [Vec<f32>; N],
     off: usize,
 ) {
     let h = HALO as isize;
     let px = sg.nx + 2 * HALO;
+    let js = match own {
+        Some(r) => r.start as isize..r.end as isize,
+        None => -h..sg.ny as isize + h,
+    };
     for (d, s) in dst.iter_mut().zip(src) {
-        for j in -h..sg.ny as isize + h {
+        for j in js.clone() {
             for k in -h..sg.nz as isize + h {
                 let a = sg.idx(-h, j, k);
                 let b = geo.idx(off as isize - h, j, k);
@@ -487,7 +500,7 @@ fn gather<const N: usize>(
 /// The region's own nodes (with its free-surface and symmetry ghosts) into
 /// the top block's fields.
 fn scatter<const N: usize>(
-    sg: &Geometry,
+    (sg, own): (&Geometry, Own),
     src: &[Vec<f32>; N],
     geo: &Geometry,
     dst: &mut [Vec<f32>; N],
@@ -500,10 +513,10 @@ fn scatter<const N: usize>(
     let hi = sg.nx as isize + if sg.periodic_x { h } else { 0 };
     let n = (hi - lo) as usize;
     // with periodic y the region's own ghost planes are its images too
-    let js = if sg.periodic_y {
-        -h..sg.ny as isize + h
-    } else {
-        0..sg.ny as isize
+    let js = match own {
+        Some(r) => r.start as isize..r.end as isize,
+        None if sg.periodic_y => -h..sg.ny as isize + h,
+        None => 0..sg.ny as isize,
     };
     for (d, s) in dst.iter_mut().zip(src) {
         for j in js.clone() {
@@ -519,7 +532,7 @@ fn scatter<const N: usize>(
 /// The region's own nodes of a state without halo (the damping's, see
 /// [`crate::kernel::StressItem`]) into the top block's.
 fn scatter_own<const N: usize>(
-    sg: &Geometry,
+    (sg, own): (&Geometry, Own),
     src: &[Vec<f32>; N],
     geo: &Geometry,
     dst: &mut [Vec<f32>; N],
@@ -527,7 +540,7 @@ fn scatter_own<const N: usize>(
 ) {
     let n = sg.nx;
     for (d, s) in dst.iter_mut().zip(src) {
-        for j in 0..sg.ny {
+        for j in own.clone().unwrap_or(0..sg.ny) {
             for k in 0..sg.nz {
                 let (a, b) = (sg.own_idx(0, j, k), geo.own_idx(off, j, k));
                 d[b..b + n].copy_from_slice(&s[a..a + n]);
@@ -540,7 +553,7 @@ fn scatter_own<const N: usize>(
 /// rows, in the y planes 0..ny; the region's own ghost stages fill the
 /// others) set to wa a + wb b of two snapshots.
 fn fill_halo<const N: usize>(
-    sg: &Geometry,
+    (sg, own): (&Geometry, Own),
     dst: &mut [Vec<f32>; N],
     a: &[Vec<f32>; N],
     b: &[Vec<f32>; N],
@@ -557,7 +570,8 @@ fn fill_halo<const N: usize>(
                 d[q] = wa * a[q] + wb * b[q];
             }
         };
-        for j in 0..sg.ny as isize {
+        for j in own.clone().unwrap_or(0..sg.ny) {
+            let j = j as isize;
             for k in -h..nz + h {
                 let row = sg.idx(-h, j, k);
                 if k >= nz {

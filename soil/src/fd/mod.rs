@@ -15,7 +15,9 @@
 //! - [`exec`]: the thread pool and the per-plane work items;
 //! - [`simulation`]: the model that owns the blocks, its receivers and clock;
 //! - [`decomp`]: the split of every block into slabs along y for N
-//!   processes and its communication cost (planning only).
+//!   processes and its communication cost;
+//! - [`halo`]: one rank's slab and the exchange of the planes next to its
+//!   faces.
 //!
 //! All blocks share one time step, unless local time stepping gives the
 //! pavement region of the top block substeps of its own inside it
@@ -35,6 +37,7 @@ pub mod decomp;
 #[cfg(test)]
 pub(crate) mod energy;
 pub(crate) mod exec;
+pub mod halo;
 pub(crate) mod interface;
 pub(crate) mod layout;
 pub(crate) mod local;

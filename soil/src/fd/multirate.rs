@@ -59,6 +59,7 @@
 
 use super::Simulation;
 use super::block::State;
+use super::halo::{Slab, exchange, planes};
 use super::step::pair;
 use crate::model::{Geometry, HALO};
 
@@ -166,6 +167,10 @@ impl LowerRate {
         }
         // the ghost rows on both sides at n + 1/2 exactly, as with one step
         couple(top, velocities, (&self.v_now, &self.v_now, 0.0, 1.0), true);
+        // the receivers' taps reach the planes next to a slab's faces
+        for b in &mut top.lower {
+            exchange(&b.slab, &b.geo, &mut b.st.v);
+        }
         self.mid = top
             .receivers
             .iter()
@@ -262,16 +267,20 @@ fn couple<const N: usize>(
     (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
     full: bool,
 ) {
-    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-    let ((uf, ug), (lf, lg)) = ((field(up.0), up.1), (field(low.0), low.1));
+    let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
+    let ((uf, ug, us), (lf, lg, ls)) = ((field(up.0), up.1, up.2), (field(low.0), low.1, low.2));
     let iface = &top.ifaces[0];
     top.exec.install(|par| {
         // the top block's ghost rows read block 1's unfiltered ghost rows,
         // as with one step for all
-        set_ghosts(lg, lf, &a.plain, &b.plain, wa, wb);
-        iface.to_upper(uf, ug, lf, lg, !full, par);
-        set_ghosts(lg, lf, &a.own, &b.own, wa, wb);
-        iface.add_ghost_taps(uf, ug, lf, lg, par);
+        set_ghosts((lg, ls), lf, &a.plain, &b.plain, wa, wb);
+        exchange(ls, lg, lf);
+        iface.to_upper(uf, (ug, us), lf, lg, !full, par);
+        set_ghosts((lg, ls), lf, &a.own, &b.own, wa, wb);
+        if iface.filtered() {
+            exchange(us, ug, uf);
+            iface.add_ghost_taps(uf, ug, lf, (lg, ls), par);
+        }
     });
 }
 
@@ -292,22 +301,28 @@ fn restrict<const N: usize>(
     field: fn(&mut State) -> &mut [Vec<f32>; N],
     out: &mut Kept<N>,
 ) {
-    let (up, low) = pair(&mut top.st, &top.geo, &mut top.lower, 0);
-    let ((uf, ug), (lf, lg)) = ((&*field(up.0), up.1), (field(low.0), low.1));
+    let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
+    let ((uf, ug, us), (lf, lg, ls)) = ((field(up.0), up.1, up.2), (field(low.0), low.1, low.2));
+    exchange(us, ug, uf);
+    let uf = &*uf;
     let iface = &top.ifaces[0];
     top.exec.install(|par| {
-        iface.to_lower(uf, ug, lf, lg, false, par);
-        save_ghosts(lg, lf, &mut out.plain);
-        iface.to_lower(uf, ug, lf, lg, true, par);
-        save_ghosts(lg, lf, &mut out.own);
+        iface.to_lower(uf, ug, lf, (lg, ls), false, par);
+        save_ghosts((lg, ls), lf, &mut out.plain);
+        iface.to_lower(uf, ug, lf, (lg, ls), true, par);
+        save_ghosts((lg, ls), lf, &mut out.own);
     });
 }
 
 /// Copy the ghost rows of every field of block `g` into `out`.
-fn save_ghosts<const N: usize>(g: &Geometry, f: &[Vec<f32>; N], out: &mut [Vec<f32>; N]) {
+fn save_ghosts<const N: usize>(
+    (g, slab): (&Geometry, &Option<Slab>),
+    f: &[Vec<f32>; N],
+    out: &mut [Vec<f32>; N],
+) {
     let n = HALO * g.padded().0;
     for (o, f) in out.iter_mut().zip(f) {
-        for j in 0..g.ny {
+        for j in planes(slab, g) {
             o[j * n..][..n].copy_from_slice(&f[ghost_start(g, j)..][..n]);
         }
     }
@@ -315,7 +330,7 @@ fn save_ghosts<const N: usize>(g: &Geometry, f: &[Vec<f32>; N], out: &mut [Vec<f
 
 /// Set the ghost rows of every field of block `g` to wa a + wb b.
 fn set_ghosts<const N: usize>(
-    g: &Geometry,
+    (g, slab): (&Geometry, &Option<Slab>),
     f: &mut [Vec<f32>; N],
     a: &[Vec<f32>; N],
     b: &[Vec<f32>; N],
@@ -324,7 +339,7 @@ fn set_ghosts<const N: usize>(
 ) {
     let n = HALO * g.padded().0;
     for ((f, a), b) in f.iter_mut().zip(a).zip(b) {
-        for j in 0..g.ny {
+        for j in planes(slab, g) {
             let dst = &mut f[ghost_start(g, j)..][..n];
             for ((d, &x), &y) in dst.iter_mut().zip(&a[j * n..][..n]).zip(&b[j * n..][..n]) {
                 *d = wa * x + wb * y;

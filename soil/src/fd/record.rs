@@ -3,6 +3,7 @@
 //! footprints, and snapshots.
 
 use super::Simulation;
+use super::halo::exchange;
 use crate::load::weights_1d;
 use crate::model::Geometry;
 use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, VolumeField, grid_to_z_up};
@@ -27,13 +28,21 @@ fn receiver_velocity(top: &[Vec<f32>; 3], lower: &[Simulation], rc: &Receiver) -
 
 impl Simulation {
     pub(super) fn stage_record(&mut self) {
+        // the receivers' taps and the surface speed reach the planes next
+        // to a slab's faces
+        exchange(&self.slab, &self.geo, &mut self.st.v);
+        if self.rate.is_none() {
+            for b in &mut self.lower {
+                exchange(&b.slab, &b.geo, &mut b.st.v);
+            }
+        }
         let g = &self.geo;
-        let (nx, ny) = (g.nx, g.ny);
+        let nx = g.nx;
         let [vx, vy, vz] = &self.st.v;
         let lower = &self.lower;
         let dt = self.dt;
         let sy = g.plane_len();
-        for j in 0..ny {
+        for j in self.own_planes() {
             let b = g.idx(0, j as isize, 0);
             for i in 0..nx {
                 let id = b + i;

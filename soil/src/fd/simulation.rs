@@ -1,11 +1,13 @@
 //! The FD ground model: the top grid block, which owns the deeper blocks
 //! and the interfaces between them, its receivers and its clock.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use super::block::{Coefs, State};
 use super::cpml::{PmlInfo, PmlPsi};
+use super::decomp::Decomposition;
 use super::exec::Exec;
+use super::halo::{Halo, Slab, SlabError, Tally};
 use super::interface::Interface;
 use super::layout;
 use super::local::LocalStep;
@@ -14,7 +16,7 @@ use super::record::{Receiver, interp_taps};
 #[cfg(test)]
 use super::step::pair;
 use crate::kernel::{self, Tuning};
-use crate::model::{Geometry, GroundProfile, Plan, stack_plan};
+use crate::model::{Geometry, GroundProfile, HALO, Plan, stack_plan};
 use crate::output::Trace;
 use crate::spec::{ReceiverSpec, SoilSpec, validate_receivers};
 use crate::{BuildError, Parallelism};
@@ -54,6 +56,9 @@ pub struct Simulation {
     pub(super) blow_every: usize,
     pub(super) blow_v: f64,
     pub(super) out_every: usize,
+    /// This block's slab when the grid is split along y between ranks
+    /// ([`super::halo`]): only its own planes are updated.
+    pub(super) slab: Option<Slab>,
 }
 
 impl Simulation {
@@ -161,6 +166,72 @@ impl Simulation {
             });
         }
         Ok(top)
+    }
+
+    /// Make this model rank `rank`'s slab of `d`, the split of its grid
+    /// along y ([`super::decomp::decompose`] of its plan), linked to the
+    /// neighbouring ranks by `link`: from then on it updates only its own
+    /// y planes in every block and the pavement region, and takes the
+    /// planes next to its faces from its neighbours ([`super::halo`]).
+    pub fn join_slabs(
+        &mut self,
+        d: &Decomposition,
+        rank: usize,
+        link: Arc<dyn Halo>,
+    ) -> Result<(), SlabError> {
+        let parts = 1 + usize::from(self.lts.is_some()) + self.lower.len();
+        if d.parts.len() != parts {
+            return Err(SlabError::Parts {
+                want: d.parts.len(),
+                got: parts,
+            });
+        }
+        let tally = Arc::new(Mutex::new(Tally::default()));
+        let slab = |p| Slab::new(d, rank, p, link.clone(), tally.clone());
+        self.slab = Some(slab(0)?);
+        let mut p = 1;
+        if let Some(l) = self.lts.as_deref_mut() {
+            l.sub_mut().slab = Some(slab(1)?);
+            p = 2;
+        }
+        for b in &mut self.lower {
+            b.slab = Some(slab(p)?);
+            p += 1;
+        }
+        Ok(())
+    }
+
+    /// What this slab has exchanged with its neighbours (None for a
+    /// whole grid).
+    pub fn halo_tally(&self) -> Option<Tally> {
+        self.slab.as_ref().map(Slab::tally)
+    }
+
+    /// The rank whose slab of `d` records receiver `r` (in the order the
+    /// model was built with): the one owning the y plane of its first taps.
+    pub fn receiver_rank(&self, d: &Decomposition, r: usize) -> usize {
+        let rc = &self.receivers[r];
+        let g = if rc.block == 0 {
+            &self.geo
+        } else {
+            &self.lower[rc.block - 1].geo
+        };
+        let part = if rc.block == 0 {
+            0
+        } else {
+            rc.block + usize::from(self.lts.is_some())
+        };
+        let j = rc
+            .taps
+            .iter()
+            .flatten()
+            .map(|&(id, _)| id / g.plane_len())
+            .min()
+            .map_or(0, |p| p.saturating_sub(HALO));
+        d.slabs
+            .iter()
+            .position(|s| (s.nodes[part].0..s.nodes[part].1).contains(&j))
+            .unwrap_or(d.slabs.len() - 1)
     }
 
     pub(super) fn wrap(&self, n: i64, len: usize, periodic: bool) -> Option<usize> {
@@ -296,7 +367,7 @@ impl Simulation {
             fill(b);
         }
         for (b, f) in self.ifaces.iter().enumerate() {
-            let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
+            let (up, low) = pair(&mut self.st, &self.geo, &self.slab, &mut self.lower, b);
             self.exec
                 .install(|par| f.velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
         }
@@ -349,7 +420,7 @@ impl Simulation {
             fill(b);
         }
         for (b, f) in self.ifaces.iter().enumerate() {
-            let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
+            let (up, low) = pair(&mut self.st, &self.geo, &self.slab, &mut self.lower, b);
             self.exec.install(|par| {
                 f.velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par);
                 f.stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par);

@@ -26,6 +26,7 @@ use super::Simulation;
 use super::block::State;
 use super::cpml::plane_regs;
 use super::exec::plane_sets;
+use super::halo::{Slab, exchange};
 use super::local::LocalStep;
 use super::multirate::LowerRate;
 use crate::kernel::{self, StressItem, VelItem};
@@ -186,9 +187,10 @@ impl Simulation {
     /// down.
     pub(super) fn fill_interfaces_velocity(&mut self, first: usize) {
         for (b, f) in self.ifaces.iter().enumerate().skip(first) {
-            let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
-            self.exec
-                .install(|par| f.velocity(&mut up.0.v, up.1, &mut low.0.v, low.1, par));
+            let (up, low) = pair(&mut self.st, &self.geo, &self.slab, &mut self.lower, b);
+            self.exec.install(|par| {
+                f.fill_slabs(&mut up.0.v, (up.1, up.2), &mut low.0.v, (low.1, low.2), par)
+            });
         }
     }
 
@@ -196,9 +198,10 @@ impl Simulation {
     /// down.
     pub(super) fn fill_interfaces_stress(&mut self, first: usize) {
         for (b, f) in self.ifaces.iter().enumerate().skip(first) {
-            let (up, low) = pair(&mut self.st, &self.geo, &mut self.lower, b);
-            self.exec
-                .install(|par| f.stress(&mut up.0.s, up.1, &mut low.0.s, low.1, par));
+            let (up, low) = pair(&mut self.st, &self.geo, &self.slab, &mut self.lower, b);
+            self.exec.install(|par| {
+                f.fill_slabs(&mut up.0.s, (up.1, up.2), &mut low.0.s, (low.1, low.2), par)
+            });
         }
     }
 
@@ -212,6 +215,11 @@ impl Simulation {
             b.stage_stress_ghosts();
         }
         self.fill_interfaces_stress(0);
+    }
+
+    /// The y planes this block updates: all of them, or its slab's own.
+    pub(super) fn own_planes(&self) -> std::ops::Range<usize> {
+        super::halo::planes(&self.slab, &self.geo)
     }
 
     /// Stage 8: count the step, check for blow-up in every block.
@@ -233,6 +241,8 @@ impl Simulation {
     /// Stage 1: velocity update of every node, interior scheme and CPML
     /// corrections fused per row ([`kernel`]), over runs of y planes.
     pub(super) fn stage_velocity(&mut self) {
+        exchange(&self.slab, &self.geo, &mut self.st.s);
+        let own = self.own_planes();
         let g = &self.geo;
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let pl = g.plane_len();
@@ -244,6 +254,7 @@ impl Simulation {
             .into_iter()
             .zip(regs)
             .enumerate()
+            .filter(|(j, _)| own.contains(j))
             .map(|(j, (v, regs))| VelItem { j, v, regs })
             .collect();
         let x = kernel::VelInputs {
@@ -252,7 +263,7 @@ impl Simulation {
             s,
             a1: self.a1,
         };
-        let per = ny.div_ceil(self.chunks).max(1);
+        let per = items.len().div_ceil(self.chunks).max(1);
         let work: Vec<&mut [VelItem]> = items.chunks_mut(per).collect();
         self.exec.for_each(work, |ch| kernel::vel_chunk(&x, ch));
     }
@@ -261,6 +272,8 @@ impl Simulation {
     /// constant-Q memory variables) and
     /// CPML corrections, fused per row.
     pub(super) fn stage_stress(&mut self) {
+        exchange(&self.slab, &self.geo, &mut self.st.v);
+        let own = self.own_planes();
         let g = &self.geo;
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let pl = g.plane_len();
@@ -288,6 +301,7 @@ impl Simulation {
             .zip(mem)
             .zip(regs)
             .enumerate()
+            .filter(|(j, _)| own.contains(j))
             .map(|(j, (((s, prev), mem), regs))| StressItem {
                 j,
                 s,
@@ -302,10 +316,10 @@ impl Simulation {
             v,
             dm: &self.damp,
         };
-        let per = ny.div_ceil(self.chunks).max(1);
+        let per = items.len().div_ceil(self.chunks).max(1);
         // one scratch per work item: a missing one would skip planes
         assert!(
-            ny.div_ceil(per) <= self.scratch.len(),
+            items.len().div_ceil(per) <= self.scratch.len(),
             "a work item without scratch"
         );
         let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
@@ -322,19 +336,35 @@ impl Simulation {
     /// loads interpolated in time).
     pub(super) fn stage_loads_scaled(&mut self, src: &[PointSource], f: f64) {
         let h2 = self.geo.h * self.geo.h;
+        let pl = self.geo.plane_len();
         let vz = &mut self.st.v[2];
-        for s in src {
+        // a split grid's slab takes the sources on its own planes
+        let theirs = |s: &PointSource| {
+            self.slab
+                .as_ref()
+                .is_some_and(|sl| !sl.owns(s.index / pl - HALO))
+        };
+        for s in src.iter().filter(|s| !theirs(s)) {
             // + pushes down = + depth axis (the grid's vz is positive down)
             vz[s.index] += (self.c.cvz[s.i] as f64 * (s.weight * f) / h2) as f32;
         }
     }
 
     pub(super) fn check_blowup(&self) -> Result<(), BlowUp> {
+        // a slab of a split grid checks its own planes, which alone it
+        // updates (the others hold stale copies)
+        let own = self.own_planes();
+        let pl = self.geo.plane_len();
+        let span = (own.start + HALO) * pl..(own.end + HALO) * pl;
+        let whole = self.slab.is_none();
         let sum: f64 = self
             .st
             .v
             .iter()
-            .map(|f| f.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>())
+            .map(|f| {
+                let f = if whole { &f[..] } else { &f[span.clone()] };
+                f.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>()
+            })
             .sum();
         if sum.is_finite() && sum.sqrt() <= self.blow_v {
             return Ok(());
@@ -347,7 +377,7 @@ impl Simulation {
             let (i, k, j) = (id % px, (id / px) % pz, id / (px * pz));
             (HALO..HALO + g.nx).contains(&i)
                 && (HALO..HALO + g.nz).contains(&k)
-                && (HALO..HALO + g.ny).contains(&j)
+                && (HALO + own.start..HALO + own.end).contains(&j)
         };
         'outer: for (c, f) in self.st.v.iter().enumerate() {
             for (id, &x) in f.iter().enumerate().filter(|(id, _)| phys(*id)) {
@@ -382,15 +412,19 @@ impl Simulation {
 pub(super) fn pair<'a>(
     st: &'a mut State,
     geo: &'a Geometry,
+    slab: &'a Option<Slab>,
     lower: &'a mut [Simulation],
     b: usize,
-) -> ((&'a mut State, &'a Geometry), (&'a mut State, &'a Geometry)) {
+) -> (Side<'a>, Side<'a>) {
     if b == 0 {
         let l = &mut lower[0];
-        ((st, geo), (&mut l.st, &l.geo))
+        ((st, geo, slab), (&mut l.st, &l.geo, &l.slab))
     } else {
         let (a, c) = lower.split_at_mut(b);
         let (u, l) = (&mut a[b - 1], &mut c[0]);
-        ((&mut u.st, &u.geo), (&mut l.st, &l.geo))
+        ((&mut u.st, &u.geo, &u.slab), (&mut l.st, &l.geo, &l.slab))
     }
 }
+
+/// One block of a [`pair`]: its state, geometry and slab.
+pub(super) type Side<'a> = (&'a mut State, &'a Geometry, &'a Option<Slab>);

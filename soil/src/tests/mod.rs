@@ -99,6 +99,7 @@ mod medium;
 mod multirate;
 mod plane;
 mod pml_stability;
+mod slabs;
 mod sources;
 
 use crate::spec::{Absorbing, Bottom, DampingKind, DampingSpec, Domain, Lateral, SoilSpec};

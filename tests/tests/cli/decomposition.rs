@@ -27,8 +27,8 @@ fn check_ranks_adds_the_decomposition_and_keeps_every_key() {
     let dec = &d["soil"]["decomposition"];
     assert_eq!(dec["ranks"], 3);
     assert_eq!(
-        dec["max_ranks"], 34,
-        "69 nodes of the coarse block along y, 2 per slab"
+        dec["max_ranks"], 23,
+        "69 nodes of the coarse block along y, 3 per slab"
     );
     let share = dec["communication_share"].as_f64().unwrap();
     assert!(share > 0.0 && share < 1.0, "{share}");
@@ -90,7 +90,7 @@ fn check_ranks_prints_the_corridor_on_64_ranks() {
 
 #[test]
 fn bad_rank_counts_exit_2_naming_the_option_and_the_range() {
-    for n in ["0", "35"] {
+    for n in ["0", "24"] {
         let o = roadvib(
             BIN,
             &["check", "scenarios/lombaert2003-plateau.toml", "--ranks", n],
@@ -98,7 +98,7 @@ fn bad_rank_counts_exit_2_naming_the_option_and_the_range() {
         assert_eq!(o.status.code(), Some(2), "--ranks {n}: {}", stderr(&o));
         let err = stderr(&o);
         assert!(err.contains(&format!("--ranks {n}")), "{err}");
-        assert!(err.contains("1 to 34"), "{err}");
+        assert!(err.contains("1 to 23"), "{err}");
         assert!(stdout(&o).is_empty(), "{}", stdout(&o));
     }
     let o = roadvib(BIN, &["check", "--help"]);

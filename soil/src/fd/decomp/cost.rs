@@ -4,9 +4,10 @@
 //!
 //! # Model
 //!
-//! One rank per core, at `mcells_per_s` cell updates per second each. Per
-//! substep of a part, a rank has two exchanges (the velocities, then the
-//! stresses); in each it sends to both neighbours at once, so one
+//! One rank per core, at `mcells_per_s` cell updates per second each. A
+//! part's exchanges per top step are those of
+//! [`super::YGrid::count_exchanges`] (of its velocities or its stresses);
+//! in each a rank sends to both neighbours at once, so one
 //! exchange costs one latency plus both faces' bytes over the bandwidth
 //! (the neighbours' messages share the rank's link). Without overlap a
 //! rank's step is its compute plus its exchanges. With overlap it first
@@ -21,8 +22,7 @@
 use serde::Serialize;
 use thiserror::Error;
 
-use super::{BYTES_PER_VALUE, Decomposition, STRESS_FIELDS, VELOCITY_FIELDS};
-use crate::model::HALO;
+use super::{BYTES_PER_VALUE, Decomposition};
 
 /// A network between the ranks.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -135,12 +135,8 @@ pub fn estimate(
                 d.parts
                     .iter()
                     .map(|p| {
-                        let face = (s.faces * HALO * p.nx * p.nz * BYTES_PER_VALUE) as f64;
-                        let stages = [VELOCITY_FIELDS, STRESS_FIELDS]
-                            .iter()
-                            .map(|&f| l + face * f as f64 / b)
-                            .sum::<f64>();
-                        p.substeps as f64 * stages
+                        let bytes = s.faces * p.values_per_face() * BYTES_PER_VALUE;
+                        p.messages_per_face() as f64 * l + bytes as f64 / b
                     })
                     .sum()
             };

@@ -1,5 +1,6 @@
-//! Domain decomposition of the FD grid for N processes (ranks): planning
-//! only, nothing is exchanged here.
+//! Domain decomposition of the FD grid for N processes (ranks): where the
+//! slabs lie and what they exchange (the exchange itself is
+//! [`crate::halo`]).
 //!
 //! The grid is cut into N slabs along y, the road direction, where the
 //! domain is longest. Every slab boundary lies on a y node of the coarsest
@@ -7,8 +8,9 @@
 //! of every block (and of the pavement region). The slabs balance the cost
 //! per step of the top block: each part's cells times its steps per top
 //! step ([`split`]), not the plain cell count. Each slab is at least
-//! [`HALO`] nodes deep in every part, so a halo never reaches past the
-//! neighbouring slab. [`cost`] turns the slabs into a time per step on a
+//! [`MIN_COLUMNS`] coarse columns wide, so it holds at least a halo's depth
+//! of planes in every part ([`crate::halo::depth`]) and a halo never
+//! reaches past the neighbouring slab. [`cost`] turns the slabs into a time per step on a
 //! network.
 
 pub mod cost;
@@ -42,15 +44,16 @@ pub enum DecompError {
     },
     /// More ranks than slabs at least a halo deep.
     #[error(
-        "{ranks} ranks: this grid allows 1 to {max}, each slab at least {halo} nodes deep along y \
-         in every block (the coarsest block has {columns} nodes along y)"
+        "{ranks} ranks: this grid allows 1 to {max}, each slab at least {halo} nodes of the \
+         coarsest block deep along y (it has {columns})"
     )]
     TooManyRanks {
         /// The ranks asked for.
         ranks: usize,
         /// The most ranks the grid allows.
         max: usize,
-        /// The slabs' smallest depth (nodes of the coarsest block).
+        /// The slabs' smallest depth (nodes of the coarsest block,
+        /// [`MIN_COLUMNS`]).
         halo: usize,
         /// Nodes of the coarsest block along y.
         columns: usize,
@@ -90,14 +93,14 @@ pub struct Slab {
 /// The slabs of N ranks.
 ///
 /// Halo bytes, per top step and rank: for each part (each block and the
-/// pavement region), its substeps per top step times two exchanges per
-/// substep (the 3 velocities after the velocity stage, the 6 stresses after
-/// the stress stage), each sending [`HALO`] planes of nx x nz f32 values
-/// across each face. Not counted: the CPML memory variables and the
-/// damping's memory fields, which are updated point by point from the
-/// wave fields' derivatives and so never cross a slab boundary; the block
-/// interfaces' ghost rows, which are filled from fields the halos already
-/// hold; and the loads and receivers, which are few bytes.
+/// pavement region), the exchanges of [`YGrid::count_exchanges`] (of the
+/// 3 velocities or the 6 stresses), each sending the part's halo depth of
+/// whole padded
+/// planes of f32 values across each face, as [`crate::halo`] does. Not
+/// exchanged: the CPML memory variables and the damping's memory fields,
+/// which are updated point by point from the wave fields' derivatives and
+/// so never cross a slab boundary; and the loads and receivers, which
+/// every rank takes from the whole list.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Decomposition {
     /// Ranks (slabs).
@@ -119,9 +122,16 @@ pub fn decompose(plan: &Plan, ranks: usize) -> Result<Decomposition, DecompError
     decompose_grid(&YGrid::from_plan(plan), ranks)
 }
 
-/// The most ranks `grid` allows: slabs of [`HALO`] coarse columns.
+/// Coarse columns of the thinnest slab: 2 would hold 2 planes of the
+/// coarsest block (its halo's depth) and 4 of a block above an interface,
+/// but the last column of a non-periodic grid holds a single node, so a
+/// last slab of 2 columns would hold only 3 planes of a block half as
+/// coarse as the coarsest.
+pub const MIN_COLUMNS: usize = 3;
+
+/// The most ranks `grid` allows: slabs of [`MIN_COLUMNS`] coarse columns.
 pub fn max_ranks(grid: &YGrid) -> usize {
-    (grid.columns() / HALO).max(1)
+    (grid.columns() / MIN_COLUMNS).max(1)
 }
 
 /// The slabs of `ranks` ranks over `grid`.
@@ -135,12 +145,12 @@ pub fn decompose_grid(grid: &YGrid, ranks: usize) -> Result<Decomposition, Decom
         return Err(DecompError::TooManyRanks {
             ranks,
             max,
-            halo: HALO,
+            halo: MIN_COLUMNS,
             columns,
         });
     }
     let weights: Vec<f64> = (0..columns).map(|c| grid.updates_of(c, c + 1)).collect();
-    let min_width = if ranks == 1 { columns } else { HALO };
+    let min_width = if ranks == 1 { columns } else { MIN_COLUMNS };
     let bounds = split::balanced(&weights, ranks, min_width);
     let slabs = bounds
         .windows(2)
@@ -174,9 +184,8 @@ fn slab(grid: &YGrid, ranks: usize, rank: usize, c0: usize, c1: usize) -> Slab {
         cells.push((b - a) * plane);
         updates += ((b - a) * plane * part.substeps) as f64;
         boundary += ((faces * HALO).min(b - a) * plane * part.substeps) as f64;
-        let fields = VELOCITY_FIELDS + STRESS_FIELDS;
-        bytes += part.substeps * faces * HALO * plane * fields * BYTES_PER_VALUE;
-        messages += part.substeps * faces * 2;
+        bytes += faces * part.values_per_face() * BYTES_PER_VALUE;
+        messages += faces * part.messages_per_face();
     }
     let top = nodes[0];
     let y_max_m = if rank + 1 < ranks || grid.periodic {

@@ -1,8 +1,8 @@
 use super::*;
 use crate::spec::GridSpec;
 
-/// Two blocks by hand: the top one 5 x 9 x 3 nodes at h = 0.5 m from
-/// y = -1 m, the deeper one 3 x 5 x 4 at 1 m with 3 steps per top step.
+/// Two blocks by hand: the top one 5 x 17 x 3 nodes at h = 0.5 m from
+/// y = -1 m, the deeper one 3 x 9 x 4 at 1 m with 3 steps per top step.
 fn two_blocks(periodic: bool) -> YGrid {
     let part = |name: &str, h_m, nx, ny, nz, ratio, substeps| Part {
         name: name.into(),
@@ -13,9 +13,12 @@ fn two_blocks(periodic: bool) -> YGrid {
         ratio,
         substeps,
         is_block: true,
+        halo_planes: 0,
+        velocity_exchanges: 0,
+        stress_exchanges: 0,
     };
-    let (ny0, ny1) = if periodic { (8, 4) } else { (9, 5) };
-    YGrid {
+    let (ny0, ny1) = if periodic { (16, 8) } else { (17, 9) };
+    let mut g = YGrid {
         parts: vec![
             part("block 0", 0.5, 5, ny0, 3, 1, 1),
             part("block 1", 1.0, 3, ny1, 4, 2, 3),
@@ -23,7 +26,9 @@ fn two_blocks(periodic: bool) -> YGrid {
         y0_m: -1.0,
         h_m: 0.5,
         periodic,
-    }
+    };
+    g.count_exchanges();
+    g
 }
 
 /// The validation ground (lombaert2003-plateau.toml's) on the default
@@ -37,39 +42,58 @@ fn validation_plan() -> Plan {
 
 #[test]
 fn halo_bytes_and_slabs_of_a_small_case_by_hand() {
-    let d = decompose_grid(&two_blocks(false), 2).unwrap();
-    assert_eq!(d.max_ranks, 2);
+    let g = two_blocks(false);
+    // the deeper block at 3 steps of its own, factor 2: the top block's
+    // stresses before its velocity update, its restriction and the 3 + 1
+    // fills of block 1's stress ghost rows (6); its velocities before its
+    // restriction, its stress update, the receivers and the 2 + 1 velocity
+    // fills (6); block 1: 3 updates of each kind, 3 + 1 stress fills (7),
+    // 2 + 1 velocity fills and its receivers at mid-step (7)
+    let ex: Vec<(usize, usize)> = g
+        .parts
+        .iter()
+        .map(|p| (p.velocity_exchanges, p.stress_exchanges))
+        .collect();
+    assert_eq!(ex, vec![(6, 6), (7, 7)]);
+    // the top block's halo reaches the restriction filters' 4 planes, the
+    // coarsest block's the stencil's 2
+    let depths: Vec<usize> = g.parts.iter().map(|p| p.halo_planes).collect();
+    assert_eq!(depths, vec![4, 2]);
+    let d = decompose_grid(&g, 2).unwrap();
+    // 9 coarse columns, 3 per slab
+    assert_eq!(d.max_ranks, 3);
     // columns of 2 top nodes and 1 deep node: 15 * 2 + 12 * 3 = 66 updates
-    // each, the last (node 8 alone) 15 + 36 = 51; the half of 315 lies
-    // nearest the edge after two columns
+    // each, the last (node 16 alone) 15 + 36 = 51; the half of 579 lies
+    // nearest the edge after four columns
     let (a, b) = (&d.slabs[0], &d.slabs[1]);
-    assert_eq!(a.nodes, vec![(0, 4), (0, 2)]);
-    assert_eq!(b.nodes, vec![(4, 9), (2, 5)]);
-    assert_eq!(a.cells, vec![60, 24]);
-    assert_eq!(a.cell_updates_per_step, 60.0 + 72.0);
-    assert_eq!(b.cell_updates_per_step, 75.0 + 108.0);
-    assert_eq!(d.cell_updates_per_step, 315.0);
-    assert_eq!((a.y_min_m, a.y_max_m), (-1.0, 1.0));
-    assert_eq!((b.y_min_m, b.y_max_m), (1.0, 3.0));
-    // one face each: 2 planes x 9 fields x 4 bytes of 5 x 3 nodes once,
-    // and of 3 x 4 nodes three times; two messages per substep
-    let top = 2 * 15 * 9 * 4;
-    let deep = 3 * 2 * 12 * 9 * 4;
+    assert_eq!(a.nodes, vec![(0, 8), (0, 4)]);
+    assert_eq!(b.nodes, vec![(8, 17), (4, 9)]);
+    assert_eq!(a.cells, vec![120, 48]);
+    assert_eq!(a.cell_updates_per_step, 120.0 + 144.0);
+    assert_eq!(b.cell_updates_per_step, 135.0 + 180.0);
+    assert_eq!(d.cell_updates_per_step, 579.0);
+    assert_eq!((a.y_min_m, a.y_max_m), (-1.0, 3.0));
+    assert_eq!((b.y_min_m, b.y_max_m), (3.0, 7.0));
+    // one face each, whole padded planes: the top block's 4 planes of 9 x
+    // 7 values, 6 exchanges of 3 fields and 6 of 6; block 1's 2 planes of
+    // 7 x 8 values, 7 of 3 and 7 of 6
+    let top = (6 * 3 + 6 * 6) * 4 * 9 * 7;
+    let deep = (7 * 3 + 7 * 6) * 2 * 7 * 8;
     for s in [a, b] {
         assert_eq!(s.faces, 1);
-        assert_eq!(s.halo_bytes_per_step, top + deep);
-        assert_eq!(s.halo_bytes_per_step, 3672);
-        assert_eq!(s.messages_per_step, 8);
+        assert_eq!(s.halo_bytes_per_step, (top + deep) * 4);
+        assert_eq!(s.halo_bytes_per_step, 82_656);
+        assert_eq!(s.messages_per_step, 26);
     }
 }
 
 #[test]
 fn a_periodic_grid_has_two_faces_on_every_rank() {
     let d = decompose_grid(&two_blocks(true), 2).unwrap();
-    assert_eq!(d.slabs[0].nodes, vec![(0, 4), (0, 2)]);
-    assert_eq!(d.slabs[1].nodes, vec![(4, 8), (2, 4)]);
+    assert_eq!(d.slabs[0].nodes, vec![(0, 8), (0, 4)]);
+    assert_eq!(d.slabs[1].nodes, vec![(8, 16), (4, 8)]);
     assert!(d.slabs.iter().all(|s| s.faces == 2));
-    assert_eq!(d.slabs[1].y_max_m, 3.0);
+    assert_eq!(d.slabs[1].y_max_m, 7.0);
     assert_eq!(
         decompose_grid(&two_blocks(true), 1).unwrap().slabs[0].faces,
         0
@@ -80,17 +104,17 @@ fn a_periodic_grid_has_two_faces_on_every_rank() {
 fn zero_or_too_many_ranks_are_refused_with_the_largest_allowed() {
     let g = two_blocks(false);
     assert_eq!(
-        decompose_grid(&g, 3).unwrap_err(),
+        decompose_grid(&g, 4).unwrap_err(),
         DecompError::TooManyRanks {
-            ranks: 3,
-            max: 2,
-            halo: HALO,
-            columns: 5
+            ranks: 4,
+            max: 3,
+            halo: MIN_COLUMNS,
+            columns: 9
         }
     );
     assert_eq!(
         decompose_grid(&g, 0).unwrap_err(),
-        DecompError::NoRanks { max: 2 }
+        DecompError::NoRanks { max: 3 }
     );
     let p = validation_plan();
     let max = max_ranks(&YGrid::from_plan(&p));
@@ -116,7 +140,7 @@ fn the_slabs_cover_every_node_of_every_part_once_on_coarse_nodes() {
                 let (a, b) = s.nodes[k];
                 assert_eq!(a, next, "{n} ranks, {}: a gap or an overlap", part.name);
                 assert!(
-                    b - a >= HALO,
+                    b - a >= part.halo_planes,
                     "{n} ranks, {}: thinner than a halo",
                     part.name
                 );
@@ -173,7 +197,7 @@ fn one_rank_exchanges_nothing_and_scales_perfectly() {
 fn the_efficiency_falls_as_the_ranks_grow() {
     let p = validation_plan();
     let mut last = (f64::INFINITY, f64::INFINITY, 0.0);
-    for n in [1, 2, 4, 8, 16, 32] {
+    for n in [1, 2, 4, 8, 16] {
         let e = estimate(&decompose(&p, n).unwrap(), &Network::TYPICAL, 90.0).unwrap();
         assert!(
             e.efficiency_without_overlap < last.0 || n == 1,
@@ -198,13 +222,13 @@ fn an_exchange_costs_a_latency_and_its_bytes_over_the_bandwidth() {
         latency_s: 1e-3,
     };
     let e = estimate(&d, &net, 1e-3).unwrap();
-    // 8 messages of 1 ms, 3672 bytes at 1 MB/s; 132 updates at 1000/s
+    // 26 messages of 1 ms, 82,656 bytes at 1 MB/s; 264 updates at 1000/s
     let r = &e.per_rank[0];
     assert!(
-        (r.communication_s - (8e-3 + 3672e-6)).abs() < 1e-12,
+        (r.communication_s - (26e-3 + 82_656e-6)).abs() < 1e-12,
         "{r:?}"
     );
-    assert!((r.compute_s - 0.132).abs() < 1e-12);
+    assert!((r.compute_s - 0.264).abs() < 1e-12);
     assert!(matches!(
         estimate(&d, &Network::TYPICAL, 0.0),
         Err(CostError::Invalid { .. })

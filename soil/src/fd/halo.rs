@@ -1,0 +1,272 @@
+//! One slab of a grid split along y: the y planes a process (rank) owns in
+//! every part of the grid, and the exchange of the planes next to its faces
+//! with the neighbouring slabs.
+//!
+//! Each rank keeps every field array at its full size and updates only its
+//! own planes; the planes within a halo's depth of a face ([`depth`]) are
+//! copied from the neighbour that owns them before every stage that reads
+//! a neighbouring plane (the kernels, the block interfaces' ghost rows, the
+//! receivers).
+//! Every stage does on its own planes exactly the arithmetic of the whole
+//! grid, so a split run gives the whole grid's result bit for bit. The
+//! transport is a [`Halo`]: [`Loopback`] between threads of one process;
+//! an MPI transport implements the same trait.
+
+use std::sync::Arc;
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender, channel};
+
+use thiserror::Error;
+
+use super::decomp::Decomposition;
+use crate::model::{Geometry, HALO};
+
+/// Planes copied across each face of a slab in a block above a block
+/// interface: the reach along y of the restriction's low-pass filters
+/// (7 and 8 points, 3 fine planes beyond a coarse slab's own).
+pub const UPPER_DEPTH: usize = 4;
+
+/// The halo's depth (y planes) of a part of the grid: [`UPPER_DEPTH`] in a
+/// block with a block below it, whose restriction filters read it;
+/// otherwise the stencil's reach, 2 planes (the 4th-order kernels; the
+/// 4-point interpolation of the upper block's ghost rows reads 1 coarse
+/// plane below a slab's own and 2 above).
+pub fn depth(above_an_interface: bool) -> usize {
+    if above_an_interface {
+        UPPER_DEPTH
+    } else {
+        HALO
+    }
+}
+
+/// What one exchange carries: the sender's planes next to a face, all
+/// fields of one kind one after another, and which exchange it is.
+#[derive(Debug)]
+pub struct Message {
+    /// The exchange's place in the step's order (the same on every rank).
+    pub tag: u64,
+    /// The planes (f32 values).
+    pub values: Vec<f32>,
+}
+
+/// A rank's link to the ranks owning the neighbouring slabs along y.
+pub trait Halo: Send + Sync {
+    /// Send `to_low` to the rank below (lower y) and `to_high` to the rank
+    /// above, if there is one, and return what each of them sent back
+    /// (None where there is no neighbour).
+    fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>);
+}
+
+/// Why a grid cannot be split for these ranks.
+#[derive(Debug, Error, PartialEq)]
+pub enum SlabError {
+    /// A slab thinner than the halo in some part.
+    #[error(
+        "rank {rank}'s slab holds {planes} y planes of the {part}: at least {depth} are needed \
+         (use fewer ranks)"
+    )]
+    TooThin {
+        /// The rank.
+        rank: usize,
+        /// The part of the grid.
+        part: String,
+        /// Its planes there.
+        planes: usize,
+        /// The part's halo depth.
+        depth: usize,
+    },
+    /// A periodic grid along y.
+    #[error("a grid periodic along y cannot be split into slabs yet")]
+    Periodic,
+    /// The model's parts are not those of the decomposition.
+    #[error("the decomposition has {want} parts, the model {got}")]
+    Parts {
+        /// Parts of the decomposition.
+        want: usize,
+        /// Parts of the model.
+        got: usize,
+    },
+}
+
+/// What a rank has exchanged since it joined the split.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tally {
+    /// Exchanges (the same count on every rank: it tags each one).
+    pub exchanges: u64,
+    /// By part of the grid (as [`Decomposition::parts`]): the messages
+    /// this rank sent and the f32 values in them.
+    pub messages: Vec<u64>,
+    /// See [`Self::messages`].
+    pub values: Vec<u64>,
+}
+
+/// One part's share of a slab: the planes it owns and the link.
+#[derive(Clone)]
+pub(crate) struct Slab {
+    /// Own y planes [first, end) of this part.
+    pub own: (usize, usize),
+    /// The halo's depth (planes).
+    depth: usize,
+    /// The part of the grid (as [`Decomposition::parts`]).
+    part: usize,
+    /// Whether there are ranks below and above.
+    low: bool,
+    high: bool,
+    link: Arc<dyn Halo>,
+    /// The rank's exchanges so far, shared by its parts.
+    tally: Arc<Mutex<Tally>>,
+}
+
+impl Slab {
+    /// Part `part`'s share of slab `rank` of `d`.
+    pub(crate) fn new(
+        d: &Decomposition,
+        rank: usize,
+        part: usize,
+        link: Arc<dyn Halo>,
+        tally: Arc<Mutex<Tally>>,
+    ) -> Result<Self, SlabError> {
+        if d.periodic && d.ranks > 1 {
+            return Err(SlabError::Periodic);
+        }
+        let own = d.slabs[rank].nodes[part];
+        let depth = d.parts[part].halo_planes;
+        if d.ranks > 1 && own.1 - own.0 < depth {
+            return Err(SlabError::TooThin {
+                rank,
+                part: d.parts[part].name.clone(),
+                planes: own.1 - own.0,
+                depth,
+            });
+        }
+        {
+            let mut t = tally.lock().expect("a rank's tally");
+            t.messages.resize(d.parts.len(), 0);
+            t.values.resize(d.parts.len(), 0);
+        }
+        Ok(Slab {
+            own,
+            depth,
+            part,
+            low: rank > 0,
+            high: rank + 1 < d.ranks,
+            link,
+            tally,
+        })
+    }
+
+    /// Whether plane j is this slab's own.
+    pub(crate) fn owns(&self, j: usize) -> bool {
+        (self.own.0..self.own.1).contains(&j)
+    }
+
+    /// The rank's exchanges so far.
+    pub(crate) fn tally(&self) -> Tally {
+        self.tally.lock().expect("a rank's tally").clone()
+    }
+
+    /// Copy the planes within the halo's depth of each face of every field in
+    /// `fields` (grid `g`) from the neighbours, sending them this slab's
+    /// own planes next to the faces.
+    pub(crate) fn exchange<const N: usize>(&self, g: &Geometry, fields: &mut [Vec<f32>; N]) {
+        let (pl, depth) = (g.plane_len(), self.depth);
+        let tag = {
+            let mut t = self.tally.lock().expect("a rank's tally");
+            t.exchanges += 1;
+            let faces = usize::from(self.low) + usize::from(self.high);
+            t.messages[self.part] += faces as u64;
+            t.values[self.part] += (faces * N * depth * pl) as u64;
+            t.exchanges
+        };
+        let at = |j: usize| (j + HALO) * pl;
+        let pack = |first: usize, on: bool| Message {
+            tag,
+            values: if on {
+                fields
+                    .iter()
+                    .flat_map(|f| f[at(first)..at(first + depth)].iter().copied())
+                    .collect()
+            } else {
+                vec![]
+            },
+        };
+        let to_low = pack(self.own.0, self.low);
+        let to_high = pack(self.own.1 - depth, self.high);
+        let (from_low, from_high) = self.link.swap(to_low, to_high);
+        let mut unpack = |m: Option<Message>, first: usize| {
+            let Some(m) = m else { return };
+            assert_eq!(m.tag, tag, "halo exchanges out of order");
+            let n = depth * pl;
+            assert_eq!(m.values.len(), N * n, "a halo of another size");
+            for (f, v) in fields.iter_mut().zip(m.values.chunks(n)) {
+                f[at(first)..at(first + depth)].copy_from_slice(v);
+            }
+        };
+        unpack(from_low, self.own.0 - depth * usize::from(self.low));
+        unpack(from_high, self.own.1);
+    }
+}
+
+/// The y planes a block updates: all of them, or its slab's own.
+pub(crate) fn planes(s: &Option<Slab>, g: &Geometry) -> std::ops::Range<usize> {
+    match s {
+        Some(s) => s.own.0..s.own.1,
+        None => 0..g.ny,
+    }
+}
+
+/// Copy the halo planes of `fields` if the block is a slab of a split grid.
+pub(crate) fn exchange<const N: usize>(s: &Option<Slab>, g: &Geometry, fields: &mut [Vec<f32>; N]) {
+    if let Some(s) = s {
+        s.exchange(g, fields);
+    }
+}
+
+/// Ranks in one process, linked by channels: each rank's thread steps its
+/// own model, and the exchanges meet as they would over MPI.
+pub struct Loopback {
+    low: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
+    high: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
+}
+
+impl Loopback {
+    /// The links of `n` ranks in a row, rank 0 at the low y end.
+    pub fn ranks(n: usize) -> Vec<Loopback> {
+        let mut links: Vec<Loopback> = (0..n)
+            .map(|_| Loopback {
+                low: None,
+                high: None,
+            })
+            .collect();
+        for r in 1..n {
+            let (up_tx, up_rx) = channel();
+            let (down_tx, down_rx) = channel();
+            links[r - 1].high = Some((up_tx, Mutex::new(down_rx)));
+            links[r].low = Some((down_tx, Mutex::new(up_rx)));
+        }
+        links
+    }
+}
+
+impl Halo for Loopback {
+    fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>) {
+        // a neighbour that has stopped (its thread failed) closes its end:
+        // the exchange then panics here too instead of waiting for ever
+        let send = |side: &Option<(Sender<Message>, Mutex<Receiver<Message>>)>, m| {
+            if let Some((tx, _)) = side {
+                tx.send(m).expect("the neighbouring rank has stopped");
+            }
+        };
+        send(&self.low, to_low);
+        send(&self.high, to_high);
+        let recv = |side: &Option<(Sender<Message>, Mutex<Receiver<Message>>)>| {
+            side.as_ref().map(|(_, rx)| {
+                rx.lock()
+                    .expect("a link's receiver")
+                    .recv()
+                    .expect("the neighbouring rank has stopped")
+            })
+        };
+        (recv(&self.low), recv(&self.high))
+    }
+}
