@@ -79,7 +79,7 @@ const SPREADS: [f64; 6] = [0.8, 0.6, 0.45, 0.35, 0.25, 0.15];
 /// cube's harmonic-average 1/Q is nearest the target over the band; its
 /// modulus factor gives the harmonic average the elastic phase speed at
 /// the band centre.
-pub fn fit(ratio: f64, f1: f64, f2: f64) -> Result<QFit, SpecError> {
+pub fn fit(ratio: f64, f1: f64, f2: f64, by_default: bool) -> Result<QFit, SpecError> {
     let tau = 2.0 * std::f64::consts::PI;
     let (w1, w2) = (tau * f1, tau * f2);
     let qi = 2.0 * ratio;
@@ -108,13 +108,19 @@ pub fn fit(ratio: f64, f1: f64, f2: f64) -> Result<QFit, SpecError> {
             best = Some((eh, q));
         }
     }
+    // the refusal says why this memory was used when no key chose it
+    let which = if by_default {
+        " (constant Q's default)"
+    } else {
+        ""
+    };
     match best {
         Some((_, q)) => Ok(q),
         None if lowest_weight.is_finite() => Err(SpecError::new(
             "soil.damping.ratio",
             ratio,
             format!(
-                "too low a Q for memory = \"coarse-grained\" (constant Q's default): a cell's weight 4 Y_l = {lowest_weight:.3} \
+                "too low a Q for memory = \"coarse-grained\"{which}: a cell's weight 4 Y_l = {lowest_weight:.3} \
                  must be < 1 (positive relaxed modulus); use a smaller ratio or memory = \"full\""
             ),
         )),
@@ -122,7 +128,7 @@ pub fn fit(ratio: f64, f1: f64, f2: f64) -> Result<QFit, SpecError> {
             "soil.damping.f2_hz",
             f2,
             format!(
-                "memory = \"coarse-grained\" (constant Q's default): no positive 4-mechanism fit over {f1}..{f2} Hz; \
+                "memory = \"coarse-grained\"{which}: no positive 4-mechanism fit over {f1}..{f2} Hz; \
                  use a wider band or memory = \"full\""
             ),
         )),

@@ -858,7 +858,9 @@ fn block_damping(spec: &SoilSpec, dt0: f64) -> Result<BlockDamping, BuildError> 
         (DampingKind::ConstantQ, QMemory::Full) => {
             Some(constant_q_fit(ratio, f1, f2, d.mechanisms.unwrap_or(3)))
         }
-        (DampingKind::ConstantQ, QMemory::CoarseGrained) => Some(coarse::fit(ratio, f1, f2)?),
+        (DampingKind::ConstantQ, QMemory::CoarseGrained) => {
+            Some(coarse::fit(ratio, f1, f2, d.memory.is_none())?)
+        }
         _ => None,
     };
     let coarse_grained = qfit.is_some() && q_memory == QMemory::CoarseGrained;

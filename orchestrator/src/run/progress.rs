@@ -43,9 +43,9 @@ pub struct RunShare {
     /// Passes in the run.
     pub passes: usize,
     /// Simulated time of this pass, s.
-    pub sim_s: f64,
+    pub duration_s: f64,
     /// Simulated time of the passes after this one, s.
-    pub later_sim_s: f64,
+    pub later_duration_s: f64,
 }
 
 impl RunShare {
@@ -55,8 +55,8 @@ impl RunShare {
         RunShare {
             number: index + 1,
             passes: durations_s.len().max(index + 1),
-            sim_s: durations_s.get(index).copied().unwrap_or(0.0),
-            later_sim_s: durations_s.iter().skip(index + 1).sum(),
+            duration_s: durations_s.get(index).copied().unwrap_or(0.0),
+            later_duration_s: durations_s.iter().skip(index + 1).sum(),
         }
     }
 }
@@ -100,9 +100,9 @@ impl Progress {
     }
 
     /// Progress of pass `name` as [`Self::new`], with its place in the run
-    /// (which gives its simulated time, `share.sim_s`).
+    /// (which gives its simulated time, `share.duration_s`).
     pub fn in_run(name: &str, dt_s: f64, cells: usize, share: RunShare) -> Progress {
-        let duration_s = share.sim_s;
+        let duration_s = share.duration_s;
         let enabled = std::env::var("ROADVIB_PROGRESS").map_or(true, |v| v != "off");
         let bar = (enabled && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::with_draw_target(
@@ -201,7 +201,7 @@ impl Progress {
             self.started.elapsed().as_secs_f64(),
             self.sim_s,
             self.duration_s,
-            self.share.later_sim_s,
+            self.share.later_duration_s,
         );
         let (pass, run) = match left {
             Some((p, r)) => (format!("{p:.0} s"), format!("{r:.0} s")),
@@ -253,15 +253,18 @@ mod tests {
             RunShare {
                 number: 1,
                 passes: 3,
-                sim_s: 2.0,
-                later_sim_s: 4.0
+                duration_s: 2.0,
+                later_duration_s: 4.0
             }
         );
-        let (pass, run) = time_left_s(2.0, 0.5, 2.0, share.later_sim_s).unwrap();
+        let (pass, run) = time_left_s(2.0, 0.5, 2.0, share.later_duration_s).unwrap();
         assert!((pass - 6.0).abs() < 1e-12, "{pass}");
         assert!((run - 22.0).abs() < 1e-12, "{run}");
         let last = RunShare::of(2, &durations);
-        assert_eq!((last.number, last.passes, last.later_sim_s), (3, 3, 0.0));
+        assert_eq!(
+            (last.number, last.passes, last.later_duration_s),
+            (3, 3, 0.0)
+        );
         assert_eq!(time_left_s(1.0, 0.0, 2.0, 0.0), None);
         assert_eq!(time_left_s(1.0, f64::NAN, 2.0, 0.0), None);
         // A finished pass has nothing left of itself.

@@ -153,6 +153,15 @@ fn coarse_bad_input_names_the_key() {
         ..low
     };
     assert_eq!(key(&s), "soil.damping.ratio");
+    // the memory chosen by its key: the message does not call it the default
+    match plan(&s, &[], 0.0005) {
+        Err(BuildError::Spec(e)) => {
+            let text = e.to_string();
+            assert!(!text.contains("default"), "{text}");
+            assert!(text.contains("memory = \"full\""), "{text}");
+        }
+        other => panic!("{other:?}"),
+    }
     // the same without a memory key: coarse grained is the default, and the
     // message says so and names the way out
     s.damping.memory = None;
@@ -337,7 +346,7 @@ fn coarse_plane_wave_attenuation_and_dispersion() {
     for ratio in [0.03, 0.01] {
         let q_target = 0.5 / ratio;
         let full_fit = crate::model::constant_q_fit(ratio, 2.0, 40.0, 3);
-        let cg_fit = coarse::fit(ratio, 2.0, 40.0).unwrap();
+        let cg_fit = coarse::fit(ratio, 2.0, 40.0, false).unwrap();
         let (qf, cf) = plane_wave(Some("full"), ratio, &freqs);
         let (qc, cc) = plane_wave(Some("coarse-grained"), ratio, &freqs);
         let (qe, ce) = plane_wave(Some("full"), 1e-7, &freqs);
