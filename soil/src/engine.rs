@@ -20,6 +20,14 @@ pub enum EngineError {
     /// The layered engine refused the loads or its eigen-solver failed.
     #[error("layered engine: {0}")]
     Layered(#[from] LayeredError),
+    /// A rank of the FD grid split into slabs stopped answering.
+    #[error("soil rank {rank}: {what}")]
+    Rank {
+        /// The rank.
+        rank: usize,
+        /// What happened.
+        what: String,
+    },
 }
 
 /// A soil engine as the vehicles see it: wheel loads in, window by window;

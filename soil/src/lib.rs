@@ -57,6 +57,7 @@ pub mod medium;
 pub mod model;
 pub mod output;
 pub mod spec;
+pub mod split;
 
 #[cfg(test)]
 mod tests;

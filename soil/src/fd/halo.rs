@@ -12,9 +12,9 @@
 //! transport is a [`Halo`]: [`Loopback`] between threads of one process;
 //! an MPI transport implements the same trait.
 
-use std::sync::Arc;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Barrier, Mutex};
 
 use thiserror::Error;
 
@@ -55,6 +55,10 @@ pub trait Halo: Send + Sync {
     /// above, if there is one, and return what each of them sent back
     /// (None where there is no neighbour).
     fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>);
+
+    /// Whether `flag` is true on any rank (every rank calls it at the same
+    /// point of the step: the blow-up check).
+    fn any(&self, flag: bool) -> bool;
 }
 
 /// Why a grid cannot be split for these ranks.
@@ -155,9 +159,19 @@ impl Slab {
         })
     }
 
+    /// The halo's depth (planes).
+    pub(crate) fn depth(&self) -> usize {
+        self.depth
+    }
+
     /// Whether plane j is this slab's own.
     pub(crate) fn owns(&self, j: usize) -> bool {
         (self.own.0..self.own.1).contains(&j)
+    }
+
+    /// Whether `flag` is true on any rank.
+    pub(crate) fn any(&self, flag: bool) -> bool {
+        self.link.any(flag)
     }
 
     /// The rank's exchanges so far.
@@ -227,15 +241,31 @@ pub(crate) fn exchange<const N: usize>(s: &Option<Slab>, g: &Geometry, fields: &
 pub struct Loopback {
     low: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
     high: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
+    vote: Arc<Vote>,
+    /// Votes this rank has taken part in.
+    votes: Mutex<usize>,
+}
+
+/// The ranks' shared flags of [`Halo::any`]: two, used in turn, so that a
+/// flag is cleared only once every rank has read it.
+struct Vote {
+    barrier: Barrier,
+    flags: [AtomicBool; 2],
 }
 
 impl Loopback {
     /// The links of `n` ranks in a row, rank 0 at the low y end.
     pub fn ranks(n: usize) -> Vec<Loopback> {
+        let vote = Arc::new(Vote {
+            barrier: Barrier::new(n),
+            flags: [AtomicBool::new(false), AtomicBool::new(false)],
+        });
         let mut links: Vec<Loopback> = (0..n)
             .map(|_| Loopback {
                 low: None,
                 high: None,
+                vote: vote.clone(),
+                votes: Mutex::new(0),
             })
             .collect();
         for r in 1..n {
@@ -268,5 +298,20 @@ impl Halo for Loopback {
             })
         };
         (recv(&self.low), recv(&self.high))
+    }
+
+    fn any(&self, flag: bool) -> bool {
+        let mut c = self.votes.lock().expect("a rank's vote count");
+        let (this, other) = (&self.vote.flags[*c % 2], &self.vote.flags[(*c + 1) % 2]);
+        *c += 1;
+        if flag {
+            this.store(true, Ordering::SeqCst);
+        }
+        self.vote.barrier.wait();
+        // every rank has read the other flag (the vote before) by now
+        other.store(false, Ordering::SeqCst);
+        let any = this.load(Ordering::SeqCst);
+        self.vote.barrier.wait();
+        any
     }
 }

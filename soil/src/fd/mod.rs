@@ -17,7 +17,7 @@
 //! - [`decomp`]: the split of every block into slabs along y for N
 //!   processes and its communication cost;
 //! - [`halo`]: one rank's slab and the exchange of the planes next to its
-//!   faces.
+//!   faces (the engine on slabs is [`crate::split`]).
 //!
 //! All blocks share one time step, unless local time stepping gives the
 //! pavement region of the top block substeps of its own inside it

@@ -42,13 +42,22 @@ impl Simulation {
         let lower = &self.lower;
         let dt = self.dt;
         let sy = g.plane_len();
-        for j in self.own_planes() {
+        let own = self.own_planes();
+        // a slab integrates the displacement in its halo too, which its
+        // velocities hold exactly now: the surface motion under a wheel
+        // that its own plane centres reads past its faces
+        let d = self.slab.as_ref().map_or(0, |s| s.depth());
+        let ext = own.start.saturating_sub(d)..(own.end + d).min(g.ny);
+        for j in ext {
             let b = g.idx(0, j as isize, 0);
             for i in 0..nx {
                 let id = b + i;
                 let w = vz[id] as f64;
                 let m = j * nx + i;
                 self.uz[m] += dt * w;
+                if !own.contains(&j) {
+                    continue;
+                }
                 let ux = 0.5 * (vx[id] + vx[id + 1]) as f64;
                 let uy = 0.5 * (vy[id] + vy[id - sy]) as f64;
                 let sp = (ux * ux + uy * uy + w * w).sqrt();

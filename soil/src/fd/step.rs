@@ -105,25 +105,49 @@ impl Simulation {
         now: &[PointSource],
         next: &[PointSource],
     ) -> Result<(), BlowUp> {
-        match (self.lts.take(), self.rate.take()) {
+        let region = match (self.lts.take(), self.rate.take()) {
             (None, None) => {
                 self.half_step_velocity(now);
                 self.half_step_stress();
+                Ok(())
             }
             (Some(mut l), None) => {
                 let r = l.step(self, now, next);
                 self.lts = Some(l);
-                r?;
+                r
             }
             (mut l, Some(mut q)) => {
                 let r = self.step_multirate(l.as_deref_mut(), &mut q, now, next);
                 self.lts = l;
                 self.rate = Some(q);
-                r?;
+                r
             }
+        };
+        if self.slab.is_none() {
+            region?;
+            self.stage_record();
+            return self.finish_step();
         }
+        // a slab of a split grid goes on to the vote, which every rank
+        // takes at the same step, so that all stop together
         self.stage_record();
-        self.finish_step()
+        let mine = region.and(self.finish_step());
+        if !self.step.is_multiple_of(self.blow_every as u64) {
+            return mine;
+        }
+        let any = self.slab.as_ref().is_some_and(|s| s.any(mine.is_err()));
+        match mine {
+            Ok(()) if any => Err(BlowUp {
+                field: "(on another rank)",
+                value: f64::NAN,
+                x_m: f64::NAN,
+                y_m: f64::NAN,
+                depth_m: f64::NAN,
+                step: self.step,
+                time_s: self.time_s(),
+            }),
+            other => other,
+        }
     }
 
     /// One step of the top block with the deeper blocks' own substeps

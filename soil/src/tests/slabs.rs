@@ -450,3 +450,101 @@ fn split_throughput_on_the_validation_ground() {
         }
     }
 }
+
+/// The engine on 3 slabs ([`crate::split::SplitEngine`], rank 0 gathering)
+/// against the whole grid through [`crate::SoilEngine`], as the
+/// co-simulation drives it: the surface motion under wheels on and beside
+/// the slab faces after every window (two-way coupling), every receiver's
+/// trace, the surface peaks, and a second pass after a reset.
+#[test]
+fn the_split_engine_gives_the_whole_grids_outputs() {
+    use crate::SoilEngine;
+    use crate::split::SplitEngine;
+    let (_, s) = grounds().remove(0);
+    let recs = receivers(&[-2.9, -2.0, -1.2, 0.0, 2.0, 2.9]);
+    let mut one = build(&s, &recs);
+    let mut many = SplitEngine::build(&s, &recs, WINDOW_S, 3).unwrap();
+    let faces: Vec<f64> = many
+        .decomposition()
+        .slabs
+        .iter()
+        .map(|sl| sl.y_min_m)
+        .collect();
+    println!("slabs from y = {faces:?} m");
+    // points at, just before and just after each face, and a wheel's path
+    let mut points = vec![];
+    for &y in &faces[1..] {
+        for dy in [-0.3, -0.1, 0.0, 0.1, 0.3] {
+            points.push((0.75, y + dy));
+        }
+    }
+    for pass in 0..2 {
+        for w in 0..100 {
+            let (a, b) = ([wheel_at(w)], [wheel_at(w + 1)]);
+            SoilEngine::advance_window(&mut one, &a, &b).unwrap();
+            many.advance_window(&a, &b).unwrap();
+            let mut at = points.clone();
+            at.push((b[0].x_m, b[0].y_m));
+            assert_eq!(
+                SoilEngine::surface_motion(&one, &at),
+                many.surface_motion(&at),
+                "pass {pass}, window {w}"
+            );
+        }
+        for (a, b) in SoilEngine::traces(&one).iter().zip(many.traces()) {
+            assert_eq!(a.name, b.name);
+            assert!(
+                a.time_s == b.time_s && a.vx == b.vx && a.vy == b.vy && a.vz == b.vz,
+                "pass {pass}: {}",
+                a.name
+            );
+            assert!(!a.vz.is_empty());
+        }
+        let (p, q) = (
+            SoilEngine::surface_peaks(&one).unwrap(),
+            many.surface_peaks().unwrap(),
+        );
+        assert!(
+            p.peak_speed_m_s == q.peak_speed_m_s && p.peak_vz_m_s == q.peak_vz_m_s,
+            "pass {pass}: surface peaks"
+        );
+        SoilEngine::reset(&mut one);
+        many.reset();
+        assert_eq!(many.time_s(), 0.0);
+        assert!(many.traces().iter().all(|t| t.vz.is_empty()));
+    }
+}
+
+/// A blow-up on one rank stops every rank at the same step (they vote at
+/// each check), without a hang; rank 0 reports it as the whole grid does
+/// (a non-finite value first, in the order of the slabs), and the ranks
+/// answer again after a reset.
+#[test]
+fn a_blow_up_on_one_rank_stops_them_all_and_says_where() {
+    use crate::SoilEngine;
+    use crate::split::SplitEngine;
+    let (_, mut s) = grounds().remove(0);
+    s.blowup_check_steps = 1;
+    let mut many = SplitEngine::build(&s, &[], WINDOW_S, 3).unwrap();
+    let bad = WheelLoad {
+        y_m: many.decomposition().slabs[2].y_min_m + 1.0,
+        force_n: f64::NAN,
+        ..wheel_at(0)
+    };
+    let mut one = build(&s, &[]);
+    let n = one.substeps_per_window();
+    let want = one.advance_window(&[bad], &[bad], n).unwrap_err();
+    let e = many.advance_window(&[bad], &[bad]).unwrap_err();
+    let crate::EngineError::BlowUp(b) = e else {
+        panic!("{e}")
+    };
+    println!("split: {b}\nwhole: {want}");
+    assert_eq!(
+        (b.step, b.field, b.x_m, b.y_m, b.depth_m),
+        (want.step, want.field, want.x_m, want.y_m, want.depth_m)
+    );
+    assert!(b.value.is_nan());
+    many.reset();
+    many.advance_window(&[wheel_at(0)], &[wheel_at(1)]).unwrap();
+    assert!(many.time_s() > 0.0);
+}
