@@ -103,6 +103,13 @@ pub enum Command {
         /// a vehicle file changed).
         #[arg(long)]
         resume: bool,
+        /// Split the FD grid into N slabs along y, one thread each, with
+        /// the halos exchanged between them (the same results bit for bit;
+        /// `roadvib check --ranks N` gives the split). In this build the
+        /// slabs are threads of the soil process: the MPI transport that
+        /// runs them as N processes is not built yet.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        soil_ranks: usize,
     },
     /// Rebuild the result files (tables, plots, report.md) of a finished run from its files.
     Report {
@@ -165,6 +172,9 @@ pub enum SoilCommand {
         /// Worker threads of the kernel.
         #[arg(long)]
         threads: Option<usize>,
+        /// Slabs of the FD grid along y, one thread each (1: not split).
+        #[arg(long, default_value_t = 1)]
+        ranks: usize,
         /// Process id of the orchestrator; the server stops if it dies.
         #[arg(long)]
         parent: Option<u32>,
@@ -245,6 +255,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
             in_process,
             dry_run,
             resume,
+            soil_ranks,
         } => cmd::run::run(
             &scenario,
             out,
@@ -253,6 +264,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                 in_process,
                 dry_run,
                 resume,
+                soil_ranks,
             },
         ),
         Command::Report { dir } => cmd::report::run(&dir),
@@ -265,6 +277,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                     run,
                     out,
                     threads,
+                    ranks,
                     parent,
                 },
         } => {
@@ -272,7 +285,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                 roadvib::run::cosim::children::set_parent(p);
             }
             Ok(roadvib::run::cosim::soil_server::serve(
-                &scenario, &run, &out, threads,
+                &scenario, &run, &out, threads, ranks,
             )?)
         }
         Command::Vehicle {

@@ -7,7 +7,7 @@
 use thiserror::Error;
 
 use crate::layered::{LayeredEngine, LayeredError};
-use crate::output::{FootprintMotion, SurfacePeaks, Trace};
+use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace};
 use crate::spec::Engine;
 use crate::{BlowUp, Simulation, WheelLoad};
 
@@ -75,10 +75,22 @@ pub trait SoilEngine: Send {
     /// Forgets the surface peaks (the FD engine only).
     fn reset_peaks(&mut self);
 
-    /// The FD model behind the engine, if it is one (snapshots and volume
-    /// fields read its grid).
+    /// The FD model behind the engine, if it is one on one process
+    /// (snapshots and volume fields read its grid).
     fn fd(&self) -> Option<&Simulation> {
         None
+    }
+
+    /// The FD grid's plan, if the engine is the FD one (on one process or
+    /// on slabs).
+    fn plan(&self) -> Option<&crate::Plan> {
+        self.fd().map(Simulation::plan)
+    }
+
+    /// The vertical surface velocity now on the surface grid (the FD
+    /// engine only; see [`Simulation::surface_vz`]).
+    fn surface_vz(&self) -> Option<SurfaceField> {
+        self.fd().map(Simulation::surface_vz)
     }
 }
 

@@ -16,7 +16,7 @@ use thiserror::Error;
 use crate::decomp::{DecompError, Decomposition, YGrid, decompose};
 use crate::engine::{EngineError, SoilEngine};
 use crate::halo::{Loopback, SlabError};
-use crate::output::{FootprintMotion, SurfacePeaks, Trace};
+use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace};
 use crate::spec::{Engine, ReceiverSpec, SoilSpec};
 use crate::{BlowUp, BuildError, Parallelism, Simulation, WheelLoad};
 
@@ -60,6 +60,7 @@ enum Order {
     Advance(Vec<WheelLoad>, Vec<WheelLoad>),
     Motion(Vec<(f64, f64)>),
     Peaks,
+    SurfaceVz,
     ResetPeaks,
 }
 
@@ -69,6 +70,7 @@ enum Reply {
     Advanced(Result<Vec<(usize, Trace)>, BlowUp>),
     Motion(Vec<FootprintMotion>),
     Peaks(SurfacePeaks),
+    SurfaceVz(SurfaceField),
     Done,
 }
 
@@ -135,6 +137,7 @@ fn serve(mut sim: Simulation, mine: Vec<usize>, orders: Receiver<Order>, replies
             }
             Order::Motion(p) => Reply::Motion(sim.surface_motion(&p)),
             Order::Peaks => Reply::Peaks(sim.surface_peak_velocity()),
+            Order::SurfaceVz => Reply::SurfaceVz(sim.surface_vz()),
             Order::ResetPeaks => {
                 sim.reset_peaks();
                 Reply::Done
@@ -146,6 +149,32 @@ fn serve(mut sim: Simulation, mine: Vec<usize>, orders: Receiver<Order>, replies
     }
 }
 
+/// The split of `spec`'s FD grid into `ranks` slabs, checked without
+/// building anything: the slabs exist, and the wheels' footprints fit the
+/// halos.
+pub fn check(
+    spec: &SoilSpec,
+    receivers: &[ReceiverSpec],
+    window_s: f64,
+    ranks: usize,
+) -> Result<Decomposition, SplitError> {
+    let plan = crate::plan(spec, receivers, window_s)?;
+    let d = decompose(&plan, ranks)?;
+    let depth = d.parts[0].halo_planes;
+    // the footprint's nodes with a weight lie within half + 1 nodes of the
+    // wheel, the owner's plane within half a node of it
+    let half = 0.5 * spec.footprint_y_m / plan.h_m;
+    let reach = (half + 1.5).floor() as usize;
+    if ranks > 1 && reach > depth {
+        return Err(SplitError::Footprint {
+            footprint_m: spec.footprint_y_m,
+            reach,
+            depth,
+        });
+    }
+    Ok(d)
+}
+
 impl SplitEngine {
     /// The FD model of `spec` on `ranks` slabs along y, each stepped by
     /// one thread (rank 0 by the caller's).
@@ -155,18 +184,8 @@ impl SplitEngine {
         window_s: f64,
         ranks: usize,
     ) -> Result<Self, SplitError> {
+        let d = check(spec, receivers, window_s, ranks)?;
         let plan = crate::plan(spec, receivers, window_s)?;
-        let d = decompose(&plan, ranks)?;
-        let depth = d.parts[0].halo_planes;
-        let half = 0.5 * spec.footprint_y_m / plan.h_m;
-        let reach = (half + 1.5).floor() as usize;
-        if ranks > 1 && reach > depth {
-            return Err(SplitError::Footprint {
-                footprint_m: spec.footprint_y_m,
-                reach,
-                depth,
-            });
-        }
         let mut links = Loopback::ranks(ranks).into_iter();
         let lead_link = links.next().expect("rank 0");
         let build = |link: Loopback, rank: usize| -> Result<Simulation, SplitError> {
@@ -448,5 +467,30 @@ impl SoilEngine for SplitEngine {
     fn reset_peaks(&mut self) {
         let _ = self.ask(|_| Order::ResetPeaks);
         self.lead.reset_peaks();
+    }
+
+    fn plan(&self) -> Option<&crate::Plan> {
+        Some(self.lead.plan())
+    }
+
+    fn surface_vz(&self) -> Option<SurfaceField> {
+        let mut all = vec![self.lead.surface_vz()];
+        all.extend(
+            self.ask(|_| Order::SurfaceVz)
+                .ok()?
+                .into_iter()
+                .map(|r| match r {
+                    Reply::SurfaceVz(f) => f,
+                    _ => unreachable!("a rank answers with its surface"),
+                }),
+        );
+        let mut out = all[0].clone();
+        let nx = out.x_m.len();
+        for (row, &y) in all[0].y_m.iter().enumerate() {
+            let k = self.rank_of_y(y);
+            let (a, b) = (row * nx, (row + 1) * nx);
+            out.vz_m_s[a..b].copy_from_slice(&all[k].vz_m_s[a..b]);
+        }
+        Some(out)
     }
 }

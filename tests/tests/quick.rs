@@ -1,5 +1,6 @@
 //! The README's first command: `roadvib run scenarios/quick.toml` runs end
-//! to end and writes what the co-simulation issue promises.
+//! to end and writes what the co-simulation issue promises, and the same
+//! bytes with the FD grid split into slabs (`--soil-ranks 3`).
 
 use roadvib_tests::*;
 use std::path::Path;
@@ -44,4 +45,28 @@ fn the_quick_scenario_runs_end_to_end() {
     // The 10-tonne truck shakes the ground more than the 1.6-tonne car.
     let z = |i: usize| passes[i]["receivers"][0]["ppv_mm_s"]["z"].as_f64().unwrap();
     assert!(z(0) > 3.0 * z(1), "truck {} vs car {}", z(0), z(1));
+    // The FD grid split into 3 slabs along y (threads of the soil server,
+    // halos exchanged between them) writes the same bytes.
+    let split = scratch("quick-split").join("out");
+    run_ok(
+        BIN,
+        Path::new("scenarios/quick.toml"),
+        &split,
+        &["--soil-ranks", "3"],
+    );
+    for p in passes {
+        let name = p["name"].as_str().unwrap();
+        for file in [
+            "receivers.csv",
+            "axle_loads.csv",
+            "surface_peaks.csv",
+            "surface_snapshots.csv",
+        ] {
+            let read = |dir: &Path| std::fs::read(dir.join(name).join(file)).unwrap();
+            assert!(
+                read(&out) == read(&split),
+                "{name}/{file}: 3 slabs differ from one"
+            );
+        }
+    }
 }

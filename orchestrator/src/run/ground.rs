@@ -28,6 +28,18 @@ pub enum GroundError {
     /// The layered engine could not be built from the `[soil]` table.
     #[error("soil (layered engine): {0}")]
     Layered(#[source] soil::SpecError),
+    /// The FD grid cannot be split into the slabs asked for.
+    #[error("soil (--soil-ranks): {0}")]
+    Split(#[source] soil::split::SplitError),
+    /// Slabs of a ground model other than the FD grid.
+    #[error(
+        "--soil-ranks {ranks}: only the FD engine splits into slabs (the layered engine runs its \
+         frequencies in parallel on one process); use --soil-ranks 1"
+    )]
+    RanksNeedFd {
+        /// The ranks asked for.
+        ranks: usize,
+    },
     /// The receiver traces could not be finished (the layered engine
     /// computes them at the end of the pass).
     #[error("soil: {0}")]
@@ -42,13 +54,34 @@ pub enum GroundError {
 pub struct Ground(Box<dyn SoilEngine>);
 
 impl Ground {
-    /// Builds the engine `spec.engine` asks for; `threads` worker threads.
+    /// Builds the engine `spec.engine` asks for; `threads` worker threads,
+    /// or (FD, `ranks` > 1) the grid split into `ranks` slabs along y, one
+    /// thread each ([`soil::split`]).
     pub fn build(
         spec: &SoilSpec,
         receivers: &[ReceiverSpec],
         window_s: f64,
         threads: usize,
+        ranks: usize,
     ) -> Result<Self, GroundError> {
+        if ranks > 1 {
+            if spec.engine != Engine::Fd {
+                return Err(GroundError::RanksNeedFd { ranks });
+            }
+            let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
+            // every rank holds the whole grid's arrays (not yet split)
+            crate::run::memory::ensure_fits(
+                &format!(
+                    "the soil grid on {ranks} slabs ({}, every slab with the whole grid's arrays)",
+                    crate::run::memory::grid_text(&plan)
+                ),
+                ranks as f64 * plan.memory_bytes as f64,
+                "; use fewer --soil-ranks, a larger soil.h_m or a smaller domain",
+            )?;
+            return soil::split::SplitEngine::build(spec, receivers, window_s, ranks)
+                .map(|e| Ground(Box::new(e)))
+                .map_err(GroundError::Split);
+        }
         match spec.engine {
             Engine::Fd => {
                 // The plan is cheap and allocates nothing: its memory
@@ -70,10 +103,25 @@ impl Ground {
         }
     }
 
-    /// The finite-difference model, if this is it (its fields feed the
-    /// snapshots and VTK files).
+    /// The finite-difference model, if this is it on one process (its
+    /// fields feed the snapshots and VTK files).
     pub fn fd(&self) -> Option<&Simulation> {
         self.0.fd()
+    }
+
+    /// The engine itself (the snapshots read it).
+    pub fn soil_engine(&self) -> &dyn SoilEngine {
+        self.0.as_ref()
+    }
+
+    /// Peak surface velocities since the reset (the FD engine only).
+    pub fn surface_peaks(&self) -> Option<soil::SurfacePeaks> {
+        self.0.surface_peaks()
+    }
+
+    /// The FD grid's plan (on one process or split), if this is it.
+    pub fn plan(&self) -> Option<&soil::Plan> {
+        self.0.plan()
     }
 
     /// `fd` or `layered`.

@@ -91,11 +91,12 @@ pub struct InProcess<'a> {
 }
 
 impl<'a> InProcess<'a> {
-    /// Builds the ground model of `scn` (`threads` worker threads).
-    pub fn new(scn: &'a Scenario, threads: usize) -> Result<Self, InProcessError> {
+    /// Builds the ground model of `scn` (`threads` worker threads, or
+    /// `ranks` slabs of one thread each).
+    pub fn new(scn: &'a Scenario, threads: usize, ranks: usize) -> Result<Self, InProcessError> {
         let spec = scn.file.soil.as_ref().expect("checked by the caller");
         let window = scn.file.simulation.window_s;
-        let ground = Ground::build(spec, &scn.file.receivers, window, threads)?;
+        let ground = Ground::build(spec, &scn.file.receivers, window, threads, ranks)?;
         Ok(InProcess {
             scn,
             soil: PassGround::new(ground),
@@ -115,10 +116,8 @@ impl<'a> InProcess<'a> {
         let (dt, cells) = self
             .soil
             .ground()
-            .fd()
-            .map_or((scn.file.simulation.window_s, 0), |f| {
-                (f.plan().dt_s, f.plan().cells)
-            });
+            .plan()
+            .map_or((scn.file.simulation.window_s, 0), |p| (p.dt_s, p.cells));
         let mut progress = ctx.progress(dt, cells);
         // One coupling window per vehicle time step, the loads
         // interpolated linearly in time inside each window.

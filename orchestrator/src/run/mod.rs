@@ -101,6 +101,8 @@ pub struct Request<'a> {
     pub mode: RunBackend,
     /// Worker threads of the ground model.
     pub threads: usize,
+    /// Slabs of the FD grid along y, one thread each (1: not split).
+    pub soil_ranks: usize,
     /// When the command started (before the scenario was read and
     /// checked): the start of the run's total wall time.
     pub started: Instant,
@@ -173,12 +175,13 @@ fn compute(
     let scn = req.scn;
     match req.mode {
         RunBackend::InProcess => {
-            let mut backend = in_process::InProcess::new(scn, req.threads)?;
+            let mut backend = in_process::InProcess::new(scn, req.threads, req.soil_ranks)?;
             let passes = run_passes(scn, out, kept, inputs, &mut backend)?;
             Ok((passes, backend.mode()))
         }
         RunBackend::Cosim => {
-            let mut backend = cosim::Cosim::start(scn, req.scenario, out, req.threads)?;
+            let mut backend =
+                cosim::Cosim::start(scn, req.scenario, out, (req.threads, req.soil_ranks))?;
             let passes = run_passes(scn, out, kept, inputs, &mut backend)?;
             let mode = backend.mode();
             backend.finish()?;

@@ -14,7 +14,7 @@
 
 use crate::io::vtk_series::{SeriesMember, write_pvd, write_series};
 use crate::scenario::{PassSpec, Scenario};
-use soil::{Simulation, SurfaceField};
+use soil::{SoilEngine, SurfaceField};
 use std::path::{Path, PathBuf};
 
 /// A snapshot file that could not be written.
@@ -192,19 +192,25 @@ impl Recorder {
     /// has been reached (at the first window end at or after it, so at most
     /// one window late). Volume files are written at once into `pdir/vtk`
     /// (a volume is too large to keep).
-    pub fn after_window(&mut self, sim: &Simulation, pdir: &Path) -> Result<(), SnapshotError> {
+    pub fn after_window(&mut self, sim: &dyn SoilEngine, pdir: &Path) -> Result<(), SnapshotError> {
+        let Some(dt_s) = sim.plan().map(|p| p.dt_s) else {
+            return Ok(());
+        };
         let t = sim.time_s() - self.start_s;
         while let Some(&due) = self.plan.times_s.get(self.surface.len()) {
             // Half a substep of slack: the window ends land on multiples of
             // dt that rounding puts just below a requested time.
-            if t + 0.5 * sim.dt_s() < due {
+            if t + 0.5 * dt_s < due {
                 break;
             }
-            let mut field = sim.surface_vz();
+            let Some(mut field) = sim.surface_vz() else {
+                return Ok(());
+            };
             field.time_s = t;
             let k = self.surface.len();
             self.surface.push(field);
-            if self.plan.vtk_volume {
+            // a ground on slabs refuses volume files before it is built
+            if let (true, Some(sim)) = (self.plan.vtk_volume, sim.fd()) {
                 let dir = pdir.join("vtk");
                 let path = dir.join(format!("volume_v_{k:03}.vtk"));
                 std::fs::create_dir_all(&dir)

@@ -117,8 +117,8 @@ impl PassGround {
     /// field).
     pub fn advance(&mut self, start: &[WheelLoad], end: &[WheelLoad]) -> Result<(), WindowError> {
         self.ground.advance_window(start, end)?;
-        if let (Some(c), Some(fd)) = (self.current.as_mut(), self.ground.fd()) {
-            c.recorder.after_window(fd, &c.dir)?;
+        if let Some(c) = self.current.as_mut() {
+            c.recorder.after_window(self.ground.soil_engine(), &c.dir)?;
         }
         Ok(())
     }
@@ -132,10 +132,10 @@ impl PassGround {
             source,
         })?;
         let peaks = ReceiverPeaks::of_traces(self.ground.write_pass_outputs(dir)?);
-        if let (Some(c), Some(fd)) = (&self.current, self.ground.fd())
+        if let (Some(c), Some(peaks)) = (&self.current, self.ground.surface_peaks())
             && c.index == p
         {
-            c.recorder.write(dir, &fd.surface_peak_velocity())?;
+            c.recorder.write(dir, &peaks)?;
         }
         Ok(peaks)
     }
@@ -151,7 +151,7 @@ mod tests {
         let scn = Scenario::load(&path).unwrap();
         let spec = scn.file.soil.as_ref().unwrap();
         let window = scn.file.simulation.window_s;
-        let ground = Ground::build(spec, &scn.file.receivers, window, 1).unwrap();
+        let ground = Ground::build(spec, &scn.file.receivers, window, 1, 1).unwrap();
         let mut soil = PassGround::new(ground);
         let out = std::env::temp_dir().join(format!("roadvib-soil-pass-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);

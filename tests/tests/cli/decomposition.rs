@@ -1,5 +1,6 @@
 //! `roadvib check --ranks N`: the split of the FD grid into slabs along y
-//! for N processes, its cost, and the bad rank counts it refuses.
+//! for N processes, its cost, and the bad rank counts it refuses; `roadvib
+//! run --soil-ranks N` refuses the same before anything runs.
 
 use roadvib_tests::*;
 use serde_json::Value;
@@ -107,4 +108,22 @@ fn bad_rank_counts_exit_2_naming_the_option_and_the_range() {
         "{}",
         stdout(&o)
     );
+}
+
+#[test]
+fn bad_soil_rank_counts_exit_2_before_anything_runs() {
+    for (n, says) in [("0", "at least 1"), ("18", "1 to 17")] {
+        let out = scratch(&format!("soil-ranks-{n}")).join("out");
+        let o = run_scenario(
+            BIN,
+            std::path::Path::new("scenarios/quick.toml"),
+            &out,
+            &["--soil-ranks", n],
+        );
+        assert_eq!(o.status.code(), Some(2), "--soil-ranks {n}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(&format!("--soil-ranks {n}")), "{err}");
+        assert!(err.contains(says), "{err}");
+        assert!(!out.exists(), "--soil-ranks {n} left {}", out.display());
+    }
 }

@@ -8,25 +8,35 @@ use std::path::Path;
 
 /// Prints the dry run of `scn` into `target`: the processes, the passes,
 /// the files and the cost.
-pub(super) fn print(scn: &Scenario, scenario: &Path, target: &Path, force: bool, in_process: bool) {
+pub(super) fn print(
+    scn: &Scenario,
+    scenario: &Path,
+    target: &Path,
+    (force, in_process, soil_ranks): (bool, bool, usize),
+) {
     println!(
         "dry run of {} ({}): nothing is computed or written",
         scn.name,
         scenario.display()
     );
-    processes(scn, in_process);
+    processes(scn, in_process, soil_ranks);
     passes(scn);
     files(scn, target, force, in_process);
     cost(scn);
 }
 
 /// The processes a run starts, with the ground model's threads.
-fn processes(scn: &Scenario, in_process: bool) {
+fn processes(scn: &Scenario, in_process: bool, soil_ranks: usize) {
     let threads = scn.file.simulation.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     });
+    let threads = if soil_ranks > 1 {
+        format!("{soil_ranks} slabs of the FD grid along y, one thread each,")
+    } else {
+        format!("{threads}")
+    };
     if in_process {
         println!(
             "processes: this one (--in-process: vehicles first, then the ground, {threads} thread(s))"

@@ -31,6 +31,45 @@ pub struct RunOptions {
     pub dry_run: bool,
     /// Keep the finished passes of an interrupted run into the same folder.
     pub resume: bool,
+    /// Slabs of the FD grid along y (1: not split).
+    pub soil_ranks: usize,
+}
+
+/// Refuses a `--soil-ranks` that the scenario's ground cannot take, before
+/// anything starts: 0, a ground other than the FD grid, volume files (each
+/// slab holds only its own planes), or more slabs than the grid allows.
+fn check_soil_ranks(scn: &Scenario, ranks: usize) -> Result<(), CliError> {
+    let bad = |why: String| Err(CliError::Usage(format!("--soil-ranks {ranks}: {why}")));
+    if ranks == 0 {
+        return bad("at least 1 is needed".into());
+    }
+    if ranks == 1 {
+        return Ok(());
+    }
+    let spec = scn.file.soil.as_ref().expect("checked by the caller");
+    if spec.engine != soil::Engine::Fd {
+        return bad(
+            "only the FD engine splits into slabs (the layered engine runs its frequencies in \
+             parallel on one process); use --soil-ranks 1"
+                .into(),
+        );
+    }
+    if scn.file.output.vtk_volume {
+        return bad(
+            "[output] vtk_volume needs the whole grid on one process; use --soil-ranks 1 or \
+             vtk_volume = false"
+                .into(),
+        );
+    }
+    match soil::split::check(
+        spec,
+        &scn.file.receivers,
+        scn.file.simulation.window_s,
+        ranks,
+    ) {
+        Ok(_) => Ok(()),
+        Err(e) => bad(e.to_string()),
+    }
 }
 
 /// Checks the scenario and runs every pass of it (`crate::run`), writing
@@ -42,6 +81,7 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
         in_process,
         dry_run,
         resume,
+        soil_ranks,
     } = opts;
     // The run's wall time counts reading and checking the scenario too.
     let started = Instant::now();
@@ -98,9 +138,10 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
             p.name
         )));
     }
+    check_soil_ranks(&scn, soil_ranks)?;
     let target = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
     if dry_run {
-        dry_run::print(&scn, scenario, &target, force, in_process);
+        dry_run::print(&scn, scenario, &target, (force, in_process, soil_ranks));
         return Ok(());
     }
     let threads = scn.file.simulation.threads.unwrap_or_else(|| {
@@ -120,6 +161,7 @@ pub fn run(scenario: &Path, out: Option<PathBuf>, opts: RunOptions) -> Result<()
             RunBackend::Cosim
         },
         threads,
+        soil_ranks,
         started,
     })?;
     let path = finished.path;

@@ -51,7 +51,7 @@ impl<'a> Cosim<'a> {
         scn: &'a Scenario,
         scenario_path: &'a Path,
         out: &'a Path,
-        threads: usize,
+        threads: (usize, usize),
     ) -> Result<Self, CosimError> {
         orchestrate::interrupt_flag();
         orchestrate::clean_stale_runs();

@@ -98,11 +98,11 @@ impl CosimSession {
     pub fn start(
         scenario_path: &Path,
         out: &Path,
-        threads: usize,
+        (threads, ranks): (usize, usize),
         run: &RunConfig,
     ) -> Result<CosimSession, CosimError> {
         let soil_log = out.join("soil.log");
-        let mut soil = spawn_soil(scenario_path, run.token(), out, threads, &soil_log)?;
+        let mut soil = spawn_soil(scenario_path, run.token(), out, (threads, ranks), &soil_log)?;
         let soil_pid = soil.pid().unwrap_or(0);
         let options = VehicleOptions {
             connect_timeout: Duration::from_millis(500),
@@ -171,7 +171,7 @@ fn spawn_soil(
     scenario: &Path,
     token: &str,
     out: &Path,
-    threads: usize,
+    (threads, ranks): (usize, usize),
     soil_log: &Path,
 ) -> Result<ChildGuard, CosimError> {
     ChildGuard::spawn(
@@ -187,6 +187,8 @@ fn spawn_soil(
             out.to_string_lossy().into_owned(),
             "--threads".into(),
             threads.to_string(),
+            "--ranks".into(),
+            ranks.to_string(),
         ],
         soil_log,
     )

@@ -122,6 +122,7 @@ pub fn serve(
     token: &str,
     out: &Path,
     threads: Option<usize>,
+    ranks: usize,
 ) -> Result<(), SoilServeError> {
     let scn = Scenario::load(scenario)?;
     let spec = scn
@@ -137,14 +138,17 @@ pub fn serve(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let sim = Ground::build(spec, &scn.file.receivers, window_s, threads).map_err(|e| match e {
-        // A grid beyond the machine is the scenario's fault: name its file.
-        GroundError::Memory(source) => SoilServeError::TooLarge {
-            file: scenario.to_path_buf(),
-            source,
-        },
-        e => SoilServeError::Ground(e),
-    })?;
+    let sim =
+        Ground::build(spec, &scn.file.receivers, window_s, threads, ranks).map_err(
+            |e| match e {
+                // A grid beyond the machine is the scenario's fault: name its file.
+                GroundError::Memory(source) => SoilServeError::TooLarge {
+                    file: scenario.to_path_buf(),
+                    source,
+                },
+                e => SoilServeError::Ground(e),
+            },
+        )?;
     let run = RunConfig::new(token).map_err(|source| SoilServeError::Token {
         token: token.to_string(),
         source,
@@ -284,9 +288,11 @@ impl Server {
         // The peaks are the orchestrator's to read back from receivers.csv.
         self.soil.flush(pass, &dir)?;
         let t = self.timing;
-        let (substeps, cells) = self.soil.ground().fd().map_or((1, 0), |fd| {
-            (fd.plan().substeps_per_window, fd.plan().cells)
-        });
+        let (substeps, cells) = self
+            .soil
+            .ground()
+            .plan()
+            .map_or((1, 0), |p| (p.substeps_per_window, p.cells));
         crate::io::soil_timing::SoilTiming::of(t.windows, substeps, cells, t.compute_s, t.wait_s)
             .write(&dir.join(crate::io::soil_timing::FILE))
             .map_err(PassError::Timing)
