@@ -104,10 +104,10 @@ pub enum Command {
         #[arg(long)]
         resume: bool,
         /// Split the FD grid into N slabs along y, one thread each, with
-        /// the halos exchanged between them (the same results bit for bit;
-        /// `roadvib check --ranks N` gives the split). In this build the
-        /// slabs are threads of the soil process: the MPI transport that
-        /// runs them as N processes is not built yet.
+        /// the halos exchanged between them (the same receivers, peaks and
+        /// snapshots bit for bit; `roadvib check --ranks N` gives the
+        /// split). In this build the slabs are threads of the soil process:
+        /// the MPI transport that runs them as N processes is not built yet.
         #[arg(long, value_name = "N", default_value_t = 1)]
         soil_ranks: usize,
     },

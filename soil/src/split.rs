@@ -6,6 +6,10 @@
 //! owns, and the surface peaks. Every output is the whole grid's bit for
 //! bit ([`crate::halo`]). The same orders over MPI are the engine of a
 //! soil server on many processes.
+//!
+//! A rank that stops (its thread panicked) closes its links: its
+//! neighbours' next exchange fails in turn, and rank 0 reports the lost
+//! rank at the next order and refuses every order after it.
 
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
@@ -46,8 +50,9 @@ pub enum SplitError {
         /// The top block's halo depth (planes).
         depth: usize,
     },
-    /// A rank's thread failed before it was ready.
-    #[error("soil rank {rank} stopped while it was being built")]
+    /// A rank's thread could not be started, or stopped before it was
+    /// ready.
+    #[error("soil rank {rank} could not be started or stopped while it was being built")]
     Lost {
         /// The rank.
         rank: usize,
@@ -83,8 +88,12 @@ struct Hand {
 
 /// The FD engine on slabs: rank 0's slab and the others' threads.
 pub struct SplitEngine {
-    lead: Simulation,
+    /// Rank 0's slab (None only while dropping: it goes first, closing
+    /// its links, so that no rank waits on it while being joined).
+    lead: Option<Simulation>,
     hands: Vec<Hand>,
+    /// The first rank found stopped; every order after it is refused.
+    lost: Mutex<Option<usize>>,
     d: Decomposition,
     /// Rank recording each receiver.
     owner: Vec<usize>,
@@ -160,6 +169,9 @@ pub fn check(
 ) -> Result<Decomposition, SplitError> {
     let plan = crate::plan(spec, receivers, window_s)?;
     let d = decompose(&plan, ranks)?;
+    if d.periodic && ranks > 1 {
+        return Err(SplitError::Slab(SlabError::Periodic));
+    }
     let depth = d.parts[0].halo_planes;
     // the footprint's nodes with a weight lie within half + 1 nodes of the
     // wheel, the owner's plane within half a node of it
@@ -245,8 +257,9 @@ impl SplitEngine {
         let g = YGrid::from_plan(&plan);
         Ok(SplitEngine {
             sent: vec![0; traces.len()],
-            lead,
+            lead: Some(lead),
             hands,
+            lost: Mutex::new(None),
             d,
             owner,
             traces,
@@ -260,27 +273,61 @@ impl SplitEngine {
         &self.d
     }
 
+    /// Rank 0's slab.
+    fn lead(&self) -> &Simulation {
+        self.lead.as_ref().expect("rank 0 until dropped")
+    }
+
+    fn lead_mut(&mut self) -> &mut Simulation {
+        self.lead.as_mut().expect("rank 0 until dropped")
+    }
+
+    /// The error of a lost rank, once one is.
+    fn refused(&self) -> Result<(), EngineError> {
+        match *self.lost.lock().expect("the lost rank") {
+            Some(rank) => Err(lost(rank)),
+            None => Ok(()),
+        }
+    }
+
     /// Send `o(k)` to every other rank k and wait for each one's reply.
     fn ask(&self, o: impl Fn(usize) -> Order) -> Result<Vec<Reply>, EngineError> {
-        for (k, h) in self.hands.iter().enumerate() {
-            let tx = h.orders.as_ref().expect("an open line");
-            tx.send(o(k + 1)).map_err(|_| lost(k + 1))?;
-        }
+        self.refused()?;
+        self.send_all(o);
         self.replies()
     }
 
+    /// Send `o(k)` to every other rank k (a lost rank is noted).
+    fn send_all(&self, o: impl Fn(usize) -> Order) {
+        for (k, h) in self.hands.iter().enumerate() {
+            let tx = h.orders.as_ref().expect("an open line");
+            if tx.send(o(k + 1)).is_err() {
+                self.lose(k + 1);
+            }
+        }
+    }
+
+    fn lose(&self, rank: usize) {
+        self.lost.lock().expect("the lost rank").get_or_insert(rank);
+    }
+
+    /// Every rank's reply (each read, so that none is left for the next
+    /// order); a lost rank fails it.
     fn replies(&self) -> Result<Vec<Reply>, EngineError> {
-        self.hands
+        let all: Vec<Option<Reply>> = self
+            .hands
             .iter()
             .enumerate()
             .map(|(k, h)| {
-                h.replies
-                    .lock()
-                    .expect("a rank's replies")
-                    .recv()
-                    .map_err(|_| lost(k + 1))
+                let r = h.replies.lock().expect("a rank's replies").recv().ok();
+                if r.is_none() {
+                    self.lose(k + 1);
+                }
+                r
             })
-            .collect()
+            .collect();
+        self.refused()?;
+        Ok(all.into_iter().flatten().collect())
     }
 
     /// The rank owning the top block's y plane nearest `y_m`.
@@ -304,18 +351,16 @@ impl SplitEngine {
     }
 }
 
-/// The blow-up the whole grid would report, from each rank's in rank
-/// order: the first non-finite value (the whole grid scans its planes from
-/// the low y end), else the largest; a rank that only heard of it by the
-/// vote names no place.
+/// The blow-up to report, from each rank's (every rank fails the same
+/// check: it sums the norm over all of them): the first non-finite value in
+/// the slabs' order (the whole grid scans its planes from the low y end),
+/// else the largest.
 fn worst(blown: Vec<BlowUp>) -> Option<BlowUp> {
-    let placed: Vec<&BlowUp> = blown.iter().filter(|b| !b.x_m.is_nan()).collect();
-    placed
+    blown
         .iter()
         .find(|b| !b.value.is_finite())
-        .or_else(|| placed.iter().max_by(|a, b| a.value.total_cmp(&b.value)))
-        .map(|b| (*b).clone())
-        .or_else(|| blown.first().cloned())
+        .or_else(|| blown.iter().max_by(|a, b| a.value.total_cmp(&b.value)))
+        .cloned()
 }
 
 fn lost(rank: usize) -> EngineError {
@@ -327,6 +372,8 @@ fn lost(rank: usize) -> EngineError {
 
 impl Drop for SplitEngine {
     fn drop(&mut self) {
+        // rank 0's links close first: a rank still waiting on it wakes
+        self.lead.take();
         for h in &mut self.hands {
             // hanging up ends the rank's loop
             h.orders.take();
@@ -345,10 +392,9 @@ impl SoilEngine for SplitEngine {
     }
 
     fn reset(&mut self) {
-        if self.ask(|_| Order::Reset).is_err() {
-            // a lost rank shows at the next window
-        }
-        self.lead.reset();
+        // a lost rank is refused at the next order
+        let _ = self.ask(|_| Order::Reset);
+        self.lead_mut().reset();
         self.sent.fill(0);
         for t in &mut self.traces {
             t.time_s.clear();
@@ -359,11 +405,11 @@ impl SoilEngine for SplitEngine {
     }
 
     fn time_s(&self) -> f64 {
-        self.lead.time_s()
+        self.lead().time_s()
     }
 
     fn substeps_per_window(&self) -> usize {
-        self.lead.substeps_per_window()
+        self.lead().substeps_per_window()
     }
 
     fn advance_window(
@@ -371,13 +417,10 @@ impl SoilEngine for SplitEngine {
         start: &[WheelLoad],
         end: &[WheelLoad],
     ) -> Result<(), EngineError> {
-        for (k, h) in self.hands.iter().enumerate() {
-            let tx = h.orders.as_ref().expect("an open line");
-            tx.send(Order::Advance(start.to_vec(), end.to_vec()))
-                .map_err(|_| lost(k + 1))?;
-        }
-        let n = self.lead.substeps_per_window();
-        let mine = self.lead.advance_window(start, end, n);
+        self.refused()?;
+        self.send_all(|_| Order::Advance(start.to_vec(), end.to_vec()));
+        let n = self.lead().substeps_per_window();
+        let mine = self.lead_mut().advance_window(start, end, n);
         let replies = self.replies()?;
         let mut blown: Vec<BlowUp> = mine.err().into_iter().collect();
         let mut tails = vec![];
@@ -394,7 +437,8 @@ impl SoilEngine for SplitEngine {
         let own: Vec<usize> = (0..self.owner.len())
             .filter(|&r| self.owner[r] == 0)
             .collect();
-        let lead_tails = new_samples(&self.lead, &own, &mut self.sent);
+        let lead = self.lead.as_ref().expect("rank 0 until dropped");
+        let lead_tails = new_samples(lead, &own, &mut self.sent);
         self.append(lead_tails);
         for t in tails {
             self.append(t);
@@ -413,13 +457,13 @@ impl SoilEngine for SplitEngine {
                 .collect()
         };
         let mut answers: Vec<std::vec::IntoIter<FootprintMotion>> =
-            vec![self.lead.surface_motion(&of(0)).into_iter()];
+            vec![self.lead().surface_motion(&of(0)).into_iter()];
         match self.ask(|k| Order::Motion(of(k))) {
             Ok(rs) => answers.extend(rs.into_iter().map(|r| match r {
                 Reply::Motion(m) => m.into_iter(),
                 _ => unreachable!("a rank answers with the motion"),
             })),
-            // a lost rank fails the next window; no motion until then
+            // a lost rank fails the next window and every order after it
             Err(_) => {
                 let rest = FootprintMotion {
                     uz_m: 0.0,
@@ -439,11 +483,13 @@ impl SoilEngine for SplitEngine {
     }
 
     fn finish_traces(&mut self) -> Result<&[Trace], EngineError> {
+        // no pass's files from a split that lost a rank
+        self.refused()?;
         Ok(&self.traces)
     }
 
     fn surface_peaks(&self) -> Option<SurfacePeaks> {
-        let mut all = vec![self.lead.surface_peak_velocity()];
+        let mut all = vec![self.lead().surface_peak_velocity()];
         all.extend(
             self.ask(|_| Order::Peaks)
                 .ok()?
@@ -466,15 +512,15 @@ impl SoilEngine for SplitEngine {
 
     fn reset_peaks(&mut self) {
         let _ = self.ask(|_| Order::ResetPeaks);
-        self.lead.reset_peaks();
+        self.lead_mut().reset_peaks();
     }
 
     fn plan(&self) -> Option<&crate::Plan> {
-        Some(self.lead.plan())
+        Some(self.lead().plan())
     }
 
     fn surface_vz(&self) -> Option<SurfaceField> {
-        let mut all = vec![self.lead.surface_vz()];
+        let mut all = vec![self.lead().surface_vz()];
         all.extend(
             self.ask(|_| Order::SurfaceVz)
                 .ok()?

@@ -209,7 +209,8 @@ impl Recorder {
             field.time_s = t;
             let k = self.surface.len();
             self.surface.push(field);
-            // a ground on slabs refuses volume files before it is built
+            // on slabs the ground has no whole grid to write: `roadvib run`
+            // refuses volume files with --soil-ranks before it starts
             if let (true, Some(sim)) = (self.plan.vtk_volume, sim.fd()) {
                 let dir = pdir.join("vtk");
                 let path = dir.join(format!("volume_v_{k:03}.vtk"));

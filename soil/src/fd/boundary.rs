@@ -8,6 +8,8 @@ use crate::model::HALO;
 
 impl Simulation {
     pub(super) fn stage_velocity_boundary(&mut self) {
+        // a slab of a split grid damps its own planes
+        let own = self.own_planes();
         let g = self.geo.clone();
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let dt_h = (self.dt / g.h) as f32;
@@ -36,7 +38,7 @@ impl Simulation {
             }
         };
         if (rigid_lat || dash_lat) && !g.periodic_x {
-            for j in 0..ny {
+            for j in own.clone() {
                 for k in 0..nz {
                     face(nx - 1, j, k, 0, rigid_lat);
                     if !g.x_sym {
@@ -48,13 +50,17 @@ impl Simulation {
         if (rigid_lat || dash_lat) && !g.periodic_y {
             for i in 0..nx {
                 for k in 0..nz {
-                    face(i, 0, k, 1, rigid_lat);
-                    face(i, ny - 1, k, 1, rigid_lat);
+                    if own.contains(&0) {
+                        face(i, 0, k, 1, rigid_lat);
+                    }
+                    if own.contains(&(ny - 1)) {
+                        face(i, ny - 1, k, 1, rigid_lat);
+                    }
                 }
             }
         }
         if g.rigid_bottom || g.dashpot_bottom {
-            for j in 0..ny {
+            for j in own {
                 for i in 0..nx {
                     face(i, j, nz - 1, 2, g.rigid_bottom);
                 }

@@ -12,9 +12,8 @@
 //! transport is a [`Halo`]: [`Loopback`] between threads of one process;
 //! an MPI transport implements the same trait.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
-use std::sync::{Arc, Barrier, Mutex};
+use std::sync::{Arc, Mutex};
 
 use thiserror::Error;
 
@@ -23,14 +22,15 @@ use crate::model::{Geometry, HALO};
 
 /// Planes copied across each face of a slab in a block above a block
 /// interface: the reach along y of the restriction's low-pass filters
-/// (7 and 8 points, 3 fine planes beyond a coarse slab's own).
+/// (7 and 8 points: 3 fine planes beyond a coarse slab's own), and one
+/// more.
 pub const UPPER_DEPTH: usize = 4;
 
 /// The halo's depth (y planes) of a part of the grid: [`UPPER_DEPTH`] in a
 /// block with a block below it, whose restriction filters read it;
 /// otherwise the stencil's reach, 2 planes (the 4th-order kernels; the
-/// 4-point interpolation of the upper block's ghost rows reads 1 coarse
-/// plane below a slab's own and 2 above).
+/// 4-point interpolation of the upper block's ghost rows reads up to 2
+/// coarse planes beyond a slab's own).
 pub fn depth(above_an_interface: bool) -> usize {
     if above_an_interface {
         UPPER_DEPTH
@@ -47,6 +47,8 @@ pub struct Message {
     pub tag: u64,
     /// The planes (f32 values).
     pub values: Vec<f32>,
+    /// A sum's f64 values, as bits.
+    pub bits: Vec<u64>,
 }
 
 /// A rank's link to the ranks owning the neighbouring slabs along y.
@@ -56,9 +58,9 @@ pub trait Halo: Send + Sync {
     /// (None where there is no neighbour).
     fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>);
 
-    /// Whether `flag` is true on any rank (every rank calls it at the same
-    /// point of the step: the blow-up check).
-    fn any(&self, flag: bool) -> bool;
+    /// The sum of `x` over every rank (every rank calls it at the same
+    /// point of the step, with the same `tag`: the blow-up check).
+    fn sum(&self, tag: u64, x: f64) -> f64;
 }
 
 /// Why a grid cannot be split for these ranks.
@@ -169,9 +171,14 @@ impl Slab {
         (self.own.0..self.own.1).contains(&j)
     }
 
-    /// Whether `flag` is true on any rank.
-    pub(crate) fn any(&self, flag: bool) -> bool {
-        self.link.any(flag)
+    /// The sum of `x` over every rank.
+    pub(crate) fn sum(&self, x: f64) -> f64 {
+        let tag = {
+            let mut t = self.tally.lock().expect("a rank's tally");
+            t.exchanges += 1;
+            t.exchanges
+        };
+        self.link.sum(tag, x)
     }
 
     /// The rank's exchanges so far.
@@ -195,6 +202,7 @@ impl Slab {
         let at = |j: usize| (j + HALO) * pl;
         let pack = |first: usize, on: bool| Message {
             tag,
+            bits: vec![],
             values: if on {
                 fields
                     .iter()
@@ -241,31 +249,15 @@ pub(crate) fn exchange<const N: usize>(s: &Option<Slab>, g: &Geometry, fields: &
 pub struct Loopback {
     low: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
     high: Option<(Sender<Message>, Mutex<Receiver<Message>>)>,
-    vote: Arc<Vote>,
-    /// Votes this rank has taken part in.
-    votes: Mutex<usize>,
-}
-
-/// The ranks' shared flags of [`Halo::any`]: two, used in turn, so that a
-/// flag is cleared only once every rank has read it.
-struct Vote {
-    barrier: Barrier,
-    flags: [AtomicBool; 2],
 }
 
 impl Loopback {
     /// The links of `n` ranks in a row, rank 0 at the low y end.
     pub fn ranks(n: usize) -> Vec<Loopback> {
-        let vote = Arc::new(Vote {
-            barrier: Barrier::new(n),
-            flags: [AtomicBool::new(false), AtomicBool::new(false)],
-        });
         let mut links: Vec<Loopback> = (0..n)
             .map(|_| Loopback {
                 low: None,
                 high: None,
-                vote: vote.clone(),
-                votes: Mutex::new(0),
             })
             .collect();
         for r in 1..n {
@@ -278,40 +270,53 @@ impl Loopback {
     }
 }
 
+/// One side's link: where to send, where to receive.
+type Side = Option<(Sender<Message>, Mutex<Receiver<Message>>)>;
+
+// a neighbour that has stopped (its thread failed) closes its end: the
+// exchange then panics here too instead of waiting for ever, and so on
+// along the row
+fn send(side: &Side, m: Message) {
+    if let Some((tx, _)) = side {
+        tx.send(m).expect("the neighbouring rank has stopped");
+    }
+}
+
+fn recv(side: &Side) -> Option<Message> {
+    side.as_ref().map(|(_, rx)| {
+        rx.lock()
+            .expect("a link's receiver")
+            .recv()
+            .expect("the neighbouring rank has stopped")
+    })
+}
+
 impl Halo for Loopback {
     fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>) {
-        // a neighbour that has stopped (its thread failed) closes its end:
-        // the exchange then panics here too instead of waiting for ever
-        let send = |side: &Option<(Sender<Message>, Mutex<Receiver<Message>>)>, m| {
-            if let Some((tx, _)) = side {
-                tx.send(m).expect("the neighbouring rank has stopped");
-            }
-        };
         send(&self.low, to_low);
         send(&self.high, to_high);
-        let recv = |side: &Option<(Sender<Message>, Mutex<Receiver<Message>>)>| {
-            side.as_ref().map(|(_, rx)| {
-                rx.lock()
-                    .expect("a link's receiver")
-                    .recv()
-                    .expect("the neighbouring rank has stopped")
-            })
-        };
         (recv(&self.low), recv(&self.high))
     }
 
-    fn any(&self, flag: bool) -> bool {
-        let mut c = self.votes.lock().expect("a rank's vote count");
-        let (this, other) = (&self.vote.flags[*c % 2], &self.vote.flags[(*c + 1) % 2]);
-        *c += 1;
-        if flag {
-            this.store(true, Ordering::SeqCst);
-        }
-        self.vote.barrier.wait();
-        // every rank has read the other flag (the vote before) by now
-        other.store(false, Ordering::SeqCst);
-        let any = this.load(Ordering::SeqCst);
-        self.vote.barrier.wait();
-        any
+    fn sum(&self, tag: u64, x: f64) -> f64 {
+        // up the row, each rank adding its own (in rank order, so every run
+        // adds alike), then the total back down
+        let below = recv(&self.low).map_or(0.0, |m| {
+            assert_eq!(m.tag, tag, "sums out of order");
+            f64::from_bits(m.bits[0])
+        });
+        let partial = below + x;
+        let one = |v: f64| Message {
+            tag,
+            values: vec![],
+            bits: vec![v.to_bits()],
+        };
+        send(&self.high, one(partial));
+        let total = recv(&self.high).map_or(partial, |m| {
+            assert_eq!(m.tag, tag, "sums out of order");
+            f64::from_bits(m.bits[0])
+        });
+        send(&self.low, one(total));
+        total
     }
 }

@@ -128,26 +128,10 @@ impl Simulation {
             self.stage_record();
             return self.finish_step();
         }
-        // a slab of a split grid goes on to the vote, which every rank
-        // takes at the same step, so that all stop together
+        // a slab of a split grid goes on to the step's end: its checks sum
+        // over every rank, so every rank takes them and all stop together
         self.stage_record();
-        let mine = region.and(self.finish_step());
-        if !self.step.is_multiple_of(self.blow_every as u64) {
-            return mine;
-        }
-        let any = self.slab.as_ref().is_some_and(|s| s.any(mine.is_err()));
-        match mine {
-            Ok(()) if any => Err(BlowUp {
-                field: "(on another rank)",
-                value: f64::NAN,
-                x_m: f64::NAN,
-                y_m: f64::NAN,
-                depth_m: f64::NAN,
-                step: self.step,
-                time_s: self.time_s(),
-            }),
-            other => other,
-        }
+        region.and(self.finish_step())
     }
 
     /// One step of the top block with the deeper blocks' own substeps
@@ -381,7 +365,7 @@ impl Simulation {
         let pl = self.geo.plane_len();
         let span = (own.start + HALO) * pl..(own.end + HALO) * pl;
         let whole = self.slab.is_none();
-        let sum: f64 = self
+        let mine: f64 = self
             .st
             .v
             .iter()
@@ -390,6 +374,8 @@ impl Simulation {
                 f.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>()
             })
             .sum();
+        // the whole grid's norm: every rank decides alike
+        let sum = self.slab.as_ref().map_or(mine, |s| s.sum(mine));
         if sum.is_finite() && sum.sqrt() <= self.blow_v {
             return Ok(());
         }

@@ -515,10 +515,10 @@ fn the_split_engine_gives_the_whole_grids_outputs() {
     }
 }
 
-/// A blow-up on one rank stops every rank at the same step (they vote at
-/// each check), without a hang; rank 0 reports it as the whole grid does
-/// (a non-finite value first, in the order of the slabs), and the ranks
-/// answer again after a reset.
+/// A blow-up on one rank stops every rank at the same step (each check
+/// sums the norm over all ranks), without a hang; rank 0 reports it as the
+/// whole grid does here (the first non-finite value in the slabs' order),
+/// and the ranks answer again after a reset.
 #[test]
 fn a_blow_up_on_one_rank_stops_them_all_and_says_where() {
     use crate::SoilEngine;

@@ -33,17 +33,15 @@ fn processes(scn: &Scenario, in_process: bool, soil_ranks: usize) {
             .unwrap_or(1)
     });
     let threads = if soil_ranks > 1 {
-        format!("{soil_ranks} slabs of the FD grid along y, one thread each,")
+        format!("{soil_ranks} slabs of the FD grid along y, one thread each")
     } else {
-        format!("{threads}")
+        format!("{threads} thread(s)")
     };
     if in_process {
-        println!(
-            "processes: this one (--in-process: vehicles first, then the ground, {threads} thread(s))"
-        );
+        println!("processes: this one (--in-process: vehicles first, then the ground, {threads})");
     } else {
         println!(
-            "processes: one `roadvib soil serve` for the whole run ({threads} thread(s)), and per pass one `roadvib vehicle run` per vehicle (or its `command`)"
+            "processes: one `roadvib soil serve` for the whole run ({threads}), and per pass one `roadvib vehicle run` per vehicle (or its `command`)"
         );
     }
 }
