@@ -84,6 +84,31 @@ fn peaks(sim: &Simulation) -> Vec<f64> {
     p.peak_speed_m_s.into_iter().chain(p.peak_vz_m_s).collect()
 }
 
+/// Each of the slabs of `d` built from `spec` and `recs` in a thread of its
+/// own, linked by [`Loopback`], and `f` run on it; the results in rank order.
+fn on_ranks<T: Send>(
+    spec: &SoilSpec,
+    recs: &[ReceiverSpec],
+    d: &Decomposition,
+    f: impl Fn(&mut Simulation) -> T + Sync,
+) -> Vec<T> {
+    std::thread::scope(|sc| {
+        let handles: Vec<_> = Loopback::ranks(d.ranks)
+            .into_iter()
+            .enumerate()
+            .map(|(rank, link)| {
+                let f = &f;
+                sc.spawn(move || {
+                    let mut sim = build(spec, recs);
+                    sim.join_slabs(d, rank, Arc::new(link)).unwrap();
+                    f(&mut sim)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
 /// The same run on `ranks` slabs, each in a thread; each receiver's trace
 /// from the rank that records it, each surface node's peak from the rank
 /// that owns its plane.
@@ -94,24 +119,12 @@ fn split(spec: &SoilSpec, recs: &[ReceiverSpec], windows: usize, ranks: usize) -
         .map(|r| probe.receiver_rank(&d, r))
         .collect();
     drop(probe);
-    let runs: Vec<Run> = std::thread::scope(|sc| {
-        let handles: Vec<_> = Loopback::ranks(ranks)
-            .into_iter()
-            .enumerate()
-            .map(|(rank, link)| {
-                let d = &d;
-                sc.spawn(move || {
-                    let mut sim = build(spec, recs);
-                    sim.join_slabs(d, rank, Arc::new(link)).unwrap();
-                    advance(&mut sim, windows);
-                    Run {
-                        traces: sim.traces().to_vec(),
-                        peaks: peaks(&sim),
-                    }
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    let runs: Vec<Run> = on_ranks(spec, recs, &d, |sim| {
+        advance(sim, windows);
+        Run {
+            traces: sim.traces().to_vec(),
+            peaks: peaks(sim),
+        }
     });
     let traces = owner
         .iter()
@@ -328,21 +341,9 @@ fn the_exchanges_are_those_the_decomposition_counts() {
         let probe = build(&s, &[]);
         let d = decompose(probe.plan(), ranks).unwrap();
         drop(probe);
-        let runs: Vec<_> = std::thread::scope(|sc| {
-            let hs: Vec<_> = Loopback::ranks(ranks)
-                .into_iter()
-                .enumerate()
-                .map(|(rank, link)| {
-                    let (d, s) = (&d, &s);
-                    sc.spawn(move || {
-                        let mut sim = build(s, &[]);
-                        sim.join_slabs(d, rank, Arc::new(link)).unwrap();
-                        advance(&mut sim, 2);
-                        (sim.steps(), sim.halo_tally().unwrap())
-                    })
-                })
-                .collect();
-            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        let runs = on_ranks(&s, &[], &d, |sim| {
+            advance(sim, 2);
+            (sim.steps(), sim.halo_tally().unwrap())
         });
         for (r, (steps, t)) in runs.iter().enumerate() {
             let sl = &d.slabs[r];
@@ -413,22 +414,10 @@ fn split_throughput_on_the_validation_ground() {
     };
     let split2 = || {
         let d = decompose(&plan, 2).unwrap();
-        let out: Vec<(u64, f64)> = std::thread::scope(|sc| {
-            let hs: Vec<_> = Loopback::ranks(2)
-                .into_iter()
-                .enumerate()
-                .map(|(rank, link)| {
-                    let (d, s) = (&d, &s);
-                    sc.spawn(move || {
-                        let mut sim = build(s, &[]);
-                        sim.join_slabs(d, rank, Arc::new(link)).unwrap();
-                        let t = std::time::Instant::now();
-                        step_all(&mut sim);
-                        (sim.steps(), t.elapsed().as_secs_f64())
-                    })
-                })
-                .collect();
-            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        let out: Vec<(u64, f64)> = on_ranks(&s, &[], &d, |sim| {
+            let t = std::time::Instant::now();
+            step_all(sim);
+            (sim.steps(), t.elapsed().as_secs_f64())
         });
         let wall = out.iter().map(|o| o.1).fold(0.0, f64::max);
         (out[0].0, wall)
