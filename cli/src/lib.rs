@@ -173,8 +173,14 @@ pub enum SoilCommand {
         #[arg(long)]
         threads: Option<usize>,
         /// Slabs of the FD grid along y, one thread each (1: not split).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, conflicts_with = "mpi")]
         ranks: usize,
+        /// Run as one rank of an MPI job (`mpirun -np N roadvib soil serve
+        /// --mpi ...`): the grid is split into the job's N slabs, rank 0
+        /// serves the run and the others step their slabs for it; --threads
+        /// are each rank's. Needs a roadvib built with `--features mpi`.
+        #[arg(long)]
+        mpi: bool,
         /// Process id of the orchestrator; the server stops if it dies.
         #[arg(long)]
         parent: Option<u32>,
@@ -278,14 +284,22 @@ fn dispatch(command: Command) -> Result<(), CliError> {
                     out,
                     threads,
                     ranks,
+                    mpi,
                     parent,
                 },
         } => {
-            if let Some(p) = parent {
-                roadvib::run::cosim::children::set_parent(p);
+            // under a launcher, the orchestrator is the launcher's parent
+            match parent {
+                Some(p) if mpi => roadvib::run::cosim::children::set_grandparent(p),
+                Some(p) => roadvib::run::cosim::children::set_parent(p),
+                None => {}
             }
             Ok(roadvib::run::cosim::soil_server::serve(
-                &scenario, &run, &out, threads, ranks,
+                &scenario,
+                &run,
+                &out,
+                threads,
+                (ranks, mpi),
             )?)
         }
         Command::Vehicle {

@@ -2,7 +2,7 @@
 //! surface motion under the wheels, surface peaks and snapshots, in the
 //! physics.md axes (x from the road centre line, y along the road, z up).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Convert a grid (depth-down) vertical quantity to z up. The only place the
 /// axis flips.
@@ -12,7 +12,7 @@ pub fn grid_to_z_up(v_down: f64) -> f64 {
 }
 
 /// Recorded velocities of one receiver (m/s, z up).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Trace {
     /// Receiver name.
     pub name: String,
@@ -33,7 +33,7 @@ pub struct Trace {
 }
 
 /// Surface motion under a footprint (z up).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FootprintMotion {
     /// Vertical displacement (m), positive up.
     pub uz_m: f64,
@@ -42,7 +42,7 @@ pub struct FootprintMotion {
 }
 
 /// Peak surface velocities since the last reset on the surface grid.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SurfacePeaks {
     /// x of the columns (m).
     pub x_m: Vec<f64>,
@@ -55,7 +55,7 @@ pub struct SurfacePeaks {
 }
 
 /// The vertical surface velocity at one instant on the surface grid.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SurfaceField {
     /// Simulated time since the last reset (s).
     pub time_s: f64,

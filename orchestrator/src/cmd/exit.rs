@@ -6,6 +6,7 @@ use crate::cli::CliError;
 use crate::run::RunError;
 use crate::run::cosim::external::ExternalError;
 use crate::run::cosim::orchestrate::CosimError;
+use crate::run::cosim::soil_mpi::SoilMpiError;
 use crate::run::cosim::soil_server::SoilServeError;
 use crate::run::cosim::vehicle_proc::VehicleRunError;
 use crate::run::ground::GroundError;
@@ -66,7 +67,8 @@ impl From<SoilServeError> for CliError {
             SoilServeError::Ground(e) => e.into(),
             e @ (SoilServeError::NoSoil { .. }
             | SoilServeError::TooLarge { .. }
-            | SoilServeError::Token { .. }) => CliError::Usage(e.to_string()),
+            | SoilServeError::Token { .. }
+            | SoilServeError::Mpi(SoilMpiError::NotBuilt)) => CliError::Usage(e.to_string()),
             e => CliError::Failed(e.to_string()),
         }
     }

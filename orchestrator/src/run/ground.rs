@@ -65,19 +65,7 @@ impl Ground {
         ranks: usize,
     ) -> Result<Self, GroundError> {
         if ranks > 1 {
-            if spec.engine != Engine::Fd {
-                return Err(GroundError::RanksNeedFd { ranks });
-            }
-            let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
-            // every rank holds the whole grid's arrays (not yet split)
-            crate::run::memory::ensure_fits(
-                &format!(
-                    "the soil grid on {ranks} slabs ({}, every slab with the whole grid's arrays)",
-                    crate::run::memory::grid_text(&plan)
-                ),
-                ranks as f64 * plan.memory_bytes as f64,
-                "; use fewer --soil-ranks, a larger soil.h_m or a smaller domain",
-            )?;
+            Self::fits_on_slabs(spec, receivers, window_s, ranks)?;
             return soil::split::SplitEngine::build(spec, receivers, window_s, ranks)
                 .map(|e| Ground(Box::new(e)))
                 .map_err(GroundError::Split);
@@ -101,6 +89,36 @@ impl Ground {
                 .map(|e| Ground(Box::new(e)))
                 .map_err(GroundError::Layered),
         }
+    }
+
+    /// The engine `engine` (the split grid of an MPI job's rank 0).
+    pub fn from_engine(engine: Box<dyn SoilEngine>) -> Self {
+        Ground(engine)
+    }
+
+    /// Refuses `ranks` slabs of `spec`'s grid on this machine if the
+    /// ground is not the FD grid, or if their arrays do not fit its memory
+    /// (every slab holds the whole grid's arrays).
+    pub fn fits_on_slabs(
+        spec: &SoilSpec,
+        receivers: &[ReceiverSpec],
+        window_s: f64,
+        ranks: usize,
+    ) -> Result<(), GroundError> {
+        if spec.engine != Engine::Fd {
+            return Err(GroundError::RanksNeedFd { ranks });
+        }
+        let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
+        // every rank holds the whole grid's arrays (not yet split)
+        crate::run::memory::ensure_fits(
+            &format!(
+                "the soil grid on {ranks} slabs ({}, every slab with the whole grid's arrays)",
+                crate::run::memory::grid_text(&plan)
+            ),
+            ranks as f64 * plan.memory_bytes as f64,
+            "; use fewer --soil-ranks, a larger soil.h_m or a smaller domain",
+        )?;
+        Ok(())
     }
 
     /// The finite-difference model, if this is it on one process (its

@@ -34,7 +34,7 @@ use crate::load::{PointSource, WheelLoad};
 use crate::model::{Geometry, HALO};
 
 /// Blow-up of the time stepping.
-#[derive(Debug, Clone, Error)]
+#[derive(Debug, Clone, Error, serde::Serialize)]
 #[error(
     "soil solver blew up at step {step} (t = {time_s:.6} s): {field} = {value} at x = {x_m:.3} m, y = {y_m:.3} m, depth = {depth_m:.3} m"
 )]
@@ -53,6 +53,42 @@ pub struct BlowUp {
     pub y_m: f64,
     /// Location depth (m).
     pub depth_m: f64,
+}
+
+/// A [`BlowUp`] read back (a split grid's ranks send it): its field's
+/// name as text.
+#[derive(serde::Deserialize)]
+struct BlowUpRead {
+    step: u64,
+    time_s: f64,
+    field: String,
+    value: f64,
+    x_m: f64,
+    y_m: f64,
+    depth_m: f64,
+}
+
+impl<'de> serde::Deserialize<'de> for BlowUp {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        BlowUpRead::deserialize(d).map(BlowUp::from)
+    }
+}
+
+impl From<BlowUpRead> for BlowUp {
+    fn from(b: BlowUpRead) -> Self {
+        BlowUp {
+            step: b.step,
+            time_s: b.time_s,
+            field: ["vx", "vy", "vz"]
+                .into_iter()
+                .find(|n| *n == b.field)
+                .unwrap_or("velocity"),
+            value: b.value,
+            x_m: b.x_m,
+            y_m: b.y_m,
+            depth_m: b.depth_m,
+        }
+    }
 }
 
 impl Simulation {

@@ -25,6 +25,30 @@ impl ChildGuard {
         Self::start(what, &mut cmd, log)
     }
 
+    /// Starts `roadvib <args>` under the MPI launcher `launcher` (its
+    /// program and arguments, for example `mpirun -np 3`) with the extra
+    /// environment `env`, its standard error going to `log`. The launcher
+    /// is the child: killing it ends every rank of its job.
+    pub fn spawn_launched(
+        what: &str,
+        launcher: &[String],
+        env: &[(&str, &str)],
+        args: &[String],
+        log: &Path,
+    ) -> std::io::Result<ChildGuard> {
+        let (prog, largs) = launcher.split_first().ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "empty launcher")
+        })?;
+        let mut cmd = Command::new(prog);
+        cmd.args(largs)
+            .envs(env.iter().copied())
+            .arg(std::env::current_exe()?)
+            .args(args)
+            .arg("--parent")
+            .arg(std::process::id().to_string());
+        Self::start(what, &mut cmd, log)
+    }
+
     /// Starts an external program `argv[0]` with arguments `argv[1..]` and
     /// the extra environment `env` (an external vehicle), its standard error
     /// going to `log`. It gets the orchestrator's pid in `ROADVIB_PARENT_PID`.
@@ -116,18 +140,38 @@ pub fn log_tail(path: &Path, n: usize) -> String {
     lines[lines.len().saturating_sub(n)..].join("\n")
 }
 
-static PARENT: OnceLock<u32> = OnceLock::new();
+/// The orchestrator's process id, and whether a launcher (`mpirun`) stands
+/// between it and this process.
+static PARENT: OnceLock<(u32, bool)> = OnceLock::new();
 
 /// Records the process id of the orchestrator that started this child.
 pub fn set_parent(pid: u32) {
-    let _ = PARENT.set(pid);
+    let _ = PARENT.set((pid, false));
 }
 
-/// Whether the orchestrator that started this process is still its parent
-/// (always true for a process started by hand, without `--parent`).
+/// Records the process id of the orchestrator that started this child's
+/// launcher (the orchestrator is this process's grandparent).
+pub fn set_grandparent(pid: u32) {
+    let _ = PARENT.set((pid, true));
+}
+
+/// Whether the orchestrator that started this process (or its launcher)
+/// is still its parent (or its launcher's): a process whose parent dies is
+/// given another, so this holds only while the orchestrator lives. Always
+/// true for a process started by hand, without `--parent`.
 pub fn parent_alive() -> bool {
+    let parent = std::os::unix::process::parent_id();
     match PARENT.get() {
-        Some(&pid) => std::os::unix::process::parent_id() == pid,
+        Some(&(pid, false)) => parent == pid,
+        Some(&(pid, true)) => parent_of(parent) == Some(pid),
         None => true,
     }
+}
+
+/// The parent of process `pid` (Linux: field 4 of `/proc/<pid>/stat`, read
+/// after the command name, which may hold spaces and parentheses).
+fn parent_of(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let rest = &stat[stat.rfind(')')? + 1..];
+    rest.split_whitespace().nth(1)?.parse().ok()
 }

@@ -16,6 +16,7 @@
 pub mod children;
 pub mod external;
 pub mod orchestrate;
+pub mod soil_mpi;
 pub mod soil_server;
 pub mod vehicle_proc;
 

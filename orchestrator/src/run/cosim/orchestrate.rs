@@ -7,6 +7,7 @@
 use crate::io::axle_loads::JoinAxleLoadsError;
 use crate::run::cosim::children::{ChildGuard, describe, log_tail};
 use crate::run::cosim::external::{self, ExternalError};
+use crate::run::cosim::soil_mpi;
 use crate::scenario::Scenario;
 use protocol::transport::{
     ControllerEndpoint, ExchangeError, RunConfig, VehicleOptions, cleanup_run,
@@ -31,9 +32,15 @@ pub enum CosimError {
         /// The end of its log.
         log_tail: String,
     },
-    /// The soil server process could not be started.
-    #[error("cannot start the soil server: {0}")]
-    SpawnSoil(#[source] std::io::Error),
+    /// The soil server process (or its MPI launcher) could not be
+    /// started.
+    #[error("cannot start the {what}: {source}")]
+    SpawnSoil {
+        /// What was started ("soil server", or its launcher's command).
+        what: String,
+        /// Why it could not be.
+        source: std::io::Error,
+    },
     /// A vehicle process could not be started.
     #[error("cannot start vehicle {vehicle}: {source}")]
     SpawnVehicle {
@@ -166,7 +173,8 @@ fn soil_died(soil: &mut ChildGuard, soil_log: &Path) -> Option<CosimError> {
 }
 
 /// Starts the run's soil server (`roadvib soil serve`) with its log in
-/// `soil_log`.
+/// `soil_log`: one process, or (`ranks` > 1 in a build with MPI) the ranks
+/// of an MPI job under the launcher, `threads` shared among them.
 fn spawn_soil(
     scenario: &Path,
     token: &str,
@@ -174,25 +182,37 @@ fn spawn_soil(
     (threads, ranks): (usize, usize),
     soil_log: &Path,
 ) -> Result<ChildGuard, CosimError> {
-    ChildGuard::spawn(
-        "soil server",
-        &[
-            "soil".into(),
-            "serve".into(),
-            "--scenario".into(),
-            scenario.to_string_lossy().into_owned(),
-            "--run".into(),
-            token.to_owned(),
-            "--out".into(),
-            out.to_string_lossy().into_owned(),
+    let mut args: Vec<String> = vec![
+        "soil".into(),
+        "serve".into(),
+        "--scenario".into(),
+        scenario.to_string_lossy().into_owned(),
+        "--run".into(),
+        token.to_owned(),
+        "--out".into(),
+        out.to_string_lossy().into_owned(),
+    ];
+    let what;
+    let started = if ranks > 1 && soil_mpi::BUILT {
+        args.extend([
+            "--threads".into(),
+            (threads / ranks).max(1).to_string(),
+            "--mpi".into(),
+        ]);
+        let launcher = soil_mpi::launcher(ranks);
+        what = format!("soil server's ranks (`{}`)", launcher.join(" "));
+        ChildGuard::spawn_launched(&what, &launcher, &soil_mpi::launcher_env(), &args, soil_log)
+    } else {
+        args.extend([
             "--threads".into(),
             threads.to_string(),
             "--ranks".into(),
             ranks.to_string(),
-        ],
-        soil_log,
-    )
-    .map_err(CosimError::SpawnSoil)
+        ]);
+        what = "soil server".to_string();
+        ChildGuard::spawn(&what, &args, soil_log)
+    };
+    started.map_err(|source| CosimError::SpawnSoil { what, source })
 }
 
 /// Starts vehicle `v` of pass `p` (the built-in `roadvib vehicle run`, or

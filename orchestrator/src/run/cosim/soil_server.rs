@@ -9,6 +9,7 @@
 //! the surface motion under its wheels in its own reply.
 
 use crate::run::cosim::children::parent_alive;
+use crate::run::cosim::soil_mpi::{Rank, Role, SoilMpiError};
 use crate::run::ground::{Ground, GroundError};
 use crate::run::memory::MemoryError;
 use crate::run::soil_pass::{FlushError, PassGround, PassStart, WindowError};
@@ -60,6 +61,10 @@ pub enum SoilServeError {
     /// The orchestrator that started this process is gone.
     #[error("soil serve: the orchestrator died; stopping")]
     OrchestratorDied,
+    /// The server's MPI job could not be joined, or a rank's slab not
+    /// built.
+    #[error(transparent)]
+    Mpi(#[from] SoilMpiError),
     /// Waiting for or receiving requests failed.
     #[error("soil serve: {0}")]
     Wait(#[source] ServeError),
@@ -116,14 +121,18 @@ struct Timing {
 }
 
 /// Runs the soil server for `scenario` on the run `token`; flushed receivers
-/// go to `out/<pass name>/receivers.csv`.
+/// go to `out/<pass name>/receivers.csv`. With `mpi`, this process is one
+/// rank of an MPI job (the job's size is the rank count, `threads` are
+/// each rank's): rank 0 serves, the others step their slabs for it.
 pub fn serve(
     scenario: &Path,
     token: &str,
     out: &Path,
     threads: Option<usize>,
-    ranks: usize,
+    (ranks, mpi): (usize, bool),
 ) -> Result<(), SoilServeError> {
+    // joined first and dropped last: MPI outlives the engine
+    let job = if mpi { Some(Rank::join()?) } else { None };
     let scn = Scenario::load(scenario)?;
     let spec = scn
         .file
@@ -138,17 +147,27 @@ pub fn serve(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let sim =
-        Ground::build(spec, &scn.file.receivers, window_s, threads, ranks).map_err(
-            |e| match e {
-                // A grid beyond the machine is the scenario's fault: name its file.
-                GroundError::Memory(source) => SoilServeError::TooLarge {
-                    file: scenario.to_path_buf(),
-                    source,
-                },
-                e => SoilServeError::Ground(e),
-            },
-        )?;
+    let too_large = |e| match e {
+        // A grid beyond the machine is the scenario's fault: name its file.
+        GroundError::Memory(source) => SoilServeError::TooLarge {
+            file: scenario.to_path_buf(),
+            source,
+        },
+        e => SoilServeError::Ground(e),
+    };
+    let sim = match &job {
+        Some(rank) => {
+            Ground::fits_on_slabs(spec, &scn.file.receivers, window_s, rank.size())
+                .map_err(too_large)?;
+            match rank.role(spec, &scn.file.receivers, window_s, threads)? {
+                Role::Lead(engine) => Ground::from_engine(engine),
+                Role::Followed => return Ok(()),
+            }
+        }
+        None => {
+            Ground::build(spec, &scn.file.receivers, window_s, threads, ranks).map_err(too_large)?
+        }
+    };
     let run = RunConfig::new(token).map_err(|source| SoilServeError::Token {
         token: token.to_string(),
         source,

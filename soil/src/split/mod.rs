@@ -1,28 +1,36 @@
-//! The FD engine on N slabs along y, each stepped by a thread of this
-//! process and linked to its neighbours by [`Loopback`], behind
-//! [`SoilEngine`]: rank 0 (the caller's thread) takes each window's loads,
-//! hands them to every rank, steps its own slab, and gathers the receivers
-//! each rank records, the surface motion under the footprints each rank
-//! owns, and the surface peaks. Every output is the whole grid's bit for
-//! bit ([`crate::halo`]). The same orders over MPI are the engine of a
-//! soil server on many processes.
+//! The FD engine on N slabs along y behind [`SoilEngine`]: rank 0 takes
+//! each window's loads, hands them to every rank, steps its own slab, and
+//! gathers the receivers each rank records, the surface motion under the
+//! footprints each rank owns, the surface peaks and the snapshots. Every
+//! output is the whole grid's bit for bit ([`crate::halo`]).
 //!
-//! A rank that stops (its thread panicked) closes its links: its
-//! neighbours' next exchange fails in turn, and rank 0 reports the lost
-//! rank at the next order and refuses every order after it.
+//! The other ranks are reached through a [`Crew`]: threads of this process
+//! linked by [`crate::halo::Loopback`] ([`Threads`], [`SplitEngine::build`]),
+//! or the processes of an MPI job, whose transport lives outside this crate
+//! ([`SplitEngine::with_crew`] and, on every other rank, [`slab`] and
+//! [`follow`]).
+//!
+//! A rank that stops closes its links: its neighbours' next exchange fails
+//! in turn, and rank 0 reports the lost rank at the next order and refuses
+//! every order after it.
 
-use std::sync::mpsc::{Receiver, Sender, channel};
+mod orders;
+mod threads;
+
+pub use orders::{Crew, Order, Reply, follow};
+pub use threads::Threads;
+
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 
 use thiserror::Error;
 
 use crate::decomp::{DecompError, Decomposition, YGrid, decompose};
 use crate::engine::{EngineError, SoilEngine};
-use crate::halo::{Loopback, SlabError};
+use crate::halo::{Halo, Loopback, SlabError};
 use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace};
 use crate::spec::{Engine, ReceiverSpec, SoilSpec};
-use crate::{BlowUp, BuildError, Parallelism, Simulation, WheelLoad};
+use crate::{BlowUp, BuildError, Parallelism, Plan, Simulation, WheelLoad};
+use orders::new_samples;
 
 /// Why the split engine could not be built.
 #[derive(Debug, Error)]
@@ -50,112 +58,28 @@ pub enum SplitError {
         /// The top block's halo depth (planes).
         depth: usize,
     },
-    /// A rank's thread could not be started, or stopped before it was
-    /// ready.
+    /// A rank could not be started, or stopped before it was ready.
     #[error("soil rank {rank} could not be started or stopped while it was being built")]
     Lost {
         /// The rank.
         rank: usize,
     },
-}
-
-/// What rank 0 asks of the other ranks.
-enum Order {
-    Reset,
-    Advance(Vec<WheelLoad>, Vec<WheelLoad>),
-    Motion(Vec<(f64, f64)>),
-    Peaks,
-    SurfaceVz,
-    ResetPeaks,
-}
-
-/// What a rank answers.
-enum Reply {
-    Ready(Result<(), SplitError>),
-    Advanced(Result<Vec<(usize, Trace)>, BlowUp>),
-    Motion(Vec<FootprintMotion>),
-    Peaks(SurfacePeaks),
-    SurfaceVz(SurfaceField),
-    Done,
-}
-
-/// Rank 0's end of another rank.
-struct Hand {
-    orders: Option<Sender<Order>>,
-    replies: Mutex<Receiver<Reply>>,
-    thread: Option<JoinHandle<()>>,
-}
-
-/// The FD engine on slabs: rank 0's slab and the others' threads.
-pub struct SplitEngine {
-    /// Rank 0's slab (None only while dropping: it goes first, closing
-    /// its links, so that no rank waits on it while being joined).
-    lead: Option<Simulation>,
-    hands: Vec<Hand>,
-    /// The first rank found stopped; every order after it is refused.
-    lost: Mutex<Option<usize>>,
-    d: Decomposition,
-    /// Rank recording each receiver.
-    owner: Vec<usize>,
-    /// Samples of each of rank 0's receivers already in `traces`.
-    sent: Vec<usize>,
-    traces: Vec<Trace>,
-    /// y of the top block's node 0 and its spacing (m).
-    y0_m: f64,
-    h_m: f64,
-}
-
-/// The new samples of the receivers `mine` since `sent`.
-fn new_samples(sim: &Simulation, mine: &[usize], sent: &mut [usize]) -> Vec<(usize, Trace)> {
-    mine.iter()
-        .map(|&r| {
-            let t = &sim.traces()[r];
-            let from = sent[r];
-            sent[r] = t.time_s.len();
-            let tail = Trace {
-                name: t.name.clone(),
-                x_m: t.x_m,
-                y_m: t.y_m,
-                depth_m: t.depth_m,
-                time_s: t.time_s[from..].to_vec(),
-                vx: t.vx[from..].to_vec(),
-                vy: t.vy[from..].to_vec(),
-                vz: t.vz[from..].to_vec(),
-            };
-            (r, tail)
-        })
-        .collect()
-}
-
-/// A rank's loop: its slab answers rank 0's orders until rank 0 hangs up.
-fn serve(mut sim: Simulation, mine: Vec<usize>, orders: Receiver<Order>, replies: Sender<Reply>) {
-    let mut sent = vec![0; sim.traces().len()];
-    while let Ok(o) = orders.recv() {
-        let r = match o {
-            Order::Reset => {
-                sim.reset();
-                sent.fill(0);
-                Reply::Done
-            }
-            Order::Advance(a, b) => {
-                let n = sim.substeps_per_window();
-                Reply::Advanced(
-                    sim.advance_window(&a, &b, n)
-                        .map(|()| new_samples(&sim, &mine, &mut sent)),
-                )
-            }
-            Order::Motion(p) => Reply::Motion(sim.surface_motion(&p)),
-            Order::Peaks => Reply::Peaks(sim.surface_peak_velocity()),
-            Order::SurfaceVz => Reply::SurfaceVz(sim.surface_vz()),
-            Order::ResetPeaks => {
-                sim.reset_peaks();
-                Reply::Done
-            }
-        };
-        if replies.send(r).is_err() {
-            break;
-        }
-    }
+    /// A rank could not build its slab.
+    #[error("soil rank {rank}: {message}")]
+    Rank {
+        /// The rank.
+        rank: usize,
+        /// Its error.
+        message: String,
+    },
+    /// The crew's rank count is not the one the split was asked for.
+    #[error("the split asks for {want} ranks, the crew has {got}")]
+    Crew {
+        /// Ranks of the split.
+        want: usize,
+        /// Ranks of the crew.
+        got: usize,
+    },
 }
 
 /// The split of `spec`'s FD grid into `ranks` slabs, checked without
@@ -167,6 +91,16 @@ pub fn check(
     window_s: f64,
     ranks: usize,
 ) -> Result<Decomposition, SplitError> {
+    checked(spec, receivers, window_s, ranks).map(|(d, _)| d)
+}
+
+/// [`check`], and the grid's plan.
+fn checked(
+    spec: &SoilSpec,
+    receivers: &[ReceiverSpec],
+    window_s: f64,
+    ranks: usize,
+) -> Result<(Decomposition, Plan), SplitError> {
     let plan = crate::plan(spec, receivers, window_s)?;
     let d = decompose(&plan, ranks)?;
     if d.periodic && ranks > 1 {
@@ -184,72 +118,109 @@ pub fn check(
             depth,
         });
     }
-    Ok(d)
+    Ok((d, plan))
+}
+
+/// Rank `rank`'s slab of `spec`'s grid split into `ranks` (given as
+/// `(ranks, rank)`), linked to its neighbours by `link` and stepped with
+/// `parallelism`, and the receivers it records (indices into
+/// `receivers`).
+pub fn slab(
+    spec: &SoilSpec,
+    receivers: &[ReceiverSpec],
+    window_s: f64,
+    (ranks, rank): (usize, usize),
+    link: Arc<dyn Halo>,
+    parallelism: Parallelism,
+) -> Result<(Simulation, Vec<usize>), SplitError> {
+    let (d, _) = checked(spec, receivers, window_s, ranks)?;
+    let mut sim = Simulation::build(spec, receivers, window_s, parallelism)?;
+    sim.join_slabs(&d, rank, link)?;
+    let mine = (0..receivers.len())
+        .filter(|&r| sim.receiver_rank(&d, r) == rank)
+        .collect();
+    Ok((sim, mine))
+}
+
+/// The FD engine on slabs: rank 0's slab and its crew.
+pub struct SplitEngine {
+    /// Rank 0's slab (None only while dropping: it goes first, closing
+    /// its links, so that no rank waits on it while being hung up).
+    lead: Option<Simulation>,
+    crew: Box<dyn Crew>,
+    /// The first rank found stopped; every order after it is refused.
+    lost: Mutex<Option<usize>>,
+    d: Decomposition,
+    /// Rank recording each receiver.
+    owner: Vec<usize>,
+    /// Samples of each of rank 0's receivers already in `traces`.
+    sent: Vec<usize>,
+    traces: Vec<Trace>,
+    /// y of the top block's node 0 and its spacing (m).
+    y0_m: f64,
+    h_m: f64,
 }
 
 impl SplitEngine {
     /// The FD model of `spec` on `ranks` slabs along y, each stepped by
-    /// one thread (rank 0 by the caller's).
+    /// one thread of this process (rank 0 by the caller's).
     pub fn build(
         spec: &SoilSpec,
         receivers: &[ReceiverSpec],
         window_s: f64,
         ranks: usize,
     ) -> Result<Self, SplitError> {
-        let d = check(spec, receivers, window_s, ranks)?;
-        let plan = crate::plan(spec, receivers, window_s)?;
+        // refused before any thread starts
+        checked(spec, receivers, window_s, ranks)?;
         let mut links = Loopback::ranks(ranks).into_iter();
         let lead_link = links.next().expect("rank 0");
-        let build = |link: Loopback, rank: usize| -> Result<Simulation, SplitError> {
-            let mut sim = Simulation::build(spec, receivers, window_s, Parallelism::Sequential)?;
-            sim.join_slabs(&d, rank, Arc::new(link))?;
-            Ok(sim)
-        };
-        let lead = build(lead_link, 0)?;
+        let crew = Threads::spawn(spec, receivers, window_s, links.collect())?;
+        Self::with_crew(
+            spec,
+            receivers,
+            window_s,
+            Arc::new(lead_link),
+            Box::new(crew),
+            Parallelism::Sequential,
+        )
+    }
+
+    /// Rank 0 of `spec`'s grid split into `crew.ranks()` slabs: its own
+    /// slab, linked by `link` and stepped with `parallelism`, and the other
+    /// ranks behind `crew`, each of which builds its own ([`slab`]),
+    /// answers [`Reply::Ready`] and then [`follow`]s.
+    pub fn with_crew(
+        spec: &SoilSpec,
+        receivers: &[ReceiverSpec],
+        window_s: f64,
+        link: Arc<dyn Halo>,
+        crew: Box<dyn Crew>,
+        parallelism: Parallelism,
+    ) -> Result<Self, SplitError> {
+        let ranks = crew.ranks();
+        let (d, plan) = checked(spec, receivers, window_s, ranks)?;
+        if d.ranks != ranks {
+            return Err(SplitError::Crew {
+                want: d.ranks,
+                got: ranks,
+            });
+        }
+        let mut lead = Simulation::build(spec, receivers, window_s, parallelism)?;
+        lead.join_slabs(&d, 0, link)?;
         let owner: Vec<usize> = (0..receivers.len())
             .map(|r| lead.receiver_rank(&d, r))
             .collect();
-        let mut hands = vec![];
-        for (k, link) in links.enumerate() {
-            let rank = k + 1;
-            let (otx, orx) = channel();
-            let (rtx, rrx) = channel();
-            let (spec, receivers) = (spec.clone(), receivers.to_vec());
-            let (d, mine) = (
-                d.clone(),
-                (0..owner.len()).filter(|&r| owner[r] == rank).collect(),
-            );
-            let thread = std::thread::Builder::new()
-                .name(format!("soil rank {rank}"))
-                .spawn(move || {
-                    let built =
-                        Simulation::build(&spec, &receivers, window_s, Parallelism::Sequential)
-                            .map_err(SplitError::from)
-                            .and_then(|mut s| {
-                                s.join_slabs(&d, rank, Arc::new(link))?;
-                                Ok(s)
-                            });
-                    match built {
-                        Ok(sim) => {
-                            if rtx.send(Reply::Ready(Ok(()))).is_ok() {
-                                serve(sim, mine, orx, rtx);
-                            }
-                        }
-                        Err(e) => {
-                            let _ = rtx.send(Reply::Ready(Err(e)));
-                        }
-                    }
-                })
-                .map_err(|_| SplitError::Lost { rank })?;
-            hands.push(Hand {
-                orders: Some(otx),
-                replies: Mutex::new(rrx),
-                thread: Some(thread),
-            });
-        }
-        for (k, h) in hands.iter().enumerate() {
-            match h.replies.lock().expect("a rank's replies").recv() {
-                Ok(Reply::Ready(r)) => r?,
+        // every rank's answer is read, so that none is left for an order
+        let ready: Vec<Option<Reply>> = (1..ranks).map(|k| crew.recv(k)).collect();
+        for (k, r) in ready.into_iter().enumerate() {
+            match r {
+                Some(Reply::Ready(Ok(()))) => {}
+                Some(Reply::Ready(Err(message))) => {
+                    return Err(SplitError::Rank {
+                        rank: k + 1,
+                        message,
+                    });
+                }
                 _ => return Err(SplitError::Lost { rank: k + 1 }),
             }
         }
@@ -258,7 +229,7 @@ impl SplitEngine {
         Ok(SplitEngine {
             sent: vec![0; traces.len()],
             lead: Some(lead),
-            hands,
+            crew,
             lost: Mutex::new(None),
             d,
             owner,
@@ -285,7 +256,10 @@ impl SplitEngine {
     /// The error of a lost rank, once one is.
     fn refused(&self) -> Result<(), EngineError> {
         match *self.lost.lock().expect("the lost rank") {
-            Some(rank) => Err(lost(rank)),
+            Some(rank) => Err(EngineError::Rank {
+                rank,
+                what: self.crew.lost().into(),
+            }),
             None => Ok(()),
         }
     }
@@ -299,10 +273,9 @@ impl SplitEngine {
 
     /// Send `o(k)` to every other rank k (a lost rank is noted).
     fn send_all(&self, o: impl Fn(usize) -> Order) {
-        for (k, h) in self.hands.iter().enumerate() {
-            let tx = h.orders.as_ref().expect("an open line");
-            if tx.send(o(k + 1)).is_err() {
-                self.lose(k + 1);
+        for k in 1..self.crew.ranks() {
+            if !self.crew.send(k, &o(k)) {
+                self.lose(k);
             }
         }
     }
@@ -314,14 +287,11 @@ impl SplitEngine {
     /// Every rank's reply (each read, so that none is left for the next
     /// order); a lost rank fails it.
     fn replies(&self) -> Result<Vec<Reply>, EngineError> {
-        let all: Vec<Option<Reply>> = self
-            .hands
-            .iter()
-            .enumerate()
-            .map(|(k, h)| {
-                let r = h.replies.lock().expect("a rank's replies").recv().ok();
+        let all: Vec<Option<Reply>> = (1..self.crew.ranks())
+            .map(|k| {
+                let r = self.crew.recv(k);
                 if r.is_none() {
-                    self.lose(k + 1);
+                    self.lose(k);
                 }
                 r
             })
@@ -338,6 +308,23 @@ impl SplitEngine {
             .iter()
             .position(|s| j < s.nodes[0].1)
             .unwrap_or(self.d.slabs.len() - 1)
+    }
+
+    /// Every surface row (at `y_m`, `nx` values each, row-major) of `out`
+    /// from the rank owning it: `field(&all[k])` are rank k's values.
+    fn gather_rows<T>(
+        &self,
+        all: &[T],
+        y_m: &[f64],
+        nx: usize,
+        out: &mut [f64],
+        field: impl Fn(&T) -> &[f64],
+    ) {
+        for (row, &y) in y_m.iter().enumerate() {
+            let k = self.rank_of_y(y);
+            let (a, b) = (row * nx, (row + 1) * nx);
+            out[a..b].copy_from_slice(&field(&all[k])[a..b]);
+        }
     }
 
     fn append(&mut self, tails: Vec<(usize, Trace)>) {
@@ -363,26 +350,11 @@ fn worst(blown: Vec<BlowUp>) -> Option<BlowUp> {
         .cloned()
 }
 
-fn lost(rank: usize) -> EngineError {
-    EngineError::Rank {
-        rank,
-        what: "its thread stopped".into(),
-    }
-}
-
 impl Drop for SplitEngine {
     fn drop(&mut self) {
         // rank 0's links close first: a rank still waiting on it wakes
         self.lead.take();
-        for h in &mut self.hands {
-            // hanging up ends the rank's loop
-            h.orders.take();
-        }
-        for h in &mut self.hands {
-            if let Some(t) = h.thread.take() {
-                let _ = t.join();
-            }
-        }
+        self.crew.hang_up();
     }
 }
 
@@ -500,13 +472,9 @@ impl SoilEngine for SplitEngine {
                 }),
         );
         let mut out = all[0].clone();
-        let nx = out.x_m.len();
-        for (row, &y) in all[0].y_m.iter().enumerate() {
-            let k = self.rank_of_y(y);
-            let (a, b) = (row * nx, (row + 1) * nx);
-            out.peak_speed_m_s[a..b].copy_from_slice(&all[k].peak_speed_m_s[a..b]);
-            out.peak_vz_m_s[a..b].copy_from_slice(&all[k].peak_vz_m_s[a..b]);
-        }
+        let (nx, y) = (out.x_m.len(), &all[0].y_m);
+        self.gather_rows(&all, y, nx, &mut out.peak_speed_m_s, |p| &p.peak_speed_m_s);
+        self.gather_rows(&all, y, nx, &mut out.peak_vz_m_s, |p| &p.peak_vz_m_s);
         Some(out)
     }
 
@@ -531,12 +499,8 @@ impl SoilEngine for SplitEngine {
                 }),
         );
         let mut out = all[0].clone();
-        let nx = out.x_m.len();
-        for (row, &y) in all[0].y_m.iter().enumerate() {
-            let k = self.rank_of_y(y);
-            let (a, b) = (row * nx, (row + 1) * nx);
-            out.vz_m_s[a..b].copy_from_slice(&all[k].vz_m_s[a..b]);
-        }
+        let (nx, y) = (out.x_m.len(), &all[0].y_m);
+        self.gather_rows(&all, y, nx, &mut out.vz_m_s, |f| &f.vz_m_s);
         Some(out)
     }
 }
