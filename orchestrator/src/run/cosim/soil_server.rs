@@ -160,7 +160,14 @@ pub fn serve(
             Ground::fits_on_slabs(spec, &scn.file.receivers, window_s, rank.size())
                 .map_err(too_large)?;
             match rank.role(spec, &scn.file.receivers, window_s, threads)? {
-                Role::Lead(engine) => Ground::from_engine(engine),
+                Role::Lead(engine) => {
+                    eprintln!(
+                        "soil: {} MPI ranks, the FD grid in slabs along y, {threads} thread(s) \
+                         each",
+                        rank.size()
+                    );
+                    Ground::from_engine(engine)
+                }
                 Role::Followed => return Ok(()),
             }
         }
