@@ -103,11 +103,13 @@ pub enum Command {
         /// a vehicle file changed).
         #[arg(long)]
         resume: bool,
-        /// Split the FD grid into N slabs along y, one thread each, with
-        /// the halos exchanged between them (the same receivers, peaks and
-        /// snapshots bit for bit; `roadvib check --ranks N` gives the
-        /// split). In this build the slabs are threads of the soil process:
-        /// the MPI transport that runs them as N processes is not built yet.
+        /// Split the FD grid into N slabs along y, with the halos exchanged
+        /// between them (the same receivers, peaks and snapshots bit for
+        /// bit; `roadvib check --ranks N` gives the split). In a build with
+        /// `--features mpi` the soil server runs as N MPI ranks under
+        /// `mpirun -np N` (ROADVIB_MPIRUN replaces the launcher; --threads
+        /// are shared among them); otherwise, and with --in-process, the
+        /// slabs are threads of one process.
         #[arg(long, value_name = "N", default_value_t = 1)]
         soil_ranks: usize,
     },

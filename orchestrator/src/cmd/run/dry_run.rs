@@ -3,6 +3,7 @@
 //! written.
 
 use crate::cmd::check::SoilDerived;
+use crate::run::cosim::soil_mpi;
 use crate::scenario::Scenario;
 use std::path::Path;
 
@@ -32,16 +33,28 @@ fn processes(scn: &Scenario, in_process: bool, soil_ranks: usize) {
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let threads = if soil_ranks > 1 {
-        format!("{soil_ranks} slabs of the FD grid along y, one thread each")
+    let slabs = format!("{soil_ranks} slabs of the FD grid along y");
+    let soil = if soil_ranks > 1 && !in_process && soil_mpi::BUILT {
+        format!(
+            "the soil server as {soil_ranks} MPI ranks under `{}` ({slabs}, {} thread(s) each)",
+            soil_mpi::launcher(soil_ranks).join(" "),
+            (threads / soil_ranks).max(1)
+        )
+    } else if soil_ranks > 1 {
+        format!("one `roadvib soil serve` for the whole run ({slabs}, one thread each)")
     } else {
-        format!("{threads} thread(s)")
+        format!("one `roadvib soil serve` for the whole run ({threads} thread(s))")
     };
     if in_process {
-        println!("processes: this one (--in-process: vehicles first, then the ground, {threads})");
+        let ground = if soil_ranks > 1 {
+            format!("{slabs}, one thread each")
+        } else {
+            format!("{threads} thread(s)")
+        };
+        println!("processes: this one (--in-process: vehicles first, then the ground, {ground})");
     } else {
         println!(
-            "processes: one `roadvib soil serve` for the whole run ({threads}), and per pass one `roadvib vehicle run` per vehicle (or its `command`)"
+            "processes: {soil}, and per pass one `roadvib vehicle run` per vehicle (or its `command`)"
         );
     }
 }
