@@ -292,7 +292,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
         } => {
             // under a launcher, the orchestrator is the launcher's parent
             match parent {
-                Some(p) if mpi => roadvib::run::cosim::children::set_grandparent(p),
+                Some(p) if mpi => roadvib::run::cosim::children::set_launched_by(p),
                 Some(p) => roadvib::run::cosim::children::set_parent(p),
                 None => {}
             }

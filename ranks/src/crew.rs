@@ -5,6 +5,8 @@ use mpi::point_to_point::{Destination, Source};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use soil::split::{Crew, Order, Reply};
 
+use crate::Mpi;
+
 /// The tag of rank 0's orders.
 const ORDER: i32 = 1;
 /// The tag of the ranks' replies.
@@ -16,9 +18,12 @@ pub struct MpiCrew {
     comm: SimpleCommunicator,
     size: usize,
     hung_up: bool,
+    /// MPI until this line is dropped (after `comm`).
+    _mpi: Mpi,
 }
 
-// SAFETY: MPI is initialised at thread level Multiple (`Job::init`), under
+// SAFETY: the line is made only by `Job::lines`, after `Job::init` has
+// initialised MPI at thread level Multiple (it refuses any other), under
 // which any thread may call MPI on a communicator; the handle is only read.
 unsafe impl Send for MpiCrew {}
 // SAFETY: as for Send.
@@ -26,12 +31,13 @@ unsafe impl Sync for MpiCrew {}
 
 impl MpiCrew {
     /// The line on `comm`.
-    pub fn new(comm: SimpleCommunicator) -> Self {
+    pub(crate) fn new(comm: SimpleCommunicator, mpi: Mpi) -> Self {
         let size = comm.size() as usize;
         MpiCrew {
             comm,
             size,
             hung_up: false,
+            _mpi: mpi,
         }
     }
 
@@ -83,6 +89,8 @@ impl Crew for MpiCrew {
     }
 
     fn hang_up(&mut self) {
+        // no wait: each rank leaves its loop at the hang-up, and MPI's
+        // finalisation waits for all
         if !self.hung_up {
             self.hung_up = true;
             for k in 1..self.size {

@@ -10,9 +10,10 @@
 //! replies as postcard bytes, on another communicator); every other rank
 //! follows its orders ([`Job::follow`]) until rank 0 hangs up.
 //!
-//! A rank that dies ends the job: MPI's default error handler aborts a
-//! rank whose peer is gone, and `mpirun` stops every rank of a job one of
-//! whose processes died, so no rank waits for ever.
+//! A rank that dies ends the job: `mpirun` stops every rank of a job one
+//! of whose processes died. A rank that panics, or whose server fails
+//! after MPI is up, aborts the whole job ([`Job::abort`], and a panic hook
+//! that [`Job::init`] installs), so that no rank waits for ever on it.
 //!
 //! Everything here is behind the crate's feature `mpi` (off by default:
 //! building it needs an MPI library, its `mpicc` and libclang).
@@ -24,7 +25,7 @@ mod halo;
 pub use crew::MpiCrew;
 pub use halo::MpiHalo;
 
-use std::sync::Arc;
+use std::sync::{Arc, Once};
 
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -46,28 +47,39 @@ pub enum JobError {
     Threading(mpi::Threading),
 }
 
-/// This process's place in an MPI job: MPI initialised (and finalised
-/// when dropped, after every communicator of it).
+/// MPI, initialised: finalised when the last holder (the job and each
+/// rank's lines, which an engine may keep past the job) drops it.
+pub(crate) type Mpi = Arc<Universe>;
+
+/// This process's place in an MPI job.
 pub struct Job {
     world: SimpleCommunicator,
-    /// Kept to the end: dropping it finalises MPI.
-    _universe: Universe,
+    /// Dropped after `world` (fields drop in order).
+    universe: Mpi,
 }
 
 impl Job {
-    /// Initialise MPI (thread level Multiple: a rank's rayon workers may
-    /// exchange halos).
+    /// Initialise MPI at thread level Multiple (a rank steps on a thread of
+    /// its pool, whichever it is), and make a panic on any thread abort
+    /// the whole job.
     pub fn init() -> Result<Job, JobError> {
         let (universe, level) = mpi::initialize_with_threading(mpi::Threading::Multiple)
             .ok_or(JobError::Initialised)?;
         if level != mpi::Threading::Multiple {
             return Err(JobError::Threading(level));
         }
+        abort_on_panic();
         let world = universe.world();
         Ok(Job {
             world,
-            _universe: universe,
+            universe: Arc::new(universe),
         })
+    }
+
+    /// End the whole job now with exit code `code`: every rank stops
+    /// (after this rank's error has been said), none waits for this one.
+    pub fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
     }
 
     /// This process's rank.
@@ -84,8 +96,8 @@ impl Job {
     /// (every rank makes them in the same order: they are collective).
     fn lines(&self) -> (MpiHalo, MpiCrew) {
         (
-            MpiHalo::new(self.world.duplicate()),
-            MpiCrew::new(self.world.duplicate()),
+            MpiHalo::new(self.world.duplicate(), self.universe.clone()),
+            MpiCrew::new(self.world.duplicate(), self.universe.clone()),
         )
     }
 
@@ -142,4 +154,18 @@ impl Job {
             }
         }
     }
+}
+
+/// A panic on any thread of a rank aborts the job (after the panic's
+/// message): a rank that unwound would leave its neighbours waiting on its
+/// halo for ever.
+fn abort_on_panic() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let said = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            said(info);
+            SimpleCommunicator::world().abort(101);
+        }));
+    });
 }

@@ -23,11 +23,22 @@ fn run_on(scn: &str, ranks: usize, name: &str) -> PathBuf {
     out
 }
 
-/// Asserts that every result file of every pass is the same bytes in `a`
-/// and `b`.
+/// Asserts that every result file (CSV) of every pass in `a` is in `b`
+/// with the same bytes, `receivers.csv`, `axle_loads.csv` and
+/// `surface_peaks.csv` among them.
 fn same_files(a: &Path, b: &Path, passes: &[&str], what: &str) {
     for p in passes {
-        for file in ["receivers.csv", "axle_loads.csv", "surface_peaks.csv"] {
+        let mut files: Vec<String> = std::fs::read_dir(a.join(p))
+            .expect("a pass folder")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".csv"))
+            .collect();
+        files.sort();
+        for must in ["receivers.csv", "axle_loads.csv", "surface_peaks.csv"] {
+            assert!(files.iter().any(|f| f == must), "{p}: no {must}");
+        }
+        for file in &files {
             let read = |d: &Path| {
                 std::fs::read(d.join(p).join(file))
                     .unwrap_or_else(|e| panic!("{}: {e}", d.join(p).join(file).display()))
@@ -67,6 +78,10 @@ fn obstacles_receivers_and_block_interfaces_across_the_faces_two_way_give_the_on
     // from the rank owning each footprint, every window
     let scn = "tests/scenarios/straddle.toml";
     let one = run_on(scn, 1, "mpi-straddle-1");
+    assert!(
+        one.join("car/surface_snapshots.csv").is_file(),
+        "the snapshots (gathered from every rank) are compared too"
+    );
     for n in [2, 3] {
         let many = run_on(scn, n, &format!("mpi-straddle-{n}"));
         ran_on_ranks(&many, n);
@@ -194,18 +209,30 @@ fn a_killed_rank_stops_the_run_within_seconds_and_leaves_nothing_behind() {
 #[test]
 fn a_killed_orchestrator_leaves_no_rank_behind() {
     let (mut child, _, launcher, ranks, vehicle) = start_long_run_on_3_ranks("mpi-kill-orch");
+    let token = run_token(ranks[0]);
     kill(child.id(), "-9");
     let _ = child.wait();
     let mut all = ranks.clone();
     all.extend([launcher, vehicle]);
-    // rank 0 sees its launcher's parent gone within 0.2 s and stops; the
-    // launcher then stops the others
+    // rank 0 sees the orchestrator gone within 0.2 s and aborts the job:
+    // the launcher stops the other ranks and exits
     wait_gone(&all, 10);
     for p in &all {
         assert!(!alive(*p), "process {p} ({}) left behind", cmdline(*p));
     }
+    // the dead run's shared memory is cleaned by the next run
+    let p = car_pass("p", "");
+    let (scn, out) = write_scenario("mpi-after-kill", &tiny_scenario(&p, 0.1, "half"));
+    run_ok(BIN, &scn, &out, &[]);
+    let left: Vec<String> = shm_entries(&token)
+        .into_iter()
+        .filter(|n| !n.ends_with("global_mgmt"))
+        .collect();
+    assert!(left.is_empty(), "stale shared memory left: {left:?}");
 }
 
+/// (Refused by the same check as in a build without MPI, before the
+/// launcher starts.)
 #[test]
 fn more_ranks_than_the_slabs_allow_is_refused_before_anything_starts() {
     let out = scratch("mpi-too-many").join("out");

@@ -10,9 +10,10 @@
 //! ([`SplitEngine::with_crew`] and, on every other rank, [`slab`] and
 //! [`follow`]).
 //!
-//! A rank that stops closes its links: its neighbours' next exchange fails
-//! in turn, and rank 0 reports the lost rank at the next order and refuses
-//! every order after it.
+//! A rank thread that stops closes its links: its neighbours' next
+//! exchange fails in turn, and rank 0 reports the lost rank at the next
+//! order and refuses every order after it. (An MPI job ends as a whole
+//! instead: its transport aborts it.)
 
 mod orders;
 mod threads;
@@ -198,20 +199,22 @@ impl SplitEngine {
         parallelism: Parallelism,
     ) -> Result<Self, SplitError> {
         let ranks = crew.ranks();
-        let (d, plan) = checked(spec, receivers, window_s, ranks)?;
-        if d.ranks != ranks {
-            return Err(SplitError::Crew {
-                want: d.ranks,
-                got: ranks,
-            });
-        }
-        let mut lead = Simulation::build(spec, receivers, window_s, parallelism)?;
-        lead.join_slabs(&d, 0, link)?;
-        let owner: Vec<usize> = (0..receivers.len())
-            .map(|r| lead.receiver_rank(&d, r))
-            .collect();
-        // every rank's answer is read, so that none is left for an order
+        let own = (|| {
+            let (d, plan) = checked(spec, receivers, window_s, ranks)?;
+            if d.ranks != ranks {
+                return Err(SplitError::Crew {
+                    want: d.ranks,
+                    got: ranks,
+                });
+            }
+            let mut lead = Simulation::build(spec, receivers, window_s, parallelism)?;
+            lead.join_slabs(&d, 0, link)?;
+            Ok((d, plan, lead))
+        })();
+        // every rank's answer is read, even when rank 0 has failed, so that
+        // none is left unread at the hang-up
         let ready: Vec<Option<Reply>> = (1..ranks).map(|k| crew.recv(k)).collect();
+        let (d, plan, lead) = own?;
         for (k, r) in ready.into_iter().enumerate() {
             match r {
                 Some(Reply::Ready(Ok(()))) => {}
@@ -224,6 +227,9 @@ impl SplitEngine {
                 _ => return Err(SplitError::Lost { rank: k + 1 }),
             }
         }
+        let owner: Vec<usize> = (0..receivers.len())
+            .map(|r| lead.receiver_rank(&d, r))
+            .collect();
         let traces = lead.traces().to_vec();
         let g = YGrid::from_plan(&plan);
         Ok(SplitEngine {

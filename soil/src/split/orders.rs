@@ -57,8 +57,8 @@ pub trait Crew: Send + Sync {
     /// Rank `rank`'s next reply; None if the rank is gone.
     fn recv(&self, rank: usize) -> Option<Reply>;
 
-    /// Tell every rank to stop, and wait until each has (rank 0's slab is
-    /// dropped before, so that no rank waits on its links).
+    /// Tell every rank to stop (threads: and wait until each has; rank 0's
+    /// slab is dropped before, so that no rank waits on its links).
     fn hang_up(&mut self);
 
     /// What a lost rank means here ("its thread stopped").

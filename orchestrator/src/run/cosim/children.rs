@@ -12,7 +12,13 @@ pub struct ChildGuard {
     /// What it is, for messages ("soil", "vehicle truck of pass 30kmh").
     pub what: String,
     child: Option<Child>,
+    /// A launcher (`mpirun`): asked to stop first (SIGTERM), which it
+    /// passes to its ranks, and reaps them before it exits.
+    launcher: bool,
 }
+
+/// How long a launcher is given to stop its ranks before it is killed.
+const LAUNCHER_GRACE: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl ChildGuard {
     /// Starts `roadvib <args>` (this same executable) with its standard error
@@ -28,7 +34,7 @@ impl ChildGuard {
     /// Starts `roadvib <args>` under the MPI launcher `launcher` (its
     /// program and arguments, for example `mpirun -np 3`) with the extra
     /// environment `env`, its standard error going to `log`. The launcher
-    /// is the child: killing it ends every rank of its job.
+    /// is the child: [`Self::kill`] asks it to stop its ranks first.
     pub fn spawn_launched(
         what: &str,
         launcher: &[String],
@@ -46,7 +52,9 @@ impl ChildGuard {
             .args(args)
             .arg("--parent")
             .arg(std::process::id().to_string());
-        Self::start(what, &mut cmd, log)
+        let mut child = Self::start(what, &mut cmd, log)?;
+        child.launcher = true;
+        Ok(child)
     }
 
     /// Starts an external program `argv[0]` with arguments `argv[1..]` and
@@ -82,6 +90,7 @@ impl ChildGuard {
         Ok(ChildGuard {
             what: what.to_string(),
             child: Some(child),
+            launcher: false,
         })
     }
 
@@ -108,9 +117,14 @@ impl ChildGuard {
         c.wait().ok()
     }
 
-    /// Kills and reaps the child (if it still runs).
+    /// Kills and reaps the child (if it still runs). A launcher is asked
+    /// to stop first and given [`LAUNCHER_GRACE`] to stop and reap its
+    /// ranks (whose shared memory is then free to clean).
     pub fn kill(&mut self) {
         if let Some(mut c) = self.child.take() {
+            if self.launcher && terminate(&mut c) {
+                return;
+            }
             let _ = c.kill();
             let _ = c.wait();
         }
@@ -121,6 +135,27 @@ impl Drop for ChildGuard {
     fn drop(&mut self) {
         self.kill();
     }
+}
+
+/// Sends SIGTERM to `c` and waits up to [`LAUNCHER_GRACE`] for it to exit;
+/// whether it has (and is reaped).
+fn terminate(c: &mut Child) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(c.id()) else {
+        return false;
+    };
+    // SAFETY: kill(2) with a pid this process started and has not reaped
+    // (so it cannot name another process); it touches no memory.
+    if unsafe { libc::kill(pid, libc::SIGTERM) } != 0 {
+        return false;
+    }
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < LAUNCHER_GRACE {
+        if let Ok(Some(_)) = c.try_wait() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    false
 }
 
 /// Describes an exit status for a message ("exit code 1", "killed by signal 9").
@@ -140,8 +175,8 @@ pub fn log_tail(path: &Path, n: usize) -> String {
     lines[lines.len().saturating_sub(n)..].join("\n")
 }
 
-/// The orchestrator's process id, and whether a launcher (`mpirun`) stands
-/// between it and this process.
+/// The orchestrator's process id, and whether a launcher (`mpirun`,
+/// `srun`) stands between it and this process.
 static PARENT: OnceLock<(u32, bool)> = OnceLock::new();
 
 /// Records the process id of the orchestrator that started this child.
@@ -150,28 +185,53 @@ pub fn set_parent(pid: u32) {
 }
 
 /// Records the process id of the orchestrator that started this child's
-/// launcher (the orchestrator is this process's grandparent).
-pub fn set_grandparent(pid: u32) {
+/// launcher, on this machine (rank 0 of the soil's MPI job: it serves the
+/// vehicles over shared memory, so it runs where they do).
+pub fn set_launched_by(pid: u32) {
     let _ = PARENT.set((pid, true));
 }
 
-/// Whether the orchestrator that started this process (or its launcher)
-/// is still its parent (or its launcher's): a process whose parent dies is
-/// given another, so this holds only while the orchestrator lives. Always
-/// true for a process started by hand, without `--parent`.
+/// Whether the orchestrator that started this process is still alive:
+/// still its parent (a process whose parent dies is given another), or,
+/// under a launcher, still running on this machine. Always true for a
+/// process started by hand, without `--parent`.
 pub fn parent_alive() -> bool {
-    let parent = std::os::unix::process::parent_id();
     match PARENT.get() {
-        Some(&(pid, false)) => parent == pid,
-        Some(&(pid, true)) => parent_of(parent) == Some(pid),
+        Some(&(pid, false)) => std::os::unix::process::parent_id() == pid,
+        Some(&(pid, true)) => running(pid),
         None => true,
     }
 }
 
-/// The parent of process `pid` (Linux: field 4 of `/proc/<pid>/stat`, read
-/// after the command name, which may hold spaces and parentheses).
-fn parent_of(pid: u32) -> Option<u32> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    let rest = &stat[stat.rfind(')')? + 1..];
-    rest.split_whitespace().nth(1)?.parse().ok()
+/// Whether process `pid` exists and has not ended (a zombie has; Linux:
+/// the state in `/proc/<pid>/stat`, read after the command name, which may
+/// hold spaces and parentheses).
+fn running(pid: u32) -> bool {
+    let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+        return false;
+    };
+    let state = stat
+        .rfind(')')
+        .and_then(|i| stat[i + 1..].split_whitespace().next());
+    !matches!(state, Some("Z" | "X") | None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn this_process_runs_and_an_unused_pid_does_not() {
+        assert!(running(std::process::id()));
+        // above Linux's largest pid (2^22)
+        assert!(!running(5_000_000));
+    }
+
+    #[test]
+    fn a_reaped_child_has_ended_and_a_live_one_runs() {
+        let mut c = Command::new("sleep").arg("5").spawn().expect("sleep");
+        assert!(running(c.id()));
+        assert!(terminate(&mut c), "sleep stops at SIGTERM");
+        assert!(!running(c.id()));
+    }
 }

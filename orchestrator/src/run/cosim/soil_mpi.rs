@@ -19,7 +19,7 @@ pub const LAUNCHER_VAR: &str = "ROADVIB_MPIRUN";
 /// (the vehicles and the orchestrator share them).
 pub const DEFAULT_LAUNCHER: &str = "mpirun --oversubscribe --bind-to none -np {ranks}";
 
-/// Why the soil could not join or serve an MPI job.
+/// Why this process could not join an MPI job.
 #[derive(Debug, thiserror::Error)]
 pub enum SoilMpiError {
     /// This `roadvib` was built without the feature.
@@ -30,16 +30,19 @@ pub enum SoilMpiError {
     )]
     NotBuilt,
     /// MPI could not be initialised as the ranks need it.
+    #[cfg(feature = "mpi")]
     #[error("soil serve --mpi: {0}")]
-    Init(String),
-    /// This rank's slab could not be built or joined.
-    #[error("soil serve --mpi, rank {rank}: {source}")]
-    Slab {
-        /// The rank.
-        rank: usize,
-        /// Why.
-        source: SplitError,
-    },
+    Init(#[from] ranks::JobError),
+}
+
+/// Why a rank's slab could not be built or joined.
+#[derive(Debug, thiserror::Error)]
+#[error("soil serve --mpi, rank {rank}: {source}")]
+pub struct RankError {
+    /// The rank.
+    pub rank: usize,
+    /// Why.
+    pub source: SplitError,
 }
 
 /// The launcher's command line for `ranks` ranks: [`LAUNCHER_VAR`] if set,
@@ -52,11 +55,14 @@ pub fn launcher(ranks: usize) -> Vec<String> {
 }
 
 /// The environment the launcher gets: Open MPI refuses to start as root
-/// unless told (CI machines and containers run as root).
-pub fn launcher_env() -> [(&'static str, &'static str); 2] {
+/// unless told (CI machines and containers run as root); and a rank that
+/// waits for a message yields its core, which the vehicles and the other
+/// ranks share on a small machine, instead of spinning on it.
+pub fn launcher_env() -> [(&'static str, &'static str); 3] {
     [
         ("OMPI_ALLOW_RUN_AS_ROOT", "1"),
         ("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"),
+        ("OMPI_MCA_mpi_yield_when_idle", "1"),
     ]
 }
 
@@ -86,13 +92,37 @@ impl Rank {
     pub fn join() -> Result<Rank, SoilMpiError> {
         #[cfg(feature = "mpi")]
         {
-            ranks::Job::init()
-                .map(|job| Rank { job })
-                .map_err(|e| SoilMpiError::Init(e.to_string()))
+            Ok(Rank {
+                job: ranks::Job::init()?,
+            })
         }
         #[cfg(not(feature = "mpi"))]
         {
             Err(SoilMpiError::NotBuilt)
+        }
+    }
+
+    /// This process's rank.
+    pub fn rank(&self) -> usize {
+        #[cfg(feature = "mpi")]
+        {
+            self.job.rank()
+        }
+        #[cfg(not(feature = "mpi"))]
+        match self.never {}
+    }
+
+    /// End the whole job now with exit code `code` (every rank stops; none
+    /// waits on this one), once this rank has said why.
+    pub fn abort(&self, code: i32) -> ! {
+        #[cfg(feature = "mpi")]
+        {
+            self.job.abort(code)
+        }
+        #[cfg(not(feature = "mpi"))]
+        {
+            let _ = code;
+            match self.never {}
         }
     }
 
@@ -115,7 +145,7 @@ impl Rank {
         receivers: &[ReceiverSpec],
         window_s: f64,
         threads: usize,
-    ) -> Result<Role, SoilMpiError> {
+    ) -> Result<Role, RankError> {
         #[cfg(feature = "mpi")]
         {
             let parallelism = if threads > 1 {
@@ -124,7 +154,7 @@ impl Rank {
                 soil::Parallelism::Sequential
             };
             let rank = self.job.rank();
-            let failed = |source| SoilMpiError::Slab { rank, source };
+            let failed = |source| RankError { rank, source };
             if rank == 0 {
                 self.job
                     .lead(spec, receivers, window_s, parallelism)

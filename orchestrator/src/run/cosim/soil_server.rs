@@ -9,7 +9,7 @@
 //! the surface motion under its wheels in its own reply.
 
 use crate::run::cosim::children::parent_alive;
-use crate::run::cosim::soil_mpi::{Rank, Role, SoilMpiError};
+use crate::run::cosim::soil_mpi::{Rank, RankError, Role, SoilMpiError};
 use crate::run::ground::{Ground, GroundError};
 use crate::run::memory::MemoryError;
 use crate::run::soil_pass::{FlushError, PassGround, PassStart, WindowError};
@@ -61,10 +61,12 @@ pub enum SoilServeError {
     /// The orchestrator that started this process is gone.
     #[error("soil serve: the orchestrator died; stopping")]
     OrchestratorDied,
-    /// The server's MPI job could not be joined, or a rank's slab not
-    /// built.
+    /// The server's MPI job could not be joined.
     #[error(transparent)]
     Mpi(#[from] SoilMpiError),
+    /// A rank's slab could not be built.
+    #[error(transparent)]
+    Rank(#[from] RankError),
     /// Waiting for or receiving requests failed.
     #[error("soil serve: {0}")]
     Wait(#[source] ServeError),
@@ -131,8 +133,32 @@ pub fn serve(
     threads: Option<usize>,
     (ranks, mpi): (usize, bool),
 ) -> Result<(), SoilServeError> {
-    // joined first and dropped last: MPI outlives the engine
-    let job = if mpi { Some(Rank::join()?) } else { None };
+    if !mpi {
+        return serve_on(scenario, token, out, threads, (ranks, None));
+    }
+    // joined first, and MPI finalised only after the engine is gone
+    let job = Rank::join()?;
+    match serve_on(scenario, token, out, threads, (ranks, Some(&job))) {
+        Ok(()) => Ok(()),
+        // a rank that fails alone would leave the others waiting on it for
+        // ever: the whole job ends, with this rank's error and exit code
+        Err(e) => {
+            let said = e.to_string();
+            let code = crate::cli::CliError::from(e).exit_code();
+            eprintln!("error: {said}");
+            job.abort(i32::from(code))
+        }
+    }
+}
+
+/// [`serve`] on one process, or as the rank `job` of an MPI job.
+fn serve_on(
+    scenario: &Path,
+    token: &str,
+    out: &Path,
+    threads: Option<usize>,
+    (ranks, job): (usize, Option<&Rank>),
+) -> Result<(), SoilServeError> {
     let scn = Scenario::load(scenario)?;
     let spec = scn
         .file
@@ -155,10 +181,13 @@ pub fn serve(
         },
         e => SoilServeError::Ground(e),
     };
-    let sim = match &job {
+    let sim = match job {
         Some(rank) => {
-            Ground::fits_on_slabs(spec, &scn.file.receivers, window_s, rank.size())
-                .map_err(too_large)?;
+            // the ranks are on this machine: rank 0 checks them all
+            if rank.rank() == 0 {
+                Ground::fits_on_slabs(spec, &scn.file.receivers, window_s, rank.size())
+                    .map_err(too_large)?;
+            }
             match rank.role(spec, &scn.file.receivers, window_s, threads)? {
                 Role::Lead(engine) => {
                     eprintln!(
