@@ -54,22 +54,9 @@ impl Halo for MpiHalo {
         let high = (self.rank + 1 < self.size).then(|| self.comm.process_at_rank(self.rank + 1));
         // a neighbour sends as many values as it is sent: the same planes
         // of the same fields of the same part
-        let mut from_low = vec![
-            0.0f32;
-            if low.is_some() {
-                to_low.values.len()
-            } else {
-                0
-            }
-        ];
-        let mut from_high = vec![
-            0.0f32;
-            if high.is_some() {
-                to_high.values.len()
-            } else {
-                0
-            }
-        ];
+        let buffer = |on: bool, m: &Message| vec![0.0f32; if on { m.values.len() } else { 0 }];
+        let mut from_low = buffer(low.is_some(), &to_low);
+        let mut from_high = buffer(high.is_some(), &to_high);
         let want = (mpi_tag(to_low.tag), mpi_tag(to_high.tag));
         // what arrived from each side: its tag and its count of values
         let (mut got_low, mut got_high) = ((want.0, 0), (want.1, 0));
