@@ -322,3 +322,50 @@ pub fn alive(pid: u32) -> bool {
         Err(_) => false,
     }
 }
+
+/// Sends `signal` ("-9", "-INT", ...) to process `pid` with kill(1).
+pub fn kill(pid: u32, signal: &str) {
+    let _ = Command::new("kill")
+        .args([signal, &pid.to_string()])
+        .status();
+}
+
+/// Waits until none of `pids` is alive, at most `limit`.
+pub fn wait_gone(pids: &[u32], limit: std::time::Duration) {
+    let t0 = std::time::Instant::now();
+    while pids.iter().any(|p| alive(*p)) && t0.elapsed() < limit {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// The run's token from a soil server's command line (`--run <token>`):
+/// the name of the run's shared memory.
+pub fn run_token(soil: u32) -> String {
+    cmdline(soil)
+        .split_whitespace()
+        .skip_while(|a| *a != "--run")
+        .nth(1)
+        .expect("--run in the soil server's command line")
+        .to_string()
+}
+
+/// The entries of `/dev/shm` whose names contain `token_hint`.
+pub fn shm_entries(token_hint: &str) -> Vec<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.contains(token_hint))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The run `token`'s shared memory left in `/dev/shm`, but iceoryx2's
+/// global management segment (shared by every run on the machine).
+pub fn shm_left(token: &str) -> Vec<String> {
+    shm_entries(token)
+        .into_iter()
+        .filter(|n| !n.ends_with("global_mgmt"))
+        .collect()
+}

@@ -282,23 +282,6 @@ fn cosimulation_on_grid_blocks_equals_the_in_process_run() {
     one_way_equals_in_process_and_two_way_differs_a_little("blocks", |p| on_blocks(p, "", ""));
 }
 
-fn kill(pid: u32, signal: &str) {
-    let _ = Command::new("kill")
-        .args([signal, &pid.to_string()])
-        .status();
-}
-
-fn shm_entries(token_hint: &str) -> Vec<String> {
-    std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.contains(token_hint))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 /// `roadvib run scn --out out` started in the background (output piped),
 /// returned once its soil server runs and so does the vehicle process whose
 /// command line contains `vehicle`: (the run, the soil's id, the vehicle's).
@@ -319,25 +302,6 @@ fn start_long_run(name: &str) -> (std::process::Child, PathBuf, u32, u32) {
     let (child, soil, vehicle) = start(&scn, &out, "vehicle run");
     std::thread::sleep(Duration::from_millis(300));
     (child, out, soil, vehicle)
-}
-
-/// The run's token from the soil server's command line (`--run <token>`):
-/// the name of the run's shared memory.
-fn run_token(soil: u32) -> String {
-    cmdline(soil)
-        .split_whitespace()
-        .skip_while(|a| *a != "--run")
-        .nth(1)
-        .unwrap()
-        .to_string()
-}
-
-/// Waits until none of `pids` is alive, at most 5 s.
-fn wait_gone(pids: &[u32]) {
-    let t0 = Instant::now();
-    while pids.iter().any(|p| alive(*p)) && t0.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 #[test]
@@ -404,7 +368,7 @@ fn a_killed_orchestrator_leaves_no_process_behind() {
     let token = run_token(soil);
     kill(child.id(), "-9");
     let _ = child.wait();
-    wait_gone(&[soil, vehicle]);
+    wait_gone(&[soil, vehicle], Duration::from_secs(5));
     assert!(!alive(soil), "soil left behind");
     assert!(!alive(vehicle), "vehicle left behind");
     // The dead run's shared memory is cleaned by the next run.
@@ -419,10 +383,7 @@ fn a_killed_orchestrator_leaves_no_process_behind() {
         !std::path::Path::new(&format!("/tmp/iceoryx2/roadvib/{token}")).exists(),
         "stale run not cleaned"
     );
-    let left: Vec<String> = shm_entries(&token)
-        .into_iter()
-        .filter(|n| !n.ends_with("global_mgmt"))
-        .collect();
+    let left = shm_left(&token);
     assert!(left.is_empty(), "stale shared memory left: {left:?}");
 }
 
@@ -610,7 +571,7 @@ fn a_run_killed_in_its_second_pass_resumes_from_it() {
     kill(orch, "-9");
     let o = child.wait_with_output().expect("wait");
     assert!(!o.status.success());
-    wait_gone(&[soil, vehicle]);
+    wait_gone(&[soil, vehicle], Duration::from_secs(5));
     assert!(!out.exists(), "a killed run must not look complete");
     assert!(
         partial.join("INCOMPLETE").exists(),

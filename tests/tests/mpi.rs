@@ -127,30 +127,6 @@ fn start_long_run_on_3_ranks(name: &str) -> (Child, PathBuf, u32, Vec<u32>, u32)
     (child, out, launcher, ranks, vehicle)
 }
 
-fn kill(pid: u32, signal: &str) {
-    let _ = Command::new("kill")
-        .args([signal, &pid.to_string()])
-        .status();
-}
-
-/// Waits until none of `pids` is alive, at most `s` seconds.
-fn wait_gone(pids: &[u32], s: u64) {
-    let t0 = Instant::now();
-    while pids.iter().any(|p| alive(*p)) && t0.elapsed() < Duration::from_secs(s) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// The run's token from a soil rank's command line: its shared memory's name.
-fn run_token(rank: u32) -> String {
-    cmdline(rank)
-        .split_whitespace()
-        .skip_while(|a| *a != "--run")
-        .nth(1)
-        .expect("--run")
-        .to_string()
-}
-
 /// A launched process's MPI rank (Open MPI puts it in the environment).
 fn mpi_rank(pid: u32) -> Option<usize> {
     let env = std::fs::read(format!("/proc/{pid}/environ")).ok()?;
@@ -158,17 +134,6 @@ fn mpi_rank(pid: u32) -> Option<usize> {
         .filter_map(|kv| std::str::from_utf8(kv).ok())
         .find_map(|kv| kv.strip_prefix("OMPI_COMM_WORLD_RANK="))
         .and_then(|r| r.parse().ok())
-}
-
-fn shm_entries(token: &str) -> Vec<String> {
-    std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.contains(token))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 #[test]
@@ -194,15 +159,12 @@ fn a_killed_rank_stops_the_run_within_seconds_and_leaves_nothing_behind() {
     );
     let mut all = ranks.clone();
     all.extend([launcher, vehicle]);
-    wait_gone(&all, 5);
+    wait_gone(&all, Duration::from_secs(5));
     for p in &all {
         assert!(!alive(*p), "process {p} ({}) left behind", cmdline(*p));
     }
     assert!(!out.exists(), "a failed run must not look complete");
-    let left: Vec<String> = shm_entries(&token)
-        .into_iter()
-        .filter(|n| !n.ends_with("global_mgmt"))
-        .collect();
+    let left = shm_left(&token);
     assert!(left.is_empty(), "shared memory left: {left:?}");
 }
 
@@ -216,7 +178,7 @@ fn a_killed_orchestrator_leaves_no_rank_behind() {
     all.extend([launcher, vehicle]);
     // rank 0 sees the orchestrator gone within 0.2 s and aborts the job:
     // the launcher stops the other ranks and exits
-    wait_gone(&all, 10);
+    wait_gone(&all, Duration::from_secs(10));
     for p in &all {
         assert!(!alive(*p), "process {p} ({}) left behind", cmdline(*p));
     }
@@ -224,10 +186,7 @@ fn a_killed_orchestrator_leaves_no_rank_behind() {
     let p = car_pass("p", "");
     let (scn, out) = write_scenario("mpi-after-kill", &tiny_scenario(&p, 0.1, "half"));
     run_ok(BIN, &scn, &out, &[]);
-    let left: Vec<String> = shm_entries(&token)
-        .into_iter()
-        .filter(|n| !n.ends_with("global_mgmt"))
-        .collect();
+    let left = shm_left(&token);
     assert!(left.is_empty(), "stale shared memory left: {left:?}");
 }
 

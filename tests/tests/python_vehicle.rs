@@ -327,12 +327,6 @@ fn python_protocol_mismatch_and_wrong_window_length_are_clear_errors_on_both_sid
     assert_eq!(s["failed_passes"], 3, "{s}");
 }
 
-fn kill(pid: u32, signal: &str) {
-    let _ = Command::new("kill")
-        .args([signal, &pid.to_string()])
-        .status();
-}
-
 /// Waits up to `limit` for `pid` to end; whether it did.
 fn ends_within(pid: u32, limit: std::time::Duration) -> bool {
     let t0 = std::time::Instant::now();
