@@ -11,6 +11,13 @@
 //! grid, so a split run gives the whole grid's result bit for bit. The
 //! transport is a [`Halo`]: [`Loopback`] between threads of one process;
 //! an MPI transport implements the same trait.
+//!
+//! The two kernels overlap their exchange with the update
+//! ([`Slab::begin`], [`Flight::end`]): the planes next to the faces are
+//! sent, the own planes at least the stencil's reach from every face with
+//! a neighbour ([`Slab::inner`]) are updated while they travel, and the
+//! planes next to the faces once the neighbours' have arrived. The other
+//! stages' exchanges are light and waited for at once.
 
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
@@ -51,12 +58,33 @@ pub struct Message {
     pub bits: Vec<u64>,
 }
 
+/// What each neighbour sent in one exchange: from the rank below, from the
+/// rank above (None where there is no neighbour).
+pub type Received = (Option<Message>, Option<Message>);
+
+/// An exchange in flight: started by [`Halo::post`], so that the slab can
+/// update the planes that need no neighbour's values meanwhile.
+pub trait Transfer {
+    /// Let the exchange move on (MPI moves a message only inside its
+    /// calls): the slab calls it between pieces of its interior update.
+    fn progress(&mut self) {}
+
+    /// Wait until the exchange is done, and return what each neighbour
+    /// sent.
+    fn finish(self: Box<Self>) -> Received;
+}
+
 /// A rank's link to the ranks owning the neighbouring slabs along y.
 pub trait Halo: Send + Sync {
-    /// Send `to_low` to the rank below (lower y) and `to_high` to the rank
-    /// above, if there is one, and return what each of them sent back
-    /// (None where there is no neighbour).
-    fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>);
+    /// Start sending `to_low` to the rank below (lower y) and `to_high` to
+    /// the rank above, if there is one, and receiving what each of them
+    /// sends back.
+    fn post(&self, to_low: Message, to_high: Message) -> Box<dyn Transfer + '_>;
+
+    /// [`Self::post`] and wait for it.
+    fn swap(&self, to_low: Message, to_high: Message) -> Received {
+        self.post(to_low, to_high).finish()
+    }
 
     /// The sum of `x` over every rank (every rank calls it at the same
     /// point of the step, with the same `tag`: the blow-up check).
@@ -190,6 +218,13 @@ impl Slab {
     /// `fields` (grid `g`) from the neighbours, sending them this slab's
     /// own planes next to the faces.
     pub(crate) fn exchange<const N: usize>(&self, g: &Geometry, fields: &mut [Vec<f32>; N]) {
+        self.begin(g, fields).end(g, fields);
+    }
+
+    /// Start the exchange of [`Self::exchange`]: this slab's own planes
+    /// next to its faces are copied out and sent; the halo planes are
+    /// written only by [`Flight::end`].
+    pub(crate) fn begin<const N: usize>(&self, g: &Geometry, fields: &[Vec<f32>; N]) -> Flight<'_> {
         let (pl, depth) = (g.plane_len(), self.depth);
         let tag = {
             let mut t = self.tally.lock().expect("a rank's tally");
@@ -214,7 +249,48 @@ impl Slab {
         };
         let to_low = pack(self.own.0, self.low);
         let to_high = pack(self.own.1 - depth, self.high);
-        let (from_low, from_high) = self.link.swap(to_low, to_high);
+        Flight {
+            slab: self,
+            tag,
+            fields: N,
+            transfer: self.link.post(to_low, to_high),
+        }
+    }
+
+    /// The own planes whose update reads no halo plane: those at least
+    /// the stencil's reach ([`HALO`] planes) from every face with a
+    /// neighbour. (The deeper halo above a block interface is read only by
+    /// the interface's fills.)
+    pub(crate) fn inner(&self) -> std::ops::Range<usize> {
+        let first = self.own.0 + HALO * usize::from(self.low);
+        let end = self.own.1.saturating_sub(HALO * usize::from(self.high));
+        first..end.max(first)
+    }
+}
+
+/// An exchange of a slab's halo planes in flight ([`Slab::begin`]).
+pub(crate) struct Flight<'a> {
+    slab: &'a Slab,
+    tag: u64,
+    /// Fields in each message.
+    fields: usize,
+    transfer: Box<dyn Transfer + 'a>,
+}
+
+impl Flight<'_> {
+    /// Let the exchange move on ([`Transfer::progress`]).
+    pub(crate) fn progress(&mut self) {
+        self.transfer.progress();
+    }
+
+    /// Wait for the exchange and copy what the neighbours sent into the
+    /// halo planes of `fields` (grid `g`), the fields [`Slab::begin`] sent.
+    pub(crate) fn end<const N: usize>(self, g: &Geometry, fields: &mut [Vec<f32>; N]) {
+        assert_eq!(self.fields, N, "a halo ended with other fields");
+        let (s, tag) = (self.slab, self.tag);
+        let (pl, depth) = (g.plane_len(), s.depth);
+        let at = |j: usize| (j + HALO) * pl;
+        let (from_low, from_high) = self.transfer.finish();
         let mut unpack = |m: Option<Message>, first: usize| {
             let Some(m) = m else { return };
             assert_eq!(m.tag, tag, "halo exchanges out of order");
@@ -224,8 +300,8 @@ impl Slab {
                 f[at(first)..at(first + depth)].copy_from_slice(v);
             }
         };
-        unpack(from_low, self.own.0 - depth * usize::from(self.low));
-        unpack(from_high, self.own.1);
+        unpack(from_low, s.own.0 - depth * usize::from(s.low));
+        unpack(from_high, s.own.1);
     }
 }
 
@@ -241,6 +317,25 @@ pub(crate) fn planes(s: &Option<Slab>, g: &Geometry) -> std::ops::Range<usize> {
 pub(crate) fn exchange<const N: usize>(s: &Option<Slab>, g: &Geometry, fields: &mut [Vec<f32>; N]) {
     if let Some(s) = s {
         s.exchange(g, fields);
+    }
+}
+
+/// Start copying the halo planes of `fields` if the block is a slab of a
+/// split grid ([`Slab::begin`]).
+pub(crate) fn begin<'a, const N: usize>(
+    s: &'a Option<Slab>,
+    g: &Geometry,
+    fields: &[Vec<f32>; N],
+) -> Option<Flight<'a>> {
+    s.as_ref().map(|s| s.begin(g, fields))
+}
+
+/// The planes a block updates before its halo has arrived: all of them,
+/// or its slab's [`Slab::inner`] ones.
+pub(crate) fn inner_planes(s: &Option<Slab>, g: &Geometry) -> std::ops::Range<usize> {
+    match s {
+        Some(s) => s.inner(),
+        None => 0..g.ny,
     }
 }
 
@@ -291,11 +386,21 @@ fn recv(side: &Side) -> Option<Message> {
     })
 }
 
+/// A [`Loopback`] exchange in flight: sent; received at the end.
+struct Posted<'a>(&'a Loopback);
+
+impl Transfer for Posted<'_> {
+    fn finish(self: Box<Self>) -> Received {
+        (recv(&self.0.low), recv(&self.0.high))
+    }
+}
+
 impl Halo for Loopback {
-    fn swap(&self, to_low: Message, to_high: Message) -> (Option<Message>, Option<Message>) {
+    fn post(&self, to_low: Message, to_high: Message) -> Box<dyn Transfer + '_> {
+        // the channels hold what is sent until it is received
         send(&self.low, to_low);
         send(&self.high, to_high);
-        (recv(&self.low), recv(&self.high))
+        Box::new(Posted(self))
     }
 
     fn sum(&self, tag: u64, x: f64) -> f64 {

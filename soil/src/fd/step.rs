@@ -26,12 +26,17 @@ use super::Simulation;
 use super::block::State;
 use super::cpml::plane_regs;
 use super::exec::plane_sets;
-use super::halo::{Slab, exchange};
+use super::halo::{Flight, Slab, begin, inner_planes};
 use super::local::LocalStep;
 use super::multirate::LowerRate;
 use crate::kernel::{self, StressItem, VelItem};
 use crate::load::{PointSource, WheelLoad};
 use crate::model::{Geometry, HALO};
+
+/// Pieces the interior update of a slab's stage is cut into while its
+/// halo travels, each followed by a call into the transport (MPI moves a
+/// large message only inside its calls).
+const OVERLAP_PIECES: usize = 2;
 
 /// Blow-up of the time stepping.
 #[derive(Debug, Clone, Error, serde::Serialize)]
@@ -284,9 +289,32 @@ impl Simulation {
 
     /// Stage 1: velocity update of every node, interior scheme and CPML
     /// corrections fused per row ([`kernel`]), over runs of y planes.
+    ///
+    /// A slab of a split grid sends its stresses next to its faces, updates
+    /// the planes that need none of its neighbours' while they travel, and
+    /// the planes next to its faces once they have arrived.
     pub(super) fn stage_velocity(&mut self) {
-        exchange(&self.slab, &self.geo, &mut self.st.s);
-        let own = self.own_planes();
+        // the update reads no slab: the flight holds it meanwhile
+        let slab = self.slab.take();
+        let inner = inner_planes(&slab, &self.geo);
+        {
+            let mut flight = begin(&slab, &self.geo, &self.st.s);
+            self.velocity_on(&|j| inner.contains(&j), flight.as_mut());
+            if let Some(f) = flight {
+                f.end(&self.geo, &mut self.st.s);
+            }
+        }
+        self.slab = slab;
+        if self.slab.is_some() {
+            let own = self.own_planes();
+            self.velocity_on(&|j| own.contains(&j) && !inner.contains(&j), None);
+        }
+    }
+
+    /// The velocity update of the planes j with `keep(j)`, in
+    /// [`OVERLAP_PIECES`] pieces with the exchange's progress between them
+    /// when one is in flight.
+    fn velocity_on(&mut self, keep: &dyn Fn(usize) -> bool, mut flight: Option<&mut Flight>) {
         let g = &self.geo;
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let pl = g.plane_len();
@@ -298,7 +326,7 @@ impl Simulation {
             .into_iter()
             .zip(regs)
             .enumerate()
-            .filter(|(j, _)| own.contains(j))
+            .filter(|(j, _)| keep(*j))
             .map(|(j, (v, regs))| VelItem { j, v, regs })
             .collect();
         let x = kernel::VelInputs {
@@ -307,17 +335,45 @@ impl Simulation {
             s,
             a1: self.a1,
         };
-        let per = items.len().div_ceil(self.chunks).max(1);
-        let work: Vec<&mut [VelItem]> = items.chunks_mut(per).collect();
-        self.exec.for_each(work, |ch| kernel::vel_chunk(&x, ch));
+        let pieces = if flight.is_some() { OVERLAP_PIECES } else { 1 };
+        let size = items.len().div_ceil(pieces).max(1);
+        for (n, piece) in items.chunks_mut(size).enumerate() {
+            if n > 0
+                && let Some(f) = flight.as_deref_mut()
+            {
+                f.progress();
+            }
+            let per = piece.len().div_ceil(self.chunks).max(1);
+            let work: Vec<&mut [VelItem]> = piece.chunks_mut(per).collect();
+            self.exec.for_each(work, |ch| kernel::vel_chunk(&x, ch));
+        }
     }
 
     /// Stage 5: stress update (free-surface row, Rayleigh beta term or
     /// constant-Q memory variables) and
-    /// CPML corrections, fused per row.
+    /// CPML corrections, fused per row; a slab's velocities next to its
+    /// faces travel meanwhile, as in [`Self::stage_velocity`].
     pub(super) fn stage_stress(&mut self) {
-        exchange(&self.slab, &self.geo, &mut self.st.v);
-        let own = self.own_planes();
+        // the update reads no slab: the flight holds it meanwhile
+        let slab = self.slab.take();
+        let inner = inner_planes(&slab, &self.geo);
+        {
+            let mut flight = begin(&slab, &self.geo, &self.st.v);
+            self.stress_on(&|j| inner.contains(&j), flight.as_mut());
+            if let Some(f) = flight {
+                f.end(&self.geo, &mut self.st.v);
+            }
+        }
+        self.slab = slab;
+        if self.slab.is_some() {
+            let own = self.own_planes();
+            self.stress_on(&|j| own.contains(&j) && !inner.contains(&j), None);
+        }
+    }
+
+    /// The stress update of the planes j with `keep(j)`, in pieces as
+    /// [`Self::velocity_on`].
+    fn stress_on(&mut self, keep: &dyn Fn(usize) -> bool, mut flight: Option<&mut Flight>) {
         let g = &self.geo;
         let (nx, ny, nz) = (g.nx, g.ny, g.nz);
         let pl = g.plane_len();
@@ -345,7 +401,7 @@ impl Simulation {
             .zip(mem)
             .zip(regs)
             .enumerate()
-            .filter(|(j, _)| own.contains(j))
+            .filter(|(j, _)| keep(*j))
             .map(|(j, (((s, prev), mem), regs))| StressItem {
                 j,
                 s,
@@ -360,16 +416,25 @@ impl Simulation {
             v,
             dm: &self.damp,
         };
-        let per = items.len().div_ceil(self.chunks).max(1);
-        // one scratch per work item: a missing one would skip planes
-        assert!(
-            items.len().div_ceil(per) <= self.scratch.len(),
-            "a work item without scratch"
-        );
-        let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
-            items.chunks_mut(per).zip(self.scratch.iter_mut()).collect();
-        self.exec
-            .for_each(work, |(ch, tmp)| kernel::stress_chunk(&x, ch, tmp));
+        let pieces = if flight.is_some() { OVERLAP_PIECES } else { 1 };
+        let size = items.len().div_ceil(pieces).max(1);
+        for (n, piece) in items.chunks_mut(size).enumerate() {
+            if n > 0
+                && let Some(f) = flight.as_deref_mut()
+            {
+                f.progress();
+            }
+            let per = piece.len().div_ceil(self.chunks).max(1);
+            // one scratch per work item: a missing one would skip planes
+            assert!(
+                piece.len().div_ceil(per) <= self.scratch.len(),
+                "a work item without scratch"
+            );
+            let work: Vec<(&mut [StressItem], &mut kernel::Scratch)> =
+                piece.chunks_mut(per).zip(self.scratch.iter_mut()).collect();
+            self.exec
+                .for_each(work, |(ch, tmp)| kernel::stress_chunk(&x, ch, tmp));
+        }
     }
 
     pub(super) fn stage_loads(&mut self, src: &[PointSource]) {

@@ -6,13 +6,14 @@
 //! wheel's path.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::blocks::validation_ground;
 use super::{layer_e, ricker};
 use crate::Parallelism;
 use crate::decomp::{Decomposition, decompose};
 use crate::fd::Simulation;
-use crate::halo::{Halo, Loopback, SlabError};
+use crate::halo::{Halo, Loopback, Message, Received, SlabError, Transfer};
 use crate::load::{WheelId, WheelLoad};
 use crate::spec::{BlockSpec, GridKind, ReceiverSpec, SoilSpec, TimeStepping};
 
@@ -366,6 +367,113 @@ fn the_exchanges_are_those_the_decomposition_counts() {
                 sl.halo_bytes_per_step as f64,
                 "{name}, rank {r}"
             );
+        }
+    }
+}
+
+/// A [`Loopback`] link that counts the exchanges and those the slab
+/// worked through while they were in flight (a call of
+/// [`Transfer::progress`] between post and finish).
+struct Watched {
+    link: Loopback,
+    exchanges: AtomicU64,
+    overlapped: AtomicU64,
+}
+
+/// One exchange of a [`Watched`] link in flight.
+struct Watch<'a> {
+    transfer: Box<dyn Transfer + 'a>,
+    progress: u64,
+    owner: &'a Watched,
+}
+
+impl Transfer for Watch<'_> {
+    fn progress(&mut self) {
+        self.progress += 1;
+        self.transfer.progress();
+    }
+
+    fn finish(self: Box<Self>) -> Received {
+        if self.progress > 0 {
+            self.owner.overlapped.fetch_add(1, Ordering::Relaxed);
+        }
+        self.transfer.finish()
+    }
+}
+
+impl Halo for Watched {
+    fn post(&self, to_low: Message, to_high: Message) -> Box<dyn Transfer + '_> {
+        self.exchanges.fetch_add(1, Ordering::Relaxed);
+        Box::new(Watch {
+            transfer: self.link.post(to_low, to_high),
+            progress: 0,
+            owner: self,
+        })
+    }
+
+    fn sum(&self, tag: u64, x: f64) -> f64 {
+        self.link.sum(tag, x)
+    }
+}
+
+/// The velocity and stress updates of every block run while their halos
+/// travel: on the validation ground in 3 slabs, the middle rank (two
+/// faces) works through two exchanges of each block's substeps, and the
+/// other exchanges (boundaries, interface fills, receivers) are waited
+/// for at once. Each of the top block's steps has the pavement region's
+/// substeps and the deeper blocks' own, whose counts the plan gives.
+#[test]
+fn the_updates_run_while_the_halos_travel() {
+    let (_, s) = grounds().remove(0);
+    let probe = build(&s, &[]);
+    let d = decompose(probe.plan(), 3).unwrap();
+    drop(probe);
+    let counts: Vec<(u64, u64, u64, u64)> = std::thread::scope(|sc| {
+        let handles: Vec<_> = Loopback::ranks(3)
+            .into_iter()
+            .enumerate()
+            .map(|(rank, link)| {
+                let (s, d) = (&s, &d);
+                sc.spawn(move || {
+                    let watched = Arc::new(Watched {
+                        link,
+                        exchanges: AtomicU64::new(0),
+                        overlapped: AtomicU64::new(0),
+                    });
+                    let mut sim = build(s, &[]);
+                    sim.join_slabs(d, rank, watched.clone()).unwrap();
+                    advance(&mut sim, 2);
+                    let tally = sim.halo_tally().unwrap();
+                    (
+                        sim.steps(),
+                        watched.exchanges.load(Ordering::Relaxed),
+                        watched.overlapped.load(Ordering::Relaxed),
+                        tally.exchanges,
+                    )
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let plan = crate::plan(&s, &[], WINDOW_S).unwrap();
+    // substeps of each part per top step: the top block, the pavement
+    // region's, each deeper block's
+    let lower = (plan.blocks.len() - 1) * plan.lower_substeps;
+    let per_top = (1 + plan.lts.as_ref().map_or(0, |l| l.substeps) + lower) as u64;
+    assert!(
+        plan.lts.is_some() && lower > 0,
+        "the validation ground's grid"
+    );
+    for (rank, &(steps, exchanges, overlapped, tallied)) in counts.iter().enumerate() {
+        assert!(steps > 0);
+        assert!(
+            overlapped < exchanges,
+            "rank {rank}: {overlapped} of {exchanges}"
+        );
+        // sums are counted by the tally, not posted
+        assert!(exchanges <= tallied, "rank {rank}");
+        if rank == 1 {
+            assert_eq!(overlapped, 2 * per_top * steps, "rank {rank}");
         }
     }
 }
