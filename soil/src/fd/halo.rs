@@ -13,9 +13,9 @@
 //! an MPI transport implements the same trait.
 //!
 //! The two kernels overlap their exchange with the update
-//! ([`Slab::begin`], [`Flight::end`]): the planes next to the faces are
+//! (`Slab::begin`, `Flight::end`): the planes next to the faces are
 //! sent, the own planes at least the stencil's reach from every face with
-//! a neighbour ([`Slab::inner`]) are updated while they travel, and the
+//! a neighbour (`Slab::inner`) are updated while they travel, and the
 //! planes next to the faces once the neighbours' have arrived. The other
 //! stages' exchanges are light and waited for at once.
 
