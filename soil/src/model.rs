@@ -427,6 +427,10 @@ pub struct Plan {
     /// default time stepping only; an explicit `time_stepping = "local"` is
     /// then an error). None otherwise.
     pub region_not_carried: Option<String>,
+    /// Block interfaces in a layout seen to be unstable (a layer boundary
+    /// between a block's ghost rows and its top), one warning each; empty
+    /// for the automatic blocks, which avoid it.
+    pub block_warnings: Vec<String>,
 }
 
 impl Plan {
@@ -984,6 +988,7 @@ fn block_plan(
         cell_updates_per_step: geo.cells() as f64,
         lower_substeps: 1,
         region_not_carried: None,
+        block_warnings: vec![],
     }
 }
 
@@ -1043,6 +1048,7 @@ pub(crate) fn stack_plan(
     match stacked {
         Stacked::Planned(whole, plans) => {
             let mut whole = *whole;
+            whole.block_warnings = crate::fd::layout::interface_warnings(spec, ground, geos);
             whole.region_not_carried = not_carried.map(|e| {
                 format!(
                     "the pavement region goes without its own time step (the top grid block steps at the \

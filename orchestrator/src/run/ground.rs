@@ -218,7 +218,8 @@ pub fn summary(spec: &SoilSpec) -> Value {
 }
 
 /// One line about the soil model for the run's log, and a warning line
-/// when the pavement region goes without its own time step.
+/// when the pavement region goes without its own time step and for each
+/// block interface in a layout seen to be unstable.
 pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
     match spec.engine {
         Engine::Fd => {
@@ -226,7 +227,12 @@ pub fn describe(spec: &SoilSpec, plan: &Value) -> String {
                 "soil model: {} cells, h = {} m, dt = {} s, {} substeps per window",
                 plan["cells"], spec.h_m, plan["dt_s"], plan["substeps_per_window"]
             );
-            if let Some(w) = plan["region_not_carried"].as_str() {
+            let blocks = plan["block_warnings"].as_array().into_iter().flatten();
+            for w in plan["region_not_carried"]
+                .as_str()
+                .into_iter()
+                .chain(blocks.filter_map(|w| w.as_str()))
+            {
                 d.push_str("\nwarning: ");
                 d.push_str(w);
             }
@@ -269,5 +275,27 @@ mod tests {
         let d = describe(&spec, &plan);
         assert_eq!(d.matches("warning: the reason").count(), 1, "{d}");
         assert!(d.starts_with("soil model: "), "{d}");
+    }
+
+    /// The run's log carries a warning line for each block interface the
+    /// plan warns about, and none for quick.toml's automatic blocks.
+    #[test]
+    fn the_log_warns_of_each_hazardous_block_interface() {
+        let mut spec = quick_soil();
+        let plan = serde_json::to_value(soil::plan(&spec, &[], 0.0005).unwrap()).unwrap();
+        assert_eq!(plan["block_warnings"], json!([]));
+        spec.grid.kind = soil::GridKind::Blocks;
+        spec.grid.blocks = vec![soil::BlockSpec {
+            top_m: 3.0,
+            factor: 2,
+        }];
+        let plan = serde_json::to_value(soil::plan(&spec, &[], 0.0005).unwrap()).unwrap();
+        let d = describe(&spec, &plan);
+        assert_eq!(
+            d.matches("\nwarning: soil.grid.block[0].top_m = 3 m")
+                .count(),
+            1,
+            "{d}"
+        );
     }
 }

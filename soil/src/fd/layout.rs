@@ -94,6 +94,68 @@ fn coarsest_start(spec: &SoilSpec, ground: &GroundProfile, hb: f64, target: f64)
         .reduce(f64::min)
 }
 
+/// Warnings about the block interfaces of `geos` (top block first) in
+/// the layout that has been seen to grow without bound: a layer's top (or
+/// the pavement's bottom) between a block's first ghost row (one of its
+/// cells above its top) and its top. Both blow-ups met so far were so
+/// (the coarse validation case with a block from 3.0 m of 1 m cells and
+/// layer 4 from 2.5 m; an explicit block at 3.0 m under `quick.toml`'s
+/// layers, 0.85 s into a pass). Each warning names the key
+/// (`soil.grid.block[i].top_m` for explicit blocks) and the depth the
+/// automatic blocks would keep, two of the block's cells below the layer's
+/// top ([`coarsest_start`]), on the rows of the block above.
+pub(crate) fn interface_warnings(
+    spec: &SoilSpec,
+    ground: &GroundProfile,
+    geos: &[Geometry],
+) -> Vec<String> {
+    let name = |i: usize| {
+        spec.layers
+            .get(i)
+            .and_then(|l| l.name.clone())
+            .unwrap_or_else(|| format!("layer {}", i + 1))
+    };
+    let mut tops: Vec<(f64, String)> = ground
+        .subgrade
+        .iter()
+        .enumerate()
+        .filter(|(_, (t, _))| *t > 0.0)
+        .map(|(i, (t, _))| (*t, format!("layer '{}' begins", name(i))))
+        .collect();
+    if ground.pavement_depth > 0.0 {
+        tops.push((ground.pavement_depth, "the pavement ends".into()));
+    }
+    let explicit = spec.grid.kind == GridKind::Blocks;
+    let mut out = vec![];
+    for (b, w) in geos.windows(2).enumerate() {
+        let (above, g) = (&w[0], &w[1]);
+        let (z, hb) = (g.z0, g.h);
+        let tol = 1e-9 * hb;
+        for (u, what) in &tops {
+            if !(*u > z - hb + tol && *u < z - tol) {
+                continue;
+            }
+            // the first row of the block above two of this block's cells
+            // below the layer's top
+            let rows = ((u + 2.0 * hb - above.z0) / above.h - 1e-9).ceil();
+            let safe = above.z0 + rows * above.h;
+            let key = if explicit {
+                format!("soil.grid.block[{b}].top_m = {z} m")
+            } else {
+                format!("the grid block from {z} m")
+            };
+            out.push(format!(
+                "{key}: {what} at {u} m, between the block's first ghost row ({} m) and its top; \
+                 block interfaces so placed have been seen to grow without bound (the automatic \
+                 blocks keep two of the block's cells of {hb} m below a layer's top: top_m >= \
+                 {safe} m)",
+                z - hb
+            ));
+        }
+    }
+    out
+}
+
 /// Points per shear wavelength that the deeper blocks of `kind = "auto"`
 /// keep at least, where the top block has more: the lower end of what
 /// physics.md asks for the Rayleigh waves (10-15), which carry most of the

@@ -665,6 +665,41 @@ fn auto_layout_keeps_the_ghost_rows_in_one_layer() {
     assert!((b[1].h_m - 1.0).abs() < 1e-12);
 }
 
+/// A block interface with a layer's top between the block's first ghost
+/// row and its top (the layout both blow-ups met so far had) is warned
+/// about in the plan, with the key and the depth the automatic blocks
+/// would keep; the automatic layout and blocks clear of it are not: the
+/// CI's coarse validation case, where a block of 1 m cells from 3.0 m has
+/// layer 4's top (2.5 m) between its ghost row at 2.0 m and its top.
+#[test]
+fn an_interface_across_a_layer_top_is_warned_about() {
+    let mut spec = validation_ground(14.0, 8.0, 10.0);
+    spec.h_m = 0.5;
+    spec.f_max_hz = 20.0;
+    spec.damping.f2_hz = Some(20.0);
+    let warnings = |spec: &SoilSpec| crate::plan(spec, &[], 5e-4).unwrap().block_warnings;
+    assert_eq!(
+        warnings(&spec),
+        Vec::<String>::new(),
+        "the automatic blocks"
+    );
+    spec.grid = blocks(&[(3.0, 2)]);
+    let w = warnings(&spec);
+    assert_eq!(w.len(), 1, "{w:?}");
+    for part in [
+        "soil.grid.block[0].top_m = 3 m",
+        "layer 'layer 4' begins at 2.5 m",
+        "ghost row (2 m)",
+        "top_m >= 4.5 m",
+    ] {
+        assert!(w[0].contains(part), "{part}: {}", w[0]);
+    }
+    for top in [3.5, 4.0, 4.5] {
+        spec.grid = blocks(&[(top, 2)]);
+        assert_eq!(warnings(&spec), Vec::<String>::new(), "top_m = {top}");
+    }
+}
+
 /// Bad layouts are refused with the key named.
 #[test]
 fn bad_layouts_name_their_key() {

@@ -167,6 +167,42 @@ fn quick_scenario_checks_without_a_warning() {
     assert!(out.contains("ok: 0 warning(s)"), "{out}");
 }
 
+/// An explicit grid block whose first ghost row and top have a layer's
+/// top between them is a warning of `check` and of the run's log, naming
+/// the key: quick.toml with a block of 1 m cells from 3.0 m, over layer
+/// 4's top at 2.5 m (the layout that blew up 0.85 s into a pass).
+#[test]
+fn a_block_interface_across_a_layer_top_is_a_warning() {
+    let path = quick_variant(
+        "check-block-hazard",
+        &[(
+            "[soil.damping]",
+            "[soil.grid]\nkind = \"blocks\"\n[[soil.grid.block]]\ntop_m = 3.0\nfactor = 2\n\n[soil.damping]",
+        )],
+    );
+    let d = check_json(&path);
+    let w: Vec<&str> = d["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains("soil.grid.block[0].top_m = 3 m"))
+        .collect();
+    assert_eq!(w.len(), 1, "{}", d["warnings"]);
+    assert!(
+        w[0].contains("at 2.5 m") && w[0].contains("top_m >= 4.5 m"),
+        "{}",
+        w[0]
+    );
+    let o = roadvib(BIN, &["check", &path]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("warning: soil.grid.block[0].top_m = 3 m"),
+        "{}",
+        stdout(&o)
+    );
+}
+
 /// quick.toml with its text edited; the vehicle paths made absolute so the
 /// copy can live in a scratch folder.
 fn quick_variant(name: &str, edits: &[(&str, &str)]) -> String {

@@ -243,6 +243,7 @@ fn fd_derived(
     if let Some(w) = &p.region_not_carried {
         r.warnings.push(w.clone());
     }
+    r.warnings.extend(p.block_warnings.iter().cloned());
     late_wave_warning(scn, RAYLEIGH_OVER_SHEAR_MIN * vs_min, &mut r.warnings);
     if let Err(e) = crate::run::memory::ensure_fits(
         &format!("[soil]: the grid ({})", crate::run::memory::grid_text(p)),
