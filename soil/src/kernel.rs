@@ -132,6 +132,9 @@ pub(crate) struct Grid {
     pub simd: bool,
     /// Depth rows per cache block ([`Tuning::k_block_rows`]).
     pub kb: usize,
+    /// The first y plane the fields hold (a slab's; 0 for a whole grid):
+    /// plane j lies at j - j0 in the arrays.
+    pub j0: usize,
 }
 
 /// Where row k of plane j lies in the padded field arrays.
@@ -157,7 +160,7 @@ impl Grid {
         Row {
             n: self.nx,
             lo,
-            g0: (j + HALO) * self.pl + lo,
+            g0: (j + HALO - self.j0) * self.pl + lo,
             rw: k * self.nx,
             sy: self.pl as isize,
             sz: self.px as isize,

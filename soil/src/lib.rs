@@ -175,3 +175,29 @@ pub fn plan(
     let geos = fd::layout::geometries(spec, &blocks);
     Ok(model::stack_plan(spec, &geos, &ground, window_s)?.0)
 }
+
+/// [`plan`] of a slab whose arrays hold only the y planes `stores` gives
+/// for each part (as [`Simulation::build_stored`]): its memory
+/// ([`Plan::memory_bytes`]) is the slab's; every other number is the whole
+/// grid's.
+pub(crate) fn plan_stored(
+    spec: &SoilSpec,
+    receivers: &[ReceiverSpec],
+    window_s: f64,
+    stores: &[Option<(usize, usize)>],
+) -> Result<Plan, BuildError> {
+    let whole = plan(spec, receivers, window_s)?;
+    let ground = model::GroundProfile::from_spec(spec)?;
+    let blocks = fd::layout::block_specs(spec, &ground)?;
+    let mut geos = fd::layout::geometries(spec, &blocks);
+    // the parts: the top block, the pavement region, the deeper blocks
+    // (the region's planes are the top block's)
+    let region = usize::from(whole.lts.is_some());
+    for (b, g) in geos.iter_mut().enumerate() {
+        g.store = stores
+            .get(if b == 0 { 0 } else { b + region })
+            .copied()
+            .flatten();
+    }
+    Ok(model::stack_plan(spec, &geos, &ground, window_s)?.0)
+}

@@ -66,11 +66,39 @@ pub(crate) struct Geometry {
     pub rigid_lateral: bool,
     pub dashpot_lateral: bool,
     pub dashpot_bottom: bool,
+    /// The y planes [first, end) the block's arrays hold: a slab's own
+    /// planes and its halo ([`crate::fd::halo`]), or (None) all `ny`. Plane
+    /// indices j stay the whole grid's everywhere; only the arrays' offsets
+    /// ([`Self::idx`], [`Self::own_idx`]) start at `first`.
+    #[serde(skip)]
+    pub store: Option<(usize, usize)>,
 }
 
 impl Geometry {
+    /// The y planes [first, end) the arrays hold ([`Self::store`]).
+    pub fn stored(&self) -> (usize, usize) {
+        self.store.unwrap_or((0, self.ny))
+    }
+    /// Whether the arrays hold plane j.
+    pub fn stores(&self, j: usize) -> bool {
+        let (a, b) = self.stored();
+        (a..b).contains(&j)
+    }
+    /// Padded nodes along x, y (the stored planes) and depth.
     pub fn padded(&self) -> (usize, usize, usize) {
-        (self.nx + 2 * HALO, self.ny + 2 * HALO, self.nz + 2 * HALO)
+        let (a, b) = self.stored();
+        (self.nx + 2 * HALO, b - a + 2 * HALO, self.nz + 2 * HALO)
+    }
+    /// Nodes the arrays without halo hold (the damping's state).
+    pub fn stored_cells(&self) -> usize {
+        let (a, b) = self.stored();
+        self.nx * (b - a) * self.nz
+    }
+    /// Index of the first value of plane j (possibly in the halo, >= -2
+    /// from the first stored plane) in a field with halo.
+    #[inline]
+    pub fn plane_start(&self, j: usize) -> usize {
+        (j + HALO - self.stored().0) * self.plane_len()
     }
     pub fn plane_len(&self) -> usize {
         let (px, _, pz) = self.padded();
@@ -84,14 +112,14 @@ impl Geometry {
     #[inline]
     pub fn idx(&self, i: isize, j: isize, k: isize) -> usize {
         let (px, _, pz) = self.padded();
-        (((j + HALO as isize) as usize * pz) + (k + HALO as isize) as usize) * px
-            + (i + HALO as isize) as usize
+        let j = j + HALO as isize - self.stored().0 as isize;
+        ((j as usize * pz) + (k + HALO as isize) as usize) * px + (i + HALO as isize) as usize
     }
     /// Linear index of node (i, j, k) in a field without halo (the
     /// damping's state: row k of plane j starts at (j nz + k) nx).
     #[inline]
     pub fn own_idx(&self, i: usize, j: usize, k: usize) -> usize {
-        (j * self.nz + k) * self.nx + i
+        ((j - self.stored().0) * self.nz + k) * self.nx + i
     }
     pub fn x_of(&self, i: f64) -> f64 {
         self.x0 + i * self.h
@@ -169,20 +197,27 @@ impl Geometry {
             rigid_lateral: spec.lateral == Lateral::Rigid,
             dashpot_lateral: !pml && lat_abs,
             dashpot_bottom: !pml && spec.bottom == Bottom::Absorbing,
+            store: None,
         }
     }
 
     /// Estimated bytes with `extra_fields` f32 fields of the damping beside
     /// the nine wave fields (6 for Rayleigh's beta term, 6 per constant-Q
     /// mechanism); the wave fields carry the stencil's halo, the damping's
-    /// fields only the grid's own nodes.
+    /// fields only the grid's own nodes. A slab's: over the y planes its
+    /// arrays hold ([`Self::store`]).
     pub fn memory_bytes(&self, extra_fields: usize) -> usize {
-        let mut b = (9 * self.len() + extra_fields * self.cells()) * 4;
+        let (first, end) = self.stored();
+        let held = end - first;
+        let mut b = (9 * self.len() + extra_fields * self.stored_cells()) * 4;
         b += 10 * self.nx * self.nz * 4;
         let psi = 6 * 4;
-        b += psi * (self.pml_xlo + self.pml_xhi) * self.ny * self.nz;
-        b += psi * (self.pml_ylo + self.pml_yhi) * self.nx * self.nz;
-        b += psi * self.pml_z * self.nx * self.ny;
+        // the absorbing layers along y: their planes among those held
+        let meet = |a: usize, e: usize| e.min(end).saturating_sub(a.max(first));
+        let y_layers = meet(0, self.pml_ylo) + meet(self.ny - self.pml_yhi, self.ny);
+        b += psi * (self.pml_xlo + self.pml_xhi) * held * self.nz;
+        b += psi * y_layers * self.nx * self.nz;
+        b += psi * self.pml_z * self.nx * held;
         b += 3 * 8 * self.nx * self.ny;
         b
     }

@@ -54,15 +54,19 @@ pub fn calibrate_per_core(order: u32) -> f64 {
 /// The `soil.decomposition` value of `plan` on `ranks` ranks on
 /// [`Network::TYPICAL`], each rank at `per_core(order)` million cell
 /// updates per second (asked only once the split is known to exist, so a
-/// bad rank count fails before any benchmark).
+/// bad rank count fails before any benchmark), and the bytes each rank's
+/// arrays take, `memory(ranks)` ([`soil::split::memory_per_rank`]; empty
+/// if unknown).
 pub fn derive(
     plan: Option<&soil::Plan>,
     ranks: usize,
     per_core: impl FnOnce(u32) -> f64,
+    memory: impl FnOnce(usize) -> Vec<usize>,
 ) -> Result<Value, DecompositionError> {
     let plan = plan.ok_or(DecompositionError::NoGrid { ranks })?;
     let d = decomp::decompose(plan, ranks)
         .map_err(|source| DecompositionError::Split { ranks, source })?;
+    let memory = memory(ranks);
     let mcells_per_s = per_core(plan.order);
     let net = Network::TYPICAL;
     let e = decomp::estimate(&d, &net, mcells_per_s)
@@ -81,6 +85,7 @@ pub fn derive(
                 .sum();
             json!({
                 "rank": s.rank, "y_min_m": s.y_min_m, "y_max_m": s.y_max_m,
+                "memory_bytes": memory.get(s.rank),
                 "cells": cells, "cells_per_part": s.cells,
                 "cell_updates_per_step": s.cell_updates_per_step,
                 "halo_bytes_per_step": s.halo_bytes_per_step,
@@ -124,18 +129,19 @@ pub fn print(d: &Value) {
         d["ranks"], d["max_ranks"]
     );
     println!(
-        "    {:>4} {:>9} {:>9} {:>12} {:>14} {:>16}",
-        "rank", "y from m", "y to m", "cells", "updates/step", "halo bytes/step"
+        "    {:>4} {:>9} {:>9} {:>12} {:>14} {:>16} {:>10}",
+        "rank", "y from m", "y to m", "cells", "updates/step", "halo bytes/step", "memory MB"
     );
     for r in d["per_rank"].as_array().into_iter().flatten() {
         println!(
-            "    {:>4} {:>9.2} {:>9.2} {:>12} {:>14.4e} {:>16}",
+            "    {:>4} {:>9.2} {:>9.2} {:>12} {:>14.4e} {:>16} {:>10.1}",
             n(&r["rank"]),
             f(&r["y_min_m"]),
             f(&r["y_max_m"]),
             n(&r["cells"]),
             f(&r["cell_updates_per_step"]),
-            n(&r["halo_bytes_per_step"])
+            n(&r["halo_bytes_per_step"]),
+            f(&r["memory_bytes"]) / 1e6
         );
     }
     println!(

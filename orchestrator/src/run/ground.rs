@@ -98,7 +98,7 @@ impl Ground {
 
     /// Refuses `ranks` slabs of `spec`'s grid on this machine if the
     /// ground is not the FD grid, or if their arrays do not fit its memory
-    /// (every slab holds the whole grid's arrays).
+    /// (each slab holds its own y planes and its halo).
     pub fn fits_on_slabs(
         spec: &SoilSpec,
         receivers: &[ReceiverSpec],
@@ -109,13 +109,15 @@ impl Ground {
             return Err(GroundError::RanksNeedFd { ranks });
         }
         let plan = soil::plan(spec, receivers, window_s).map_err(GroundError::Fd)?;
-        // every rank holds the whole grid's arrays (not yet split)
+        // each rank holds its own planes and its halo; on this machine all
+        let per_rank = soil::split::memory_per_rank(spec, receivers, window_s, ranks)
+            .map_err(GroundError::Split)?;
         crate::run::memory::ensure_fits(
             &format!(
-                "the soil grid on {ranks} slabs ({}, every slab with the whole grid's arrays)",
+                "the soil grid on {ranks} slabs ({}, each slab with its own y planes and its halo)",
                 crate::run::memory::grid_text(&plan)
             ),
-            ranks as f64 * plan.memory_bytes as f64,
+            per_rank.iter().sum::<usize>() as f64,
             "; use fewer --soil-ranks, a larger soil.h_m or a smaller domain",
         )?;
         Ok(())

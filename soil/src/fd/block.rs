@@ -109,6 +109,7 @@ impl Simulation {
             fs: geo.free_surface,
             simd: kernel::simd_available(),
             kb: kernel::Tuning::default().k_block_rows.get(),
+            j0: geo.stored().0,
         };
         let scratch = (0..chunks).map(|_| kernel::scratch(geo.nx)).collect();
         Simulation {
@@ -208,7 +209,7 @@ impl State {
     fn zeros(geo: &Geometry, plan: &Plan) -> State {
         let len = geo.len();
         // the damping state is read only at its own node: no halo
-        let own = geo.cells();
+        let own = geo.stored_cells();
         State {
             v: std::array::from_fn(|_| field(len)),
             s: std::array::from_fn(|_| field(len)),

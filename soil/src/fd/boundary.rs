@@ -3,7 +3,7 @@
 //! x = 0 and periodic axes.
 
 use super::Simulation;
-use super::exec::plane_sets;
+use super::exec::stored_planes;
 use crate::model::HALO;
 
 impl Simulation {
@@ -71,9 +71,7 @@ impl Simulation {
     pub(super) fn stage_velocity_ghosts(&mut self) {
         let gr = GhostRows::new(&self.geo);
         let own = self.own_planes();
-        let items: Vec<_> = plane_sets(&mut self.st.v, self.geo.plane_len(), HALO, self.geo.ny)
-            .into_iter()
-            .enumerate()
+        let items: Vec<_> = stored_planes(&mut self.st.v, &self.geo)
             .filter(|(j, _)| own.contains(j))
             .map(|(_, p)| p)
             .collect();
@@ -102,9 +100,7 @@ impl Simulation {
     pub(super) fn stage_stress_ghosts(&mut self) {
         let gr = GhostRows::new(&self.geo);
         let own = self.own_planes();
-        let items: Vec<_> = plane_sets(&mut self.st.s, self.geo.plane_len(), HALO, self.geo.ny)
-            .into_iter()
-            .enumerate()
+        let items: Vec<_> = stored_planes(&mut self.st.s, &self.geo)
             .filter(|(j, _)| own.contains(j))
             .map(|(_, p)| p)
             .collect();

@@ -135,6 +135,8 @@ pub(super) fn cpml_region(
 /// their zeroed memory variables.
 pub(super) fn regions(cp: &CpmlParams, geo: &Geometry) -> (Vec<PmlInfo>, Vec<PmlPsi>) {
     let (nx, ny, nzz) = (geo.nx, geo.ny, geo.nz);
+    let stored = geo.stored();
+    let held = stored.1 - stored.0;
     // each absorbing face: its axis, cells, the nodes along the axis and
     // whether it is the low end (the depth has only its bottom face)
     let faces = [
@@ -158,10 +160,14 @@ pub(super) fn regions(cp: &CpmlParams, geo: &Geometry) -> (Vec<PmlInfo>, Vec<Pml
     let pml_psi = pml_info
         .iter()
         .map(|p| {
+            // the memory variables of the y planes the block holds
             let n = match p.axis {
-                Axis::X => p.count * ny * nzz,
-                Axis::Y => p.count * nx * nzz,
-                Axis::Z => p.count * nx * ny,
+                Axis::X => p.count * held * nzz,
+                Axis::Y => {
+                    let (a, b) = y_span(p, stored);
+                    (b - a) * nx * nzz
+                }
+                Axis::Z => p.count * nx * held,
             };
             PmlPsi {
                 v: std::array::from_fn(|_| field(n)),
@@ -172,15 +178,25 @@ pub(super) fn regions(cp: &CpmlParams, geo: &Geometry) -> (Vec<PmlInfo>, Vec<Pml
     (pml_info, pml_psi)
 }
 
-/// The CPML memory-variable rows of every y plane (empty outside the layers).
+/// The y planes [first, end) of region `p` (along y) among the planes
+/// `stored` a block holds (empty where they do not meet).
+fn y_span(p: &PmlInfo, stored: (usize, usize)) -> (usize, usize) {
+    let a = p.start.max(stored.0);
+    (a, (p.start + p.count).min(stored.1).max(a))
+}
+
+/// The CPML memory-variable rows of every y plane the block holds,
+/// `stored` = [first, end) (empty outside the layers); item q is plane
+/// first + q.
 pub(super) fn plane_regs<'a>(
     info: &'a [PmlInfo],
     psi: &'a mut [PmlPsi],
-    ny: usize,
+    stored: (usize, usize),
     nx: usize,
     nz: usize,
     velocity: bool,
 ) -> Vec<Regs<'a>> {
+    let ny = stored.1 - stored.0;
     let mut per_plane: Vec<Regs<'a>> = (0..ny).map(|_| vec![]).collect();
     for (inf, ps) in info.iter().zip(psi.iter_mut()) {
         let arrs = if velocity { &mut ps.v } else { &mut ps.s };
@@ -202,14 +218,14 @@ pub(super) fn plane_regs<'a>(
                 }
             }
             Axis::Y => {
-                let pl = nx * nz;
+                let (pl, (first, end)) = (nx * nz, y_span(inf, stored));
                 let t = transpose([
-                    planes(a, pl, 0, inf.count),
-                    planes(b, pl, 0, inf.count),
-                    planes(c, pl, 0, inf.count),
+                    planes(a, pl, 0, end - first),
+                    planes(b, pl, 0, end - first),
+                    planes(c, pl, 0, end - first),
                 ]);
                 for (jj, p) in t.into_iter().enumerate() {
-                    per_plane[inf.start + jj].push((inf, p));
+                    per_plane[first - stored.0 + jj].push((inf, p));
                 }
             }
         }

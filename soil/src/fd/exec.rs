@@ -5,6 +5,8 @@ use rayon::prelude::*;
 
 use std::sync::Arc;
 
+use crate::model::{Geometry, HALO};
+
 #[derive(Clone)]
 pub(super) enum Exec {
     Seq,
@@ -80,6 +82,19 @@ pub(super) fn plane_sets<const N: usize>(
     count: usize,
 ) -> Vec<[&mut [f32]; N]> {
     transpose(fields.each_mut().map(|f| planes(f, plane_len, skip, count)))
+}
+
+/// The y planes a block's arrays hold of N fields with halo (geometry
+/// `g`, [`Geometry::stored`]), each with its index j in the whole grid.
+pub(super) fn stored_planes<'a, const N: usize>(
+    fields: &'a mut [Vec<f32>; N],
+    g: &Geometry,
+) -> impl Iterator<Item = (usize, [&'a mut [f32]; N])> {
+    let (first, end) = g.stored();
+    plane_sets(fields, g.plane_len(), HALO, end - first)
+        .into_iter()
+        .enumerate()
+        .map(move |(q, p)| (first + q, p))
 }
 
 pub(super) fn transpose<const N: usize>(vs: [Vec<&mut [f32]>; N]) -> Vec<[&mut [f32]; N]> {

@@ -2,11 +2,13 @@
 //! every part of the grid, and the exchange of the planes next to its faces
 //! with the neighbouring slabs.
 //!
-//! Each rank keeps every field array at its full size and updates only its
-//! own planes; the planes within a halo's depth of a face ([`depth`]) are
-//! copied from the neighbour that owns them before every stage that reads
-//! a neighbouring plane (the kernels, the block interfaces' ghost rows, the
-//! receivers).
+//! Each rank's arrays hold only its own planes and, towards each
+//! neighbour, the halo (`Geometry::store`; plane indices stay the whole
+//! grid's, only the arrays' offsets start at the slab's first plane), and
+//! it updates only its own planes; the planes within a halo's depth of a
+//! face ([`depth`]) are copied from the neighbour that owns them before
+//! every stage that reads a neighbouring plane (the kernels, the block
+//! interfaces' ghost rows, the receivers).
 //! Every stage does on its own planes exactly the arithmetic of the whole
 //! grid, so a split run gives the whole grid's result bit for bit. The
 //! transport is a [`Halo`]: [`Loopback`] between threads of one process;
@@ -112,6 +114,20 @@ pub enum SlabError {
     /// A periodic grid along y.
     #[error("a grid periodic along y cannot be split into slabs yet")]
     Periodic,
+    /// A part's arrays do not hold the slab's own planes and its halo.
+    #[error(
+        "rank {rank}'s arrays of the {part} hold y planes {held:?}, its slab and halo need {need:?}"
+    )]
+    Held {
+        /// The rank.
+        rank: usize,
+        /// The part of the grid.
+        part: String,
+        /// The planes [first, end) its arrays hold.
+        held: (usize, usize),
+        /// The planes [first, end) its slab and halo span.
+        need: (usize, usize),
+    },
     /// The model's parts are not those of the decomposition.
     #[error("the decomposition has {want} parts, the model {got}")]
     Parts {
@@ -157,7 +173,7 @@ impl Slab {
         d: &Decomposition,
         rank: usize,
         part: usize,
-        link: Arc<dyn Halo>,
+        (g, link): (&Geometry, Arc<dyn Halo>),
         tally: Arc<Mutex<Tally>>,
     ) -> Result<Self, SlabError> {
         if d.periodic && d.ranks > 1 {
@@ -173,6 +189,20 @@ impl Slab {
                 depth,
             });
         }
+        let (low, high) = (rank > 0, rank + 1 < d.ranks);
+        let need = (
+            own.0 - depth * usize::from(low),
+            own.1 + depth * usize::from(high),
+        );
+        let held = g.stored();
+        if held.0 > need.0 || held.1 < need.1 {
+            return Err(SlabError::Held {
+                rank,
+                part: d.parts[part].name.clone(),
+                held,
+                need,
+            });
+        }
         {
             let mut t = tally.lock().expect("a rank's tally");
             t.messages.resize(d.parts.len(), 0);
@@ -182,8 +212,8 @@ impl Slab {
             own,
             depth,
             part,
-            low: rank > 0,
-            high: rank + 1 < d.ranks,
+            low,
+            high,
             link,
             tally,
         })
@@ -234,7 +264,7 @@ impl Slab {
             t.values[self.part] += (faces * N * depth * pl) as u64;
             t.exchanges
         };
-        let at = |j: usize| (j + HALO) * pl;
+        let at = |j: usize| g.plane_start(j);
         let pack = |first: usize, on: bool| Message {
             tag,
             bits: vec![],
@@ -289,7 +319,7 @@ impl Flight<'_> {
         assert_eq!(self.fields, N, "a halo ended with other fields");
         let (s, tag) = (self.slab, self.tag);
         let (pl, depth) = (g.plane_len(), s.depth);
-        let at = |j: usize| (j + HALO) * pl;
+        let at = |j: usize| g.plane_start(j);
         let (from_low, from_high) = self.transfer.finish();
         let mut unpack = |m: Option<Message>, first: usize| {
             let Some(m) = m else { return };

@@ -530,7 +530,7 @@ impl Fill {
                 }
             }
         };
-        let planes = &mut dst[(HALO + own.start) * pl..][..own.len() * pl];
+        let planes = &mut dst[dg.plane_start(own.start)..][..own.len() * pl];
         let mut scratch = (tmp, vec![0.0f32; dg.nx]);
         planes
             .chunks_mut(pl)

@@ -175,8 +175,9 @@ pub(crate) fn plan(
     // the top block's bytes per cell (fields, damping memory, absorbing
     // layers) for the region's own block, and three time levels of the top
     // block's stresses and two of its velocities over its padded box
-    let per_cell = whole.blocks[0].memory_bytes as f64 / geo.cells() as f64;
-    let memory_bytes = (per_cell * sub.cells() as f64) as usize + 4 * sub.len() * (3 * 6 + 2 * 3);
+    let per_cell = whole.blocks[0].memory_bytes as f64 / geo.stored_cells() as f64;
+    let memory_bytes =
+        (per_cell * sub.stored_cells() as f64) as usize + 4 * sub.len() * (3 * 6 + 2 * 3);
     RegionPlan::Own(LtsReport {
         substeps: p,
         dt_s: whole.dt_s / p as f64,
@@ -248,10 +249,12 @@ impl LocalStep {
     pub(crate) fn new(
         geo: &Geometry,
         whole: &Plan,
+        store: Option<(usize, usize)>,
         block: impl FnOnce(Geometry, Plan) -> Simulation,
     ) -> Option<Self> {
         let r = whole.lts.as_ref()?;
-        let g = sub_geometry(geo, r.columns, r.rows);
+        let mut g = sub_geometry(geo, r.columns, r.rows);
+        g.store = store;
         let len = g.len();
         let sub = block(g, sub_plan(whole, r));
         let zeros6 = || std::array::from_fn(|_| vec![0.0f32; len]);
@@ -267,6 +270,19 @@ impl LocalStep {
             v_now: zeros3(),
             src: (vec![], vec![]),
         })
+    }
+
+    /// Bytes of the region's arrays: its block's and the top block's
+    /// snapshots it steps between ([`Simulation::field_bytes`]).
+    pub(crate) fn field_bytes(&self) -> usize {
+        let snapshots: usize = (self.s_prev.iter())
+            .chain(&self.s_now)
+            .chain(&self.s_next)
+            .chain(&self.v_prev)
+            .chain(&self.v_now)
+            .map(Vec::len)
+            .sum();
+        4 * snapshots + self.sub.field_bytes()
     }
 
     /// The region's own block.
@@ -455,7 +471,7 @@ impl LocalStep {
         src.iter()
             .filter(|q| (self.off..self.off + sg.nx).contains(&q.i))
             .map(|q| {
-                let j = (q.index / geo.plane_len()) as isize - h;
+                let j = (q.index / geo.plane_len() + geo.stored().0) as isize - h;
                 PointSource {
                     index: sg.idx((q.i - self.off) as isize, j, 0),
                     i: q.i - self.off,

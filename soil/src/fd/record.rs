@@ -114,7 +114,9 @@ impl Simulation {
                         continue;
                     };
                     for &(j, b) in &wy {
-                        let Some(j) = self.wrap(j, g.ny, g.periodic_y) else {
+                        // a slab answers for footprints it holds
+                        let Some(j) = self.wrap(j, g.ny, g.periodic_y).filter(|&j| g.stores(j))
+                        else {
                             continue;
                         };
                         let w = a * b;
@@ -186,7 +188,12 @@ impl Simulation {
         let mut v = Vec::with_capacity(is.len() * js.len());
         for &j in &js {
             for &i in &is {
-                v.push(grid_to_z_up(vz[g.idx(i as isize, j as isize, 0)] as f64));
+                // a slab's rows beyond the planes it holds are 0
+                v.push(if g.stores(j) {
+                    grid_to_z_up(vz[g.idx(i as isize, j as isize, 0)] as f64)
+                } else {
+                    0.0
+                });
             }
         }
         SurfaceField {
@@ -214,6 +221,11 @@ impl Simulation {
         for k in (0..nk as isize).rev() {
             for &j in &js {
                 for &i in &is {
+                    // a slab's rows beyond the planes it holds are 0
+                    if !g.stores(j) {
+                        v.push([0.0; 3]);
+                        continue;
+                    }
                     let id = g.idx(i as isize, j as isize, k);
                     let ux = 0.5 * (vx[id] + vx[id + 1]);
                     let uy = 0.5 * (vy[id] + vy[g.idx(i as isize, j as isize - 1, k)]);
@@ -243,6 +255,30 @@ impl Simulation {
         self.peak_v.fill(0.0);
         self.peak_vz.fill(0.0);
     }
+}
+
+/// [`interp_taps`] where the block's arrays hold every plane the taps
+/// read (a slab's own receivers), else None (the receivers its neighbours
+/// record).
+pub(super) fn stored_taps(
+    g: &Geometry,
+    x: f64,
+    y: f64,
+    d: f64,
+    o: (f64, f64, f64),
+) -> Option<Vec<(usize, f64)>> {
+    let Some((first, end)) = g.store else {
+        return Some(interp_taps(g, x, y, d, o));
+    };
+    let mut whole = g.clone();
+    whole.store = None;
+    let pl = g.plane_len();
+    // the taps' planes with the halo's offset, as the arrays lay them out
+    let (lo, hi) = (first * pl, (end + 2 * crate::model::HALO) * pl);
+    interp_taps(&whole, x, y, d, o)
+        .into_iter()
+        .map(|(id, w)| (lo..hi).contains(&id).then(|| (id - lo, w)))
+        .collect()
 }
 
 /// Trilinear taps of a staggered component at (x, y, depth) with offsets o

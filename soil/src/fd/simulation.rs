@@ -12,7 +12,7 @@ use super::interface::Interface;
 use super::layout;
 use super::local::LocalStep;
 use super::multirate::LowerRate;
-use super::record::{Receiver, interp_taps};
+use super::record::{Receiver, interp_taps, stored_taps};
 #[cfg(test)]
 use super::step::pair;
 use crate::kernel::{self, Tuning};
@@ -77,6 +77,26 @@ impl Simulation {
         Self::from_geometries(spec, geos, &ground, receivers, window_s, par)
     }
 
+    /// The model as [`Self::build`] whose arrays hold only the y planes
+    /// `stores` gives for each part (the top block, the pavement region
+    /// under local time stepping, the deeper blocks; None: all planes): a
+    /// slab's own and its halo ([`super::decomp::Decomposition::stored`]),
+    /// before it joins the split ([`Self::join_slabs`]).
+    pub fn build_stored(
+        spec: &SoilSpec,
+        receivers: &[ReceiverSpec],
+        window_s: f64,
+        par: Parallelism,
+        stores: &[Option<(usize, usize)>],
+    ) -> Result<Self, BuildError> {
+        spec.validate()?;
+        validate_receivers(spec, receivers)?;
+        let ground = GroundProfile::from_spec(spec)?;
+        let blocks = layout::block_specs(spec, &ground)?;
+        let geos = layout::geometries(spec, &blocks);
+        Self::stored_geometries(spec, geos, &ground, receivers, window_s, par, stores)
+    }
+
     /// A one-block model on the given geometry (benchmarks, tests).
     pub(crate) fn from_geometry(
         spec: &SoilSpec,
@@ -99,7 +119,27 @@ impl Simulation {
         window_s: f64,
         par: Parallelism,
     ) -> Result<Self, BuildError> {
+        Self::stored_geometries(spec, geos, ground, receivers, window_s, par, &[])
+    }
+
+    /// [`Self::from_geometries`] holding the y planes `stores` gives per
+    /// part ([`Self::build_stored`]).
+    fn stored_geometries(
+        spec: &SoilSpec,
+        mut geos: Vec<Geometry>,
+        ground: &GroundProfile,
+        receivers: &[ReceiverSpec],
+        window_s: f64,
+        par: Parallelism,
+        stores: &[Option<(usize, usize)>],
+    ) -> Result<Self, BuildError> {
         let (whole, plans) = stack_plan(spec, &geos, ground, window_s)?;
+        // the parts: the top block, the pavement region, the deeper blocks
+        let region = usize::from(whole.lts.is_some());
+        let store = |part: usize| stores.get(part).copied().flatten();
+        for (b, g) in geos.iter_mut().enumerate() {
+            g.store = store(if b == 0 { 0 } else { b + region });
+        }
         let chunks = match par {
             Parallelism::Sequential => 1,
             Parallelism::Rayon(0) => 4 * rayon::current_num_threads(),
@@ -128,7 +168,7 @@ impl Simulation {
             .map(|(g, p)| Self::block(spec, g, p, pml_vp, ground, exec.clone(), chunks))
             .collect();
         let mut top = blocks.remove(0);
-        top.lts = LocalStep::new(&top.geo, &whole, |g, p| {
+        top.lts = LocalStep::new(&top.geo, &whole, store(1), |g, p| {
             Self::block(spec, g, p, pml_vp, ground, exec.clone(), chunks)
         })
         .map(Box::new);
@@ -151,8 +191,14 @@ impl Simulation {
             } else {
                 &top.lower[b - 1].geo
             };
+            // a slab records the receivers whose taps it holds
             let taps = [(0.0, 0.0, 0.0), (0.5, 0.5, 0.0), (0.5, 0.0, 0.5)]
-                .map(|o| interp_taps(g, rs.x_m, rs.y_m, rs.depth_m, o));
+                .map(|o| stored_taps(g, rs.x_m, rs.y_m, rs.depth_m, o));
+            let taps = if taps.iter().all(Option::is_some) {
+                taps.map(Option::unwrap_or_default)
+            } else {
+                Default::default()
+            };
             top.receivers.push(Receiver { block: b, taps });
             top.traces.push(Trace {
                 name: rs.name.clone(),
@@ -173,6 +219,9 @@ impl Simulation {
     /// neighbouring ranks by `link`: from then on it updates only its own
     /// y planes in every block and the pavement region, and takes the
     /// planes next to its faces from its neighbours ([`super::halo`]).
+    /// Its arrays may hold every plane ([`Self::build`]) or, as each rank
+    /// of a split holds them, only its own and its halo
+    /// ([`Self::build_stored`] with `d.stored(rank)`); fewer is refused.
     pub fn join_slabs(
         &mut self,
         d: &Decomposition,
@@ -187,18 +236,42 @@ impl Simulation {
             });
         }
         let tally = Arc::new(Mutex::new(Tally::default()));
-        let slab = |p| Slab::new(d, rank, p, link.clone(), tally.clone());
-        self.slab = Some(slab(0)?);
+        let slab = |p, g: &Geometry| Slab::new(d, rank, p, (g, link.clone()), tally.clone());
+        self.slab = Some(slab(0, &self.geo)?);
         let mut p = 1;
         if let Some(l) = self.lts.as_deref_mut() {
-            l.sub_mut().slab = Some(slab(1)?);
+            let sub = l.sub_mut();
+            sub.slab = Some(slab(1, &sub.geo)?);
             p = 2;
         }
         for b in &mut self.lower {
-            b.slab = Some(slab(p)?);
+            b.slab = Some(slab(p, &b.geo)?);
             p += 1;
         }
         Ok(())
+    }
+
+    /// Bytes of the 3D arrays the model holds: the wave fields, the
+    /// damping's state and the CPML memory variables of every block, and
+    /// the pavement region's (a slab's only over the y planes it holds;
+    /// the material and surface arrays, a plane or less each, are not
+    /// counted).
+    pub fn field_bytes(&self) -> usize {
+        let st = &self.st;
+        let mut n: usize = st.v.iter().chain(&st.s).map(Vec::len).sum();
+        n += st.prev.iter().flatten().map(Vec::len).sum::<usize>();
+        n += st.mem.iter().flatten().map(Vec::len).sum::<usize>();
+        n += (self.pml_psi.iter())
+            .flat_map(|p| p.v.iter().chain(&p.s))
+            .map(Vec::len)
+            .sum::<usize>();
+        4 * n
+            + self.lts.as_ref().map_or(0, |l| l.field_bytes())
+            + self
+                .lower
+                .iter()
+                .map(Simulation::field_bytes)
+                .sum::<usize>()
     }
 
     /// What this slab has exchanged with its neighbours (None for a
@@ -211,18 +284,23 @@ impl Simulation {
     /// model was built with): the one owning the y plane of its first taps.
     pub fn receiver_rank(&self, d: &Decomposition, r: usize) -> usize {
         let rc = &self.receivers[r];
-        let g = if rc.block == 0 {
-            &self.geo
+        let mut g = if rc.block == 0 {
+            self.geo.clone()
         } else {
-            &self.lower[rc.block - 1].geo
+            self.lower[rc.block - 1].geo.clone()
         };
+        // the taps on the whole grid's arrays (a slab holds only its
+        // receivers')
+        g.store = None;
+        let t = &self.traces[r];
+        let taps = [(0.0, 0.0, 0.0), (0.5, 0.5, 0.0), (0.5, 0.0, 0.5)]
+            .map(|o| interp_taps(&g, t.x_m, t.y_m, t.depth_m, o));
         let part = if rc.block == 0 {
             0
         } else {
             rc.block + usize::from(self.lts.is_some())
         };
-        let j = rc
-            .taps
+        let j = taps
             .iter()
             .flatten()
             .map(|&(id, _)| id / g.plane_len())
@@ -351,7 +429,7 @@ impl Simulation {
         let off = crate::fd::interface::V_OFFSETS[c][2];
         let fill = |b: &mut Simulation| {
             let g = b.geo.clone();
-            for j in 0..g.ny {
+            for j in (0..g.ny).filter(|&j| g.stores(j)) {
                 for k in 0..g.nz {
                     let v = f(g.z0 + (k as f64 + off) * g.h) as f32;
                     for i in 0..g.nx {
@@ -400,7 +478,7 @@ impl Simulation {
                 } else {
                     (S_OFFSETS[c - 3], &mut b.st.s[c - 3])
                 };
-                for j in 0..g.ny {
+                for j in (0..g.ny).filter(|&j| g.stores(j)) {
                     let y = g.y_of(j as f64 + off[1]);
                     for k in 0..g.nz {
                         let d = g.z0 + (k as f64 + off[2]) * g.h;

@@ -78,7 +78,9 @@ impl Simulation {
                     continue;
                 };
                 for &(j, b) in &wy {
-                    let Some(j) = self.wrap(j, g.ny, g.periodic_y) else {
+                    // a slab's arrays hold its own planes and its halo;
+                    // a load's nodes beyond them are its neighbours'
+                    let Some(j) = self.wrap(j, g.ny, g.periodic_y).filter(|&j| g.stores(j)) else {
                         continue;
                     };
                     out.push(PointSource {

@@ -316,16 +316,19 @@ impl Simulation {
     /// when one is in flight.
     fn velocity_on(&mut self, keep: &dyn Fn(usize) -> bool, mut flight: Option<&mut Flight>) {
         let g = &self.geo;
-        let (nx, ny, nz) = (g.nx, g.ny, g.nz);
+        let (nx, nz) = (g.nx, g.nz);
+        let stored = g.stored();
+        let ny = stored.1 - stored.0;
         let pl = g.plane_len();
         let [sxx, syy, szz, sxy, sxz, syz] = &self.st.s;
         let s: [&[f32]; 6] = [sxx, syy, szz, sxy, sxz, syz];
         let fields = plane_sets(&mut self.st.v, pl, HALO, ny);
-        let regs = plane_regs(&self.pml_info, &mut self.pml_psi, ny, nx, nz, true);
+        let regs = plane_regs(&self.pml_info, &mut self.pml_psi, stored, nx, nz, true);
         let mut items: Vec<VelItem> = fields
             .into_iter()
             .zip(regs)
             .enumerate()
+            .map(|(q, x)| (stored.0 + q, x))
             .filter(|(j, _)| keep(*j))
             .map(|(j, (v, regs))| VelItem { j, v, regs })
             .collect();
@@ -375,7 +378,9 @@ impl Simulation {
     /// [`Self::velocity_on`].
     fn stress_on(&mut self, keep: &dyn Fn(usize) -> bool, mut flight: Option<&mut Flight>) {
         let g = &self.geo;
-        let (nx, ny, nz) = (g.nx, g.ny, g.nz);
+        let (nx, nz) = (g.nx, g.nz);
+        let stored = g.stored();
+        let ny = stored.1 - stored.0;
         let pl = g.plane_len();
         let [vx, vy, vz] = &self.st.v;
         let v: [&[f32]; 3] = [vx, vy, vz];
@@ -394,13 +399,14 @@ impl Simulation {
                 mem[j].push(p);
             }
         }
-        let regs = plane_regs(&self.pml_info, &mut self.pml_psi, ny, nx, nz, false);
+        let regs = plane_regs(&self.pml_info, &mut self.pml_psi, stored, nx, nz, false);
         let mut items: Vec<StressItem> = fields
             .into_iter()
             .zip(prev)
             .zip(mem)
             .zip(regs)
             .enumerate()
+            .map(|(q, x)| (stored.0 + q, x))
             .filter(|(j, _)| keep(*j))
             .map(|(j, (((s, prev), mem), regs))| StressItem {
                 j,
@@ -448,10 +454,11 @@ impl Simulation {
         let pl = self.geo.plane_len();
         let vz = &mut self.st.v[2];
         // a split grid's slab takes the sources on its own planes
+        let first = self.geo.stored().0;
         let theirs = |s: &PointSource| {
             self.slab
                 .as_ref()
-                .is_some_and(|sl| !sl.owns(s.index / pl - HALO))
+                .is_some_and(|sl| !sl.owns(s.index / pl + first - HALO))
         };
         for s in src.iter().filter(|s| !theirs(s)) {
             // + pushes down = + depth axis (the grid's vz is positive down)
@@ -463,8 +470,7 @@ impl Simulation {
         // a slab of a split grid checks its own planes, which alone it
         // updates (the others hold stale copies)
         let own = self.own_planes();
-        let pl = self.geo.plane_len();
-        let span = (own.start + HALO) * pl..(own.end + HALO) * pl;
+        let span = self.geo.plane_start(own.start)..self.geo.plane_start(own.end);
         let whole = self.slab.is_none();
         let mine: f64 = self
             .st
@@ -488,7 +494,9 @@ impl Simulation {
             let (i, k, j) = (id % px, (id / px) % pz, id / (px * pz));
             (HALO..HALO + g.nx).contains(&i)
                 && (HALO..HALO + g.nz).contains(&k)
-                && (HALO + own.start..HALO + own.end).contains(&j)
+                && (j + g.stored().0)
+                    .checked_sub(HALO)
+                    .is_some_and(|j| own.contains(&j))
         };
         'outer: for (c, f) in self.st.v.iter().enumerate() {
             for (id, &x) in f.iter().enumerate().filter(|(id, _)| phys(*id)) {
@@ -504,7 +512,7 @@ impl Simulation {
         let (px, _, pz) = g.padded();
         let i = (bid % px) as f64 - HALO as f64;
         let k = ((bid / px) % pz) as f64 - HALO as f64;
-        let j = (bid / (px * pz)) as f64 - HALO as f64;
+        let j = (bid / (px * pz) + g.stored().0) as f64 - HALO as f64;
         let off = [(0.0, 0.0, 0.0), (0.5, 0.5, 0.0), (0.5, 0.0, 0.5)][bc];
         Err(BlowUp {
             step: self.step,

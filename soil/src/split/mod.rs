@@ -95,6 +95,25 @@ pub fn check(
     checked(spec, receivers, window_s, ranks).map(|(d, _)| d)
 }
 
+/// The bytes each rank's arrays take (rank order) when `spec`'s grid is
+/// split into `ranks` slabs: the memory of each rank's slab, its arrays
+/// holding its own y planes and its halo ([`Plan::memory_bytes`] of its
+/// part of the grid).
+pub fn memory_per_rank(
+    spec: &SoilSpec,
+    receivers: &[ReceiverSpec],
+    window_s: f64,
+    ranks: usize,
+) -> Result<Vec<usize>, SplitError> {
+    let (d, _) = checked(spec, receivers, window_s, ranks)?;
+    (0..ranks)
+        .map(|r| {
+            let p = crate::plan_stored(spec, receivers, window_s, &d.stored(r))?;
+            Ok(p.memory_bytes)
+        })
+        .collect()
+}
+
 /// [`check`], and the grid's plan.
 fn checked(
     spec: &SoilSpec,
@@ -135,7 +154,8 @@ pub fn slab(
     parallelism: Parallelism,
 ) -> Result<(Simulation, Vec<usize>), SplitError> {
     let (d, _) = checked(spec, receivers, window_s, ranks)?;
-    let mut sim = Simulation::build(spec, receivers, window_s, parallelism)?;
+    let mut sim =
+        Simulation::build_stored(spec, receivers, window_s, parallelism, &d.stored(rank))?;
     sim.join_slabs(&d, rank, link)?;
     let mine = (0..receivers.len())
         .filter(|&r| sim.receiver_rank(&d, r) == rank)
@@ -207,7 +227,8 @@ impl SplitEngine {
                     got: ranks,
                 });
             }
-            let mut lead = Simulation::build(spec, receivers, window_s, parallelism)?;
+            let mut lead =
+                Simulation::build_stored(spec, receivers, window_s, parallelism, &d.stored(0))?;
             lead.join_slabs(&d, 0, link)?;
             Ok((d, plan, lead))
         })();

@@ -61,6 +61,18 @@ fn build(spec: &SoilSpec, recs: &[ReceiverSpec]) -> Simulation {
     Simulation::build(spec, recs, WINDOW_S, Parallelism::Sequential).unwrap()
 }
 
+/// Rank `rank`'s slab of `d`, its arrays holding only its own y planes
+/// and its halo.
+fn build_slab(
+    spec: &SoilSpec,
+    recs: &[ReceiverSpec],
+    d: &Decomposition,
+    rank: usize,
+) -> Simulation {
+    let stores = d.stored(rank);
+    Simulation::build_stored(spec, recs, WINDOW_S, Parallelism::Sequential, &stores).unwrap()
+}
+
 /// `windows` coupling windows of the wheel on `sim`.
 fn advance(sim: &mut Simulation, windows: usize) {
     let n = sim.substeps_per_window();
@@ -100,7 +112,7 @@ fn on_ranks<T: Send>(
             .map(|(rank, link)| {
                 let f = &f;
                 sc.spawn(move || {
-                    let mut sim = build(spec, recs);
+                    let mut sim = build_slab(spec, recs, d, rank);
                     sim.join_slabs(d, rank, Arc::new(link)).unwrap();
                     f(&mut sim)
                 })
@@ -440,7 +452,7 @@ fn the_updates_run_while_the_halos_travel() {
                         exchanges: AtomicU64::new(0),
                         overlapped: AtomicU64::new(0),
                     });
-                    let mut sim = build(s, &[]);
+                    let mut sim = build_slab(s, &[], d, rank);
                     sim.join_slabs(d, rank, watched.clone()).unwrap();
                     advance(&mut sim, 2);
                     let tally = sim.halo_tally().unwrap();
@@ -476,6 +488,48 @@ fn the_updates_run_while_the_halos_travel() {
             assert_eq!(overlapped, 2 * per_top * steps, "rank {rank}");
         }
     }
+}
+
+/// Each rank's arrays hold only its slab: on the validation ground in 3
+/// slabs, a rank's 3D arrays take less than half the whole grid's, and
+/// `split::memory_per_rank`, which `--soil-ranks` checks against the
+/// machine, is at least what they take and at most 10 % more (it also
+/// counts the material and surface arrays, a plane or less each, and the
+/// pavement region over the top block's planes); the three together hold
+/// the whole grid once and the halos.
+#[test]
+fn each_rank_holds_only_its_slab() {
+    let (_, s) = grounds().remove(0);
+    let whole = build(&s, &[]);
+    let plan = whole.plan().clone();
+    let all = whole.field_bytes() as f64;
+    drop(whole);
+    let d = decompose(&plan, 3).unwrap();
+    let estimate = crate::split::memory_per_rank(&s, &[], WINDOW_S, 3).unwrap();
+    let mut sum = 0.0;
+    for (rank, &e) in estimate.iter().enumerate() {
+        let held = build_slab(&s, &[], &d, rank).field_bytes() as f64;
+        let e = e as f64;
+        println!(
+            "rank {rank}: {:.3} of the whole grid's 3D arrays, estimated {:.3}",
+            held / all,
+            e / all
+        );
+        assert!(held < 0.5 * all, "rank {rank}");
+        assert!(
+            held <= e && e <= 1.1 * held,
+            "rank {rank}: {held} against {e}"
+        );
+        sum += held;
+    }
+    // the halos: at most 2 faces of 4 planes, and the padding, per rank
+    let ny = plan.ny as f64;
+    println!("together {:.3} of the whole grid's, {ny} planes", sum / all);
+    assert!(
+        sum > all && sum < all * (1.0 + 3.0 * 2.0 * 6.0 / ny),
+        "{}",
+        sum / all
+    );
 }
 
 /// Every other ground of [`grounds`], split in 3 (the default one is

@@ -568,8 +568,18 @@ pub fn run(scenario: &Path, json_out: bool, ranks: Option<usize>) -> Result<(), 
     let mut report = check(&scn, true);
     if let Some(n) = ranks {
         let plan = scn.soil_plan.as_ref();
-        let d = super::decomposition::derive(plan, n, super::decomposition::calibrate_per_core)
-            .map_err(|e| CliError::Usage(e.to_string()))?;
+        let f = &scn.file;
+        // each rank's arrays: its own y planes and its halo
+        let memory = |ranks| match &f.soil {
+            Some(spec) => {
+                soil::split::memory_per_rank(spec, &f.receivers, f.simulation.window_s, ranks)
+                    .unwrap_or_default()
+            }
+            None => vec![],
+        };
+        let d =
+            super::decomposition::derive(plan, n, super::decomposition::calibrate_per_core, memory)
+                .map_err(|e| CliError::Usage(e.to_string()))?;
         if let Some(SoilDerived::Fd(fd)) = &mut report.derived.soil {
             fd.decomposition = Some(d);
         }

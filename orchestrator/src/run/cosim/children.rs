@@ -189,6 +189,43 @@ pub fn set_parent(pid: u32) {
 /// vehicles over shared memory, so it runs where they do).
 pub fn set_launched_by(pid: u32) {
     let _ = PARENT.set((pid, true));
+    let launcher = std::os::unix::process::parent_id();
+    if parent_of(launcher) == Some(pid) {
+        let _ = LAUNCHER.set(launcher);
+    }
+}
+
+/// The launcher between the orchestrator and this process when it is the
+/// orchestrator's own child on this machine (`mpirun` started by `roadvib
+/// run`; not `srun`, under its step daemon).
+static LAUNCHER: OnceLock<u32> = OnceLock::new();
+
+/// Asks the launcher that the dead orchestrator started to stop this job,
+/// as the orchestrator's guard would have: SIGTERM, then up to
+/// [`LAUNCHER_GRACE`] for it to stop this process with the others. It
+/// returns (for the caller to end the job another way) if there is no such
+/// launcher or it did not. (After an abort by a rank, with no one left to
+/// stop it, Open MPI 4.1's `mpirun` has been seen to hang with its ranks
+/// ended but unreaped; its SIGTERM path stops them and exits.)
+pub fn stop_launcher() {
+    let Some(&pid) = LAUNCHER.get() else { return };
+    let Ok(p) = libc::pid_t::try_from(pid) else {
+        return;
+    };
+    // SAFETY: kill(2) on the launcher, this process's parent when it was
+    // recorded and so not reaped while this process lives (its children
+    // are reaped by it); it touches no memory.
+    if !running(pid) || unsafe { libc::kill(p, libc::SIGTERM) } != 0 {
+        return;
+    }
+    std::thread::sleep(LAUNCHER_GRACE);
+}
+
+/// The parent of process `pid` (Linux: `/proc/<pid>/stat`), if it exists.
+fn parent_of(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let after = &stat[stat.rfind(')')? + 1..];
+    after.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// Whether the orchestrator that started this process is still alive:
@@ -219,6 +256,17 @@ fn running(pid: u32) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A process's parent is read from /proc: this test's is its
+    /// parent's, and a process that does not exist has none.
+    #[test]
+    fn a_process_parent_is_read() {
+        assert_eq!(
+            parent_of(std::process::id()),
+            Some(std::os::unix::process::parent_id())
+        );
+        assert_eq!(parent_of(u32::MAX), None);
+    }
 
     #[test]
     fn this_process_runs_and_an_unused_pid_does_not() {

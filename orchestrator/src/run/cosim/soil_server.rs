@@ -144,8 +144,14 @@ pub fn serve(
         // ever: the whole job ends, with this rank's error and exit code
         Err(e) => {
             let said = e.to_string();
+            let orphaned = matches!(e, SoilServeError::OrchestratorDied);
             let code = crate::cli::CliError::from(e).exit_code();
             eprintln!("error: {said}");
+            if orphaned {
+                // no one is left to stop the launcher: it is asked to
+                // stop the job itself first
+                crate::run::cosim::children::stop_launcher();
+            }
             job.abort(i32::from(code))
         }
     }

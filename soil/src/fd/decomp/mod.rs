@@ -117,6 +117,29 @@ pub struct Decomposition {
     pub cell_updates_per_step: f64,
 }
 
+impl Decomposition {
+    /// The y planes [first, end) of each part (as [`Self::parts`]) that
+    /// rank `rank`'s arrays hold: its own nodes and, towards each
+    /// neighbour, the part's halo. None for one rank: the whole grid.
+    pub fn stored(&self, rank: usize) -> Vec<Option<(usize, usize)>> {
+        let s = &self.slabs[rank];
+        let (low, high) = (rank > 0, rank + 1 < self.ranks);
+        s.nodes
+            .iter()
+            .zip(&self.parts)
+            .map(|(&(a, b), p)| {
+                let depth = p.halo_planes;
+                (self.ranks > 1).then(|| {
+                    (
+                        a - depth * usize::from(low),
+                        (b + depth * usize::from(high)).min(p.ny),
+                    )
+                })
+            })
+            .collect()
+    }
+}
+
 /// The slabs of `ranks` ranks over the grid of `plan`.
 pub fn decompose(plan: &Plan, ranks: usize) -> Result<Decomposition, DecompError> {
     decompose_grid(&YGrid::from_plan(plan), ranks)
