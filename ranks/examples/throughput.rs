@@ -11,7 +11,8 @@
 //! ranks step their slabs with THREADS each (default 1). A wheel load
 //! moves along the road at 10 m/s; rank 0 prints the top block's steps per
 //! second and the cell updates per second (the plan's updates per top
-//! step), for soil/PERFORMANCE.md.
+//! step), for soil/PERFORMANCE.md; every rank prints its peak resident
+//! memory.
 
 use soil::{Parallelism, Simulation, SoilEngine, SoilSpec, WheelId, WheelLoad};
 
@@ -46,6 +47,7 @@ fn main() {
     } else {
         job.follow(&spec, &[], window_s, parallelism)
             .expect("this rank's slab");
+        println!("rank {}: peak resident memory {}", job.rank(), peak_rss());
         return;
     };
     let plan = engine.plan().expect("an FD grid").clone();
@@ -77,4 +79,17 @@ fn main() {
         plan.cell_updates_per_step * done as f64 / t / 1e6,
         plan.cell_updates_per_step
     );
+    println!("rank {}: peak resident memory {}", job.rank(), peak_rss());
+}
+
+/// This process's peak resident memory (Linux: VmHWM of /proc/self/status).
+fn peak_rss() -> String {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .map(|l| l["VmHWM:".len()..].trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
 }

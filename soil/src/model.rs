@@ -116,7 +116,8 @@ impl Geometry {
         ((j as usize * pz) + (k + HALO as isize) as usize) * px + (i + HALO as isize) as usize
     }
     /// Linear index of node (i, j, k) in a field without halo (the
-    /// damping's state: row k of plane j starts at (j nz + k) nx).
+    /// damping's state: row k of plane j starts at ((j - first) nz + k)
+    /// nx, first the first plane held).
     #[inline]
     pub fn own_idx(&self, i: usize, j: usize, k: usize) -> usize {
         ((j - self.stored().0) * self.nz + k) * self.nx + i
@@ -214,7 +215,11 @@ impl Geometry {
         let psi = 6 * 4;
         // the absorbing layers along y: their planes among those held
         let meet = |a: usize, e: usize| e.min(end).saturating_sub(a.max(first));
-        let y_layers = meet(0, self.pml_ylo) + meet(self.ny - self.pml_yhi, self.ny);
+        let y_layers = if self.pml_yhi > 0 {
+            meet(self.ny - 1 - self.pml_yhi, self.ny - 1)
+        } else {
+            0
+        } + meet(0, self.pml_ylo);
         b += psi * (self.pml_xlo + self.pml_xhi) * held * self.nz;
         b += psi * y_layers * self.nx * self.nz;
         b += psi * self.pml_z * self.nx * held;
@@ -1296,5 +1301,11 @@ fn stack_of(
     let bottom = &plans[last];
     whole.pml_cells[4] = bottom.pml_cells[4];
     whole.blocks = plans.iter().flat_map(|p| p.blocks.clone()).collect();
+    // the top block's restrictions block 1 keeps at its own steps
+    if let Some(g1) = geos.get(1) {
+        let kept = 4 * crate::fd::multirate::kept_values(q, g1);
+        whole.memory_bytes += kept;
+        whole.blocks[1].memory_bytes += kept;
+    }
     Ok((whole, plans))
 }

@@ -133,15 +133,19 @@ pub fn print(d: &Value) {
         "rank", "y from m", "y to m", "cells", "updates/step", "halo bytes/step", "memory MB"
     );
     for r in d["per_rank"].as_array().into_iter().flatten() {
+        let mb = match r["memory_bytes"].as_f64() {
+            Some(b) => format!("{:.1}", b / 1e6),
+            None => "?".into(),
+        };
         println!(
-            "    {:>4} {:>9.2} {:>9.2} {:>12} {:>14.4e} {:>16} {:>10.1}",
+            "    {:>4} {:>9.2} {:>9.2} {:>12} {:>14.4e} {:>16} {:>10}",
             n(&r["rank"]),
             f(&r["y_min_m"]),
             f(&r["y_max_m"]),
             n(&r["cells"]),
             f(&r["cell_updates_per_step"]),
             n(&r["halo_bytes_per_step"]),
-            f(&r["memory_bytes"]) / 1e6
+            mb
         );
     }
     println!(

@@ -50,6 +50,8 @@ impl Simulation {
         mem: &[[Vec<f32>; 6]],
     ) -> f64 {
         let g = &self.geo;
+        // every plane is summed: the whole grid's arrays only
+        assert!(g.store.is_none(), "the energy of a slab");
         let c = &self.c;
         let h3 = g.h * g.h * g.h;
         // constant Q (generalised Maxwell body, springs M_R and M_U Y_l):

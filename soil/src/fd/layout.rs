@@ -147,8 +147,8 @@ pub(crate) fn interface_warnings(
             out.push(format!(
                 "{key}: {what} at {u} m, between the block's first ghost row ({} m) and its top; \
                  block interfaces so placed have been seen to grow without bound (the automatic \
-                 blocks keep two of the block's cells of {hb} m below a layer's top: top_m >= \
-                 {safe} m)",
+                 blocks keep both ghost rows, two of the block's cells of {hb} m, below a layer's \
+                 top: top_m >= {safe} m)",
                 z - hb
             ));
         }

@@ -470,13 +470,15 @@ impl LocalStep {
         let h = HALO as isize;
         src.iter()
             .filter(|q| (self.off..self.off + sg.nx).contains(&q.i))
-            .map(|q| {
+            .filter_map(|q| {
                 let j = (q.index / geo.plane_len() + geo.stored().0) as isize - h;
-                PointSource {
+                // on a slab: the region's planes (its halo is shallower
+                // than the top block's)
+                (j >= 0 && sg.stores(j as usize)).then(|| PointSource {
                     index: sg.idx((q.i - self.off) as isize, j, 0),
                     i: q.i - self.off,
                     weight: q.weight,
-                }
+                })
             })
             .collect()
     }

@@ -129,6 +129,21 @@ impl LowerRate {
         self.q
     }
 
+    /// Bytes of the kept restrictions.
+    pub(crate) fn field_bytes(&self) -> usize {
+        let k3 = [&self.v_prev, &self.v_now];
+        let k6 = [&self.s_prev, &self.s_now, &self.s_next];
+        let len = |k: &[Vec<f32>]| k.iter().map(Vec::len).sum::<usize>();
+        let n: usize = k3
+            .iter()
+            .map(|k| len(&k.plain) + len(&k.own))
+            .sum::<usize>()
+            + k6.iter()
+                .map(|k| len(&k.plain) + len(&k.own))
+                .sum::<usize>();
+        4 * n
+    }
+
     /// Back to rest.
     pub(crate) fn reset(&mut self) {
         self.v_prev.clear();
@@ -284,9 +299,23 @@ fn couple<const N: usize>(
     });
 }
 
-/// Floats in the two ghost rows above row 0 over the y planes 0..ny.
+/// Floats in the two ghost rows above row 0 over the y planes the block's
+/// arrays hold ([`Geometry::stored`]; plane j's at j - first).
 fn ghost_len(g: &Geometry) -> usize {
-    g.ny * HALO * g.padded().0
+    let (first, end) = g.stored();
+    (end - first) * HALO * g.padded().0
+}
+
+/// Floats of the top block's restrictions a model at `q` steps per top
+/// step keeps for its block 1 of geometry `geo1` ([`LowerRate`]): the
+/// velocities at two times and the stresses at three, unfiltered and with
+/// the filter's own taps (none for q = 1).
+pub(crate) fn kept_values(q: usize, geo1: &Geometry) -> usize {
+    if q <= 1 {
+        0
+    } else {
+        2 * (2 * 3 + 3 * 6) * ghost_len(geo1)
+    }
 }
 
 /// The start of plane j's ghost rows (rows -HALO..0, every padded column).
@@ -320,10 +349,10 @@ fn save_ghosts<const N: usize>(
     f: &[Vec<f32>; N],
     out: &mut [Vec<f32>; N],
 ) {
-    let n = HALO * g.padded().0;
+    let (n, first) = (HALO * g.padded().0, g.stored().0);
     for (o, f) in out.iter_mut().zip(f) {
         for j in planes(slab, g) {
-            o[j * n..][..n].copy_from_slice(&f[ghost_start(g, j)..][..n]);
+            o[(j - first) * n..][..n].copy_from_slice(&f[ghost_start(g, j)..][..n]);
         }
     }
 }
@@ -337,11 +366,12 @@ fn set_ghosts<const N: usize>(
     wa: f32,
     wb: f32,
 ) {
-    let n = HALO * g.padded().0;
+    let (n, first) = (HALO * g.padded().0, g.stored().0);
     for ((f, a), b) in f.iter_mut().zip(a).zip(b) {
         for j in planes(slab, g) {
             let dst = &mut f[ghost_start(g, j)..][..n];
-            for ((d, &x), &y) in dst.iter_mut().zip(&a[j * n..][..n]).zip(&b[j * n..][..n]) {
+            let q = (j - first) * n;
+            for ((d, &x), &y) in dst.iter_mut().zip(&a[q..][..n]).zip(&b[q..][..n]) {
                 *d = wa * x + wb * y;
             }
         }

@@ -252,8 +252,9 @@ impl Simulation {
     }
 
     /// Bytes of the 3D arrays the model holds: the wave fields, the
-    /// damping's state and the CPML memory variables of every block, and
-    /// the pavement region's (a slab's only over the y planes it holds;
+    /// damping's state and the CPML memory variables of every block, the
+    /// pavement region's, and the deeper blocks' kept ghost rows (a slab's
+    /// only over the y planes it holds;
     /// the material and surface arrays, a plane or less each, are not
     /// counted).
     pub fn field_bytes(&self) -> usize {
@@ -267,6 +268,7 @@ impl Simulation {
             .sum::<usize>();
         4 * n
             + self.lts.as_ref().map_or(0, |l| l.field_bytes())
+            + self.rate.as_ref().map_or(0, |r| r.field_bytes())
             + self
                 .lower
                 .iter()

@@ -177,6 +177,8 @@ pub struct SplitEngine {
     /// Samples of each of rank 0's receivers already in `traces`.
     sent: Vec<usize>,
     traces: Vec<Trace>,
+    /// The whole grid's plan (rank 0's slab's own gives its memory only).
+    plan: Plan,
     /// y of the top block's node 0 and its spacing (m).
     y0_m: f64,
     h_m: f64,
@@ -261,6 +263,7 @@ impl SplitEngine {
             d,
             owner,
             traces,
+            plan,
             y0_m: g.y0_m,
             h_m: g.h_m,
         })
@@ -511,7 +514,7 @@ impl SoilEngine for SplitEngine {
     }
 
     fn plan(&self) -> Option<&crate::Plan> {
-        Some(self.lead().plan())
+        Some(&self.plan)
     }
 
     fn surface_vz(&self) -> Option<SurfaceField> {

@@ -212,10 +212,14 @@ pub fn stop_launcher() {
     let Ok(p) = libc::pid_t::try_from(pid) else {
         return;
     };
-    // SAFETY: kill(2) on the launcher, this process's parent when it was
-    // recorded and so not reaped while this process lives (its children
-    // are reaped by it); it touches no memory.
-    if !running(pid) || unsafe { libc::kill(p, libc::SIGTERM) } != 0 {
+    // only while it is still this process's parent: a launcher that has
+    // ended may be reaped and its pid given to another process
+    if std::os::unix::process::parent_id() != pid || !running(pid) {
+        return;
+    }
+    // SAFETY: kill(2) on this process's parent, checked just above; it
+    // touches no memory.
+    if unsafe { libc::kill(p, libc::SIGTERM) } != 0 {
         return;
     }
     std::thread::sleep(LAUNCHER_GRACE);
