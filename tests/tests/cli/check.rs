@@ -173,21 +173,9 @@ fn quick_scenario_checks_without_a_warning() {
 /// 4's top at 2.5 m (the layout that blew up 0.85 s into a pass).
 #[test]
 fn a_block_interface_across_a_layer_top_is_a_warning() {
-    let path = quick_variant(
-        "check-block-hazard",
-        &[(
-            "[soil.damping]",
-            "[soil.grid]\nkind = \"blocks\"\n[[soil.grid.block]]\ntop_m = 3.0\nfactor = 2\n\n[soil.damping]",
-        )],
-    );
+    let path = quick_with_a_block("check-block-hazard", 3.0);
     let d = check_json(&path);
-    let w: Vec<&str> = d["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(|w| w.as_str())
-        .filter(|w| w.contains("soil.grid.block[0].top_m = 3 m"))
-        .collect();
+    let w = warnings_with(&d, "soil.grid.block[0].top_m = 3 m");
     assert_eq!(w.len(), 1, "{}", d["warnings"]);
     assert!(
         w[0].contains("at 2.5 m") && w[0].contains("top_m >= 4.5 m"),
@@ -304,27 +292,36 @@ fn run_dry_run_prints_the_plan_and_writes_nothing() {
     assert!(!std::path::PathBuf::from(format!("{}.incomplete", out.display())).exists());
 }
 
-/// A grid of blocks is laid out and printed block by block, without the
-/// warning it carried while the blocks differed from the uniform grid on
-/// the validation pass (they now agree within 0.5 % in PPV vz and 2.1 % in
-/// vx, soil/PERFORMANCE.md).
-#[test]
-fn grid_blocks_are_laid_out_without_a_warning() {
-    let path = quick_variant(
-        "check-blocks",
-        &[(
-            "[soil.damping]",
-            "[soil.grid]\nkind = \"blocks\"\n[[soil.grid.block]]\ntop_m = 3.0\nfactor = 2\n\n[soil.damping]",
-        )],
+/// quick.toml with one explicit grid block of twice its spacing from
+/// `top_m`.
+fn quick_with_a_block(name: &str, top_m: f64) -> String {
+    let block = format!(
+        "[soil.grid]\nkind = \"blocks\"\n[[soil.grid.block]]\ntop_m = {top_m:.1}\nfactor = 2\n\n[soil.damping]"
     );
-    let d = check_json(&path);
-    let w: Vec<&str> = d["warnings"]
+    quick_variant(name, &[("[soil.damping]", &block)])
+}
+
+/// The warnings of a `check --json` value that contain `part`.
+fn warnings_with<'a>(d: &'a serde_json::Value, part: &str) -> Vec<&'a str> {
+    d["warnings"]
         .as_array()
         .unwrap()
         .iter()
-        .filter_map(|x| x.as_str())
-        .filter(|x| x.starts_with("[soil.grid]"))
-        .collect();
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains(part))
+        .collect()
+}
+
+/// A grid of blocks is laid out and printed block by block, without the
+/// warning it carried while the blocks differed from the uniform grid on
+/// the validation pass (they now agree within 0.5 % in PPV vz and 2.1 % in
+/// vx, soil/PERFORMANCE.md), nor one about its interface (from 4.0 m, clear
+/// of layer 4's top at 2.5 m).
+#[test]
+fn grid_blocks_are_laid_out_without_a_warning() {
+    let path = quick_with_a_block("check-blocks", 4.0);
+    let d = check_json(&path);
+    let w = warnings_with(&d, "soil.grid");
     assert!(w.is_empty(), "{}", d["warnings"]);
     assert!(
         d["soil"]["blocks"].as_array().unwrap().len() == 2,
