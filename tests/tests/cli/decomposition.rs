@@ -61,7 +61,24 @@ fn check_ranks_adds_the_decomposition_and_keeps_every_key() {
     assert_eq!(halo(&ranks[1]), 2 * halo(&ranks[0]));
     assert_eq!(halo(&ranks[0]), halo(&ranks[2]));
     assert!(halo(&ranks[0]) > 0);
+    // each rank's arrays hold its slab and halo: together the grid once
+    // and the halos (the top block's 4 planes and the deeper block's 2
+    // across each of the two faces, of 137 and 69 planes), the middle
+    // rank's the most
+    let memory = |r: &Value| r["memory_bytes"].as_f64().unwrap();
+    let whole = d["soil"]["memory_bytes"].as_f64().unwrap();
+    let total: f64 = ranks.iter().map(memory).sum();
+    assert!(
+        total > whole && total < 1.2 * whole,
+        "{total} against {whole}"
+    );
+    assert!(ranks.iter().all(|r| memory(r) < 0.5 * whole));
+    assert!(memory(&ranks[1]) > memory(&ranks[0]).max(memory(&ranks[2])));
     let one = check_json(&["check", scn, "--json", "--ranks", "1"]);
+    assert_eq!(
+        one["soil"]["decomposition"]["per_rank"][0]["memory_bytes"], one["soil"]["memory_bytes"],
+        "one rank holds the whole grid"
+    );
     let one = &one["soil"]["decomposition"];
     assert_eq!(one["per_rank"][0]["halo_bytes_per_step"], 0);
     assert_eq!(one["communication_share"], 0.0);
@@ -81,7 +98,7 @@ fn check_ranks_prints_the_corridor_on_64_ranks() {
         .lines()
         .filter(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
-            f.len() == 6 && f.iter().all(|x| x.parse::<f64>().is_ok())
+            f.len() == 7 && f.iter().all(|x| x.parse::<f64>().is_ok())
         })
         .count();
     assert_eq!(rows, 64, "{out}");
