@@ -63,7 +63,7 @@ pub mod split;
 mod tests;
 
 pub use engine::{EngineError, SoilEngine};
-pub use fd::{BlowUp, Simulation};
+pub use fd::{BlowUp, Simulation, max_travel_m};
 pub use fd::{decomp, halo};
 pub use kernel::{Tuning, simd_available};
 pub use load::{PointSource, WheelId, WheelLoad};

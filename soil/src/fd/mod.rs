@@ -48,4 +48,5 @@ pub(crate) mod sources;
 pub(crate) mod step;
 
 pub use simulation::Simulation;
+pub use sources::max_travel_m;
 pub use step::BlowUp;

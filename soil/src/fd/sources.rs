@@ -64,6 +64,16 @@ impl WindowSources {
     }
 }
 
+/// The largest distance a wheel moves from `start` to `end` (index by
+/// index the same wheels), in m.
+pub fn max_travel_m(start: &[WheelLoad], end: &[WheelLoad]) -> f64 {
+    start
+        .iter()
+        .zip(end)
+        .map(|(a, b)| (b.x_m - a.x_m).hypot(b.y_m - a.y_m))
+        .fold(0.0f64, f64::max)
+}
+
 impl Simulation {
     /// Discretise wheel loads into point sources on the top vz row
     /// (weight = force share in N).
@@ -95,20 +105,21 @@ impl Simulation {
     }
 
     /// The sources of a window of `n_substeps` steps whose loads go from
-    /// `start` to `end` (index by index the same wheels).
+    /// `start` to `end` (index by index the same wheels), its knots set by
+    /// `travel_m`, the largest travel of a wheel in the window (m): that
+    /// of all the window's wheels, also where only some of them are given
+    /// (a slab takes those that reach it), so that every slab blends at
+    /// the same knots as the whole grid.
     pub(crate) fn window_sources(
         &self,
         start: &[WheelLoad],
         end: &[WheelLoad],
         n_substeps: usize,
+        travel_m: f64,
     ) -> WindowSources {
-        let travel = start
-            .iter()
-            .zip(end)
-            .map(|(a, b)| (b.x_m - a.x_m).hypot(b.y_m - a.y_m))
-            .fold(0.0f64, f64::max);
         // more knots than substeps would never be used
-        let k = ((travel / (KNOT_TRAVEL * self.geo.h)).ceil() as usize).clamp(1, n_substeps.max(1));
+        let k =
+            ((travel_m / (KNOT_TRAVEL * self.geo.h)).ceil() as usize).clamp(1, n_substeps.max(1));
         let knots = (0..=k)
             .map(|m| {
                 let f = m as f64 / k as f64;

@@ -29,6 +29,7 @@ use super::exec::plane_sets;
 use super::halo::{Flight, Slab, begin, inner_planes};
 use super::local::LocalStep;
 use super::multirate::LowerRate;
+use super::sources::max_travel_m;
 use crate::kernel::{self, StressItem, VelItem};
 use crate::load::{PointSource, WheelLoad};
 use crate::model::{Geometry, HALO};
@@ -107,6 +108,20 @@ impl Simulation {
         end: &[WheelLoad],
         n_substeps: usize,
     ) -> Result<(), BlowUp> {
+        self.advance_window_of(start, end, n_substeps, max_travel_m(start, end))
+    }
+
+    /// [`Self::advance_window`] under some of a window's loads, `travel_m`
+    /// (m) the largest travel of all of them ([`max_travel_m`]): a slab
+    /// given only the loads that reach its planes steps as it would under
+    /// all of them.
+    pub fn advance_window_of(
+        &mut self,
+        start: &[WheelLoad],
+        end: &[WheelLoad],
+        n_substeps: usize,
+        travel_m: f64,
+    ) -> Result<(), BlowUp> {
         assert_eq!(
             start.len(),
             end.len(),
@@ -115,7 +130,7 @@ impl Simulation {
         if n_substeps == 0 {
             return Ok(());
         }
-        let src = self.window_sources(start, end, n_substeps);
+        let src = self.window_sources(start, end, n_substeps, travel_m);
         let mut now = src.at(0, n_substeps);
         for s in 0..n_substeps {
             if self.lts.is_some() {

@@ -1,8 +1,10 @@
 //! The FD engine on N slabs along y behind [`SoilEngine`]: rank 0 takes
-//! each window's loads, hands them to every rank, steps its own slab, and
-//! gathers the receivers each rank records, the surface motion under the
-//! footprints each rank owns, the surface peaks and the snapshots. Every
-//! output is the whole grid's bit for bit ([`crate::halo`]).
+//! each window's loads, hands each rank those that reach its slab (and
+//! the window's largest travel, which sets the knots of every slab's load
+//! interpolation), steps its own slab, and gathers the receivers each rank
+//! records, the surface motion under the footprints each rank owns, the
+//! surface peaks and the snapshots. Every output is the whole grid's bit
+//! for bit ([`crate::halo`]).
 //!
 //! The other ranks are reached through a [`Crew`]: threads of this process
 //! linked by [`crate::halo::Loopback`] ([`Threads`], [`SplitEngine::build`]),
@@ -30,7 +32,7 @@ use crate::engine::{EngineError, SoilEngine};
 use crate::halo::{Halo, Loopback, SlabError};
 use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace};
 use crate::spec::{Engine, ReceiverSpec, SoilSpec};
-use crate::{BlowUp, BuildError, Parallelism, Plan, Simulation, WheelLoad};
+use crate::{BlowUp, BuildError, Parallelism, Plan, Simulation, WheelLoad, max_travel_m};
 use orders::new_samples;
 
 /// Why the split engine could not be built.
@@ -182,6 +184,8 @@ pub struct SplitEngine {
     /// y of the top block's node 0 and its spacing (m).
     y0_m: f64,
     h_m: f64,
+    /// The top block's y planes [first, end) each rank's arrays hold.
+    pub(crate) planes: Vec<(usize, usize)>,
 }
 
 impl SplitEngine {
@@ -255,6 +259,9 @@ impl SplitEngine {
             .collect();
         let traces = lead.traces().to_vec();
         let g = YGrid::from_plan(&plan);
+        let planes = (0..ranks)
+            .map(|k| d.stored(k)[0].unwrap_or((0, d.parts[0].ny)))
+            .collect();
         Ok(SplitEngine {
             sent: vec![0; traces.len()],
             lead: Some(lead),
@@ -266,6 +273,7 @@ impl SplitEngine {
             plan,
             y0_m: g.y0_m,
             h_m: g.h_m,
+            planes,
         })
     }
 
@@ -328,6 +336,33 @@ impl SplitEngine {
             .collect();
         self.refused()?;
         Ok(all.into_iter().flatten().collect())
+    }
+
+    /// The loads of a window (`start`, `end`: index by index the same
+    /// wheels) whose nodes may lie on a y plane that rank `rank`'s arrays
+    /// hold, at some time in the window: those its slab's sources take.
+    /// The rest would each give it no source at all.
+    pub(crate) fn reaching(
+        &self,
+        rank: usize,
+        start: &[WheelLoad],
+        end: &[WheelLoad],
+    ) -> (Vec<WheelLoad>, Vec<WheelLoad>) {
+        let (first, last) = self.planes[rank];
+        start
+            .iter()
+            .zip(end)
+            .filter(|(a, b)| {
+                // the nodes load::weights_1d gives a weight, over the whole
+                // path; one node more each way against rounding
+                let u = |l: &WheelLoad| (l.y_m - self.y0_m) / self.h_m;
+                let half = 0.5 * a.footprint_y_m.max(b.footprint_y_m) / self.h_m;
+                let lo = (u(a).min(u(b)) - half).floor() - 2.0;
+                let hi = (u(a).max(u(b)) + half).ceil() + 2.0;
+                hi >= first as f64 && lo < last as f64
+            })
+            .map(|(a, b)| (*a, *b))
+            .unzip()
     }
 
     /// The rank owning the top block's y plane nearest `y_m`.
@@ -420,7 +455,15 @@ impl SoilEngine for SplitEngine {
         end: &[WheelLoad],
     ) -> Result<(), EngineError> {
         self.refused()?;
-        self.send_all(|_| Order::Advance(start.to_vec(), end.to_vec()));
+        let travel_m = max_travel_m(start, end);
+        self.send_all(|k| {
+            let (start, end) = self.reaching(k, start, end);
+            Order::Advance {
+                start,
+                end,
+                travel_m,
+            }
+        });
         let n = self.lead().substeps_per_window();
         let mine = self.lead_mut().advance_window(start, end, n);
         let replies = self.replies()?;

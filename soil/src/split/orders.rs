@@ -13,8 +13,18 @@ use crate::{BlowUp, Simulation, WheelLoad};
 pub enum Order {
     /// Back to rest at t = 0, every receiver emptied.
     Reset,
-    /// Advance one coupling window under the loads at its start and end.
-    Advance(Vec<WheelLoad>, Vec<WheelLoad>),
+    /// Advance one coupling window under the loads at its start and end
+    /// that reach the rank's planes (index by index the same wheels), the
+    /// window's knots set by `travel_m`, the largest travel of all its
+    /// wheels (m).
+    Advance {
+        /// The loads at the window's start.
+        start: Vec<WheelLoad>,
+        /// The same wheels' loads at its end.
+        end: Vec<WheelLoad>,
+        /// The largest travel of any wheel in the window (m).
+        travel_m: f64,
+    },
     /// The surface motion under these footprint centres (x, y in m), each
     /// owned by the rank asked.
     Motion(Vec<(f64, f64)>),
@@ -108,10 +118,14 @@ pub fn follow(
                 sent.fill(0);
                 Reply::Done
             }
-            Order::Advance(a, b) => {
+            Order::Advance {
+                start,
+                end,
+                travel_m,
+            } => {
                 let n = sim.substeps_per_window();
                 Reply::Advanced(
-                    sim.advance_window(&a, &b, n)
+                    sim.advance_window_of(&start, &end, n, travel_m)
                         .map(|()| new_samples(&sim, mine, &mut sent)),
                 )
             }

@@ -666,6 +666,81 @@ fn the_split_engine_gives_the_whole_grids_outputs() {
     }
 }
 
+/// Each rank is sent only the loads that reach its planes, and still
+/// steps as the whole grid does: a fast wheel (30 m/s) crossing from rank
+/// 0 into rank 1 and a slow one (10 m/s, 0.75 m further out) on rank 2 alone
+/// (each at first 2 m from the other slabs, 1 m past their halos).
+/// Rank 2 blends its wheel's sources at the knots the fast wheel's travel
+/// sets (it is sent the window's largest travel), as the whole grid does.
+#[test]
+fn each_rank_is_sent_only_the_loads_that_reach_it() {
+    use crate::SoilEngine;
+    use crate::split::SplitEngine;
+    let (_, s) = grounds().remove(0);
+    let recs = receivers(&[-2.0, 0.0, 2.0]);
+    let mut one = build(&s, &recs);
+    let mut many = SplitEngine::build(&s, &recs, WINDOW_S, 3).unwrap();
+    let faces: Vec<f64> = (many.decomposition().slabs.iter())
+        .map(|sl| sl.y_min_m)
+        .collect();
+    println!(
+        "slabs from y = {faces:?} m, top block planes held {:?}",
+        many.planes
+    );
+    let wheels = |w: usize| {
+        let t = w as f64 * WINDOW_S;
+        let fast = WheelLoad {
+            y_m: -4.0 + 30.0 * t,
+            ..wheel_at(w)
+        };
+        let slow = WheelLoad {
+            wheel: WheelId {
+                vehicle: 1,
+                wheel: 0,
+            },
+            x_m: 1.5,
+            y_m: 4.0 - 10.0 * t,
+            ..wheel_at(w)
+        };
+        [fast, slow]
+    };
+    let (a, b) = (wheels(0), wheels(1));
+    let sent = |k: usize| many.reaching(k, &a, &b).0.len();
+    assert_eq!((sent(0), sent(1), sent(2)), (1, 0, 1), "window 0");
+    assert_eq!(many.reaching(2, &a, &b).0[0].wheel.vehicle, 1);
+    let n = one.substeps_per_window();
+    let knots = |t: f64| one.window_sources(&a[1..], &b[1..], n, t).knots();
+    let (alone, all) = (
+        knots(crate::max_travel_m(&a[1..], &b[1..])),
+        knots(crate::max_travel_m(&a, &b)),
+    );
+    println!(
+        "{n} substeps a window; the slow wheel's knots: {alone} alone, {all} with the fast one"
+    );
+    assert!(alone < all, "the slow wheel alone would set fewer knots");
+    let mut crossed = false;
+    for w in 0..100 {
+        let (a, b) = (wheels(w), wheels(w + 1));
+        crossed |= many.reaching(1, &a, &b).0.len() == 1;
+        SoilEngine::advance_window(&mut one, &a, &b).unwrap();
+        many.advance_window(&a, &b).unwrap();
+        let at: Vec<(f64, f64)> = b.iter().map(|l| (l.x_m, l.y_m)).collect();
+        assert_eq!(
+            SoilEngine::surface_motion(&one, &at),
+            many.surface_motion(&at),
+            "window {w}"
+        );
+    }
+    assert!(crossed, "the fast wheel reached rank 1");
+    for (a, b) in SoilEngine::traces(&one).iter().zip(many.traces()) {
+        assert!(
+            a.time_s == b.time_s && a.vx == b.vx && a.vy == b.vy && a.vz == b.vz,
+            "{}",
+            a.name
+        );
+    }
+}
+
 /// A blow-up on one rank stops every rank at the same step (each check
 /// sums the norm over all ranks), without a hang; rank 0 reports it as the
 /// whole grid does here (the first non-finite value in the slabs' order),

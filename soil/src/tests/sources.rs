@@ -64,7 +64,7 @@ fn within_a_cell_the_blend_is_the_moving_load() {
     let (x0, y0) = (sim.geo.x_of(20.6), sim.geo.y_of(12.3));
     let (a, b) = (point(x0, y0, 1e4), point(x0, y0 + 0.02 * h, 1e4));
     let n = 8;
-    let w = sim.window_sources(&[a], &[b], n);
+    let w = sim.window_sources(&[a], &[b], n, crate::max_travel_m(&[a], &[b]));
     assert_eq!(w.knots(), 2, "a travel of 0.02 h needs the two ends only");
     for s in 0..=n {
         let d = max_diff(&w.at(s, n), &direct(&sim, &a, &b, s, n));
@@ -84,7 +84,7 @@ fn the_blend_conserves_the_force_and_follows_the_load() {
         point(sim.geo.x_of(21.3), sim.geo.y_of(13.1), 2.5e4),
     );
     let n = 64;
-    let w = sim.window_sources(&[a], &[b], n);
+    let w = sim.window_sources(&[a], &[b], n, crate::max_travel_m(&[a], &[b]));
     let travel = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
     let segments = w.knots() - 1;
     assert!(segments > 1 && segments < n, "{segments} knot intervals");
@@ -138,7 +138,7 @@ fn across_a_node_the_blend_is_within_the_interpolation_bound() {
         point(sim.geo.x_of(21.81), y, 1e4),
     );
     let n = 120;
-    let w = sim.window_sources(&[a], &[b], n);
+    let w = sim.window_sources(&[a], &[b], n, crate::max_travel_m(&[a], &[b]));
     let segments = w.knots() - 1;
     let travel = b.x_m - a.x_m;
     assert_eq!(segments, (travel / (KNOT_TRAVEL * h)).ceil() as usize);
@@ -165,7 +165,7 @@ fn a_fast_load_gets_a_knot_per_substep() {
         point(sim.geo.x_of(20.6), sim.geo.y_of(10.3) + 3.0 * h, 1.2e4),
     );
     let n = 16;
-    let w = sim.window_sources(&[a], &[b], n);
+    let w = sim.window_sources(&[a], &[b], n, crate::max_travel_m(&[a], &[b]));
     assert_eq!(w.knots(), n + 1);
     for s in 0..=n {
         assert_eq!(w.at(s, n), direct(&sim, &a, &b, s, n), "substep {s}");

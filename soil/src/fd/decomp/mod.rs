@@ -99,8 +99,9 @@ pub struct Slab {
 /// planes of f32 values across each face, as [`crate::halo`] does. Not
 /// exchanged: the CPML memory variables and the damping's memory fields,
 /// which are updated point by point from the wave fields' derivatives and
-/// so never cross a slab boundary; and the loads and receivers, which
-/// every rank takes from the whole list.
+/// so never cross a slab boundary; and the loads and receivers: rank 0
+/// sends each rank the window's loads that reach its planes, and gathers
+/// the samples of the receivers it records.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Decomposition {
     /// Ranks (slabs).
