@@ -205,3 +205,49 @@ fn more_ranks_than_the_slabs_allow_is_refused_before_anything_starts() {
     assert!(stderr(&o).contains("--soil-ranks 99"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// The documented way to launch the ranks on a cluster: `ROADVIB_MPIRUN`
+/// replaces the launcher, `{ranks}` standing for the rank count, here in
+/// the form of docs/running.md with this machine's host name first (rank
+/// 0, beside the vehicles) and its loopback name second, one slot and two,
+/// so that 3 ranks fill them without oversubscribing. `--dry-run` prints
+/// that line with the count in, and the run writes the one-rank bytes.
+#[test]
+fn the_launcher_from_the_environment_starts_the_ranks_on_the_hosts_it_names() {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").expect("the host name");
+    let line = format!(
+        "mpirun --bind-to none -np {{ranks}} --host {}:1,localhost:2",
+        host.trim()
+    );
+    let scn = "scenarios/quick.toml";
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["run", scn, "--out", out.to_str().expect("a UTF-8 path")];
+        args.extend_from_slice(extra);
+        Command::new(BIN)
+            .args(&args)
+            .env("ROADVIB_MPIRUN", &line)
+            .current_dir(repo_root())
+            .output()
+            .expect("spawn roadvib")
+    };
+    let dir = scratch("mpi-launcher");
+    let dry = run(&dir.join("dry"), &["--soil-ranks", "3", "--dry-run"]);
+    let want = line.replace("{ranks}", "3");
+    assert!(dry.status.success(), "{}", stderr(&dry));
+    assert!(
+        stdout(&dry).contains(&format!("under `{want}`")),
+        "the dry run does not name `{want}`:\n{}",
+        stdout(&dry)
+    );
+    let many = dir.join("out-3");
+    let o = run(&many, &["--soil-ranks", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    ran_on_ranks(&many, 3);
+    let one = run_on(scn, 1, "mpi-launcher-1");
+    same_files(
+        &one,
+        &many,
+        &["truck-30kmh", "car-30kmh"],
+        "quick on 3 ranks from ROADVIB_MPIRUN",
+    );
+}
