@@ -63,19 +63,33 @@ use super::halo::{Slab, exchange, planes};
 use super::step::pair;
 use crate::model::{Geometry, HALO};
 
-/// The top block's field restricted to block 1's ghost rows at one time:
-/// unfiltered (`plain`), and with the filtered row taking only the filter's
-/// taps on the top block's own rows (`own`).
-struct Kept<const N: usize> {
-    plain: [Vec<f32>; N],
-    own: [Vec<f32>; N],
+/// The fields of each kind whose ghost rows in block 1 a deeper block's
+/// update reads: those differentiated in depth (the velocity update takes
+/// the depth derivatives of szz, sxz and syz, the stress update those of
+/// every velocity). The ghost rows of sxx, syy and sxy feed only their own
+/// fields' ghost rows (no fill or filter mixes fields), which no update
+/// reads, so their restrictions are not kept.
+const KEPT_VELOCITIES: [usize; 3] = [0, 1, 2];
+const KEPT_STRESSES: [usize; 3] = [2, 4, 5];
+
+/// The top block's field restricted to block 1's ghost rows at one time,
+/// for the fields of [`KEPT_VELOCITIES`] or [`KEPT_STRESSES`]: unfiltered
+/// (`plain`, both ghost rows), and the filtered row (row -1, next to the
+/// interface) taking only the filter's taps on the top block's own rows
+/// (`own`; its row -2 would be `plain`'s).
+struct Kept {
+    fields: [usize; 3],
+    plain: [Vec<f32>; 3],
+    own: [Vec<f32>; 3],
 }
 
-impl<const N: usize> Kept<N> {
-    fn zeros(len: usize) -> Self {
+impl Kept {
+    fn zeros(fields: [usize; 3], g: &Geometry) -> Self {
+        let rows = |n: usize| std::array::from_fn(|_| vec![0.0f32; ghost_len(g, n)]);
         Kept {
-            plain: std::array::from_fn(|_| vec![0.0f32; len]),
-            own: std::array::from_fn(|_| vec![0.0f32; len]),
+            fields,
+            plain: rows(HALO),
+            own: rows(1),
         }
     }
 
@@ -83,6 +97,10 @@ impl<const N: usize> Kept<N> {
         for f in self.plain.iter_mut().chain(self.own.iter_mut()) {
             f.fill(0.0);
         }
+    }
+
+    fn values(&self) -> usize {
+        self.plain.iter().chain(&self.own).map(Vec::len).sum()
     }
 }
 
@@ -93,12 +111,12 @@ pub(crate) struct LowerRate {
     q: usize,
     /// The restricted velocities at n - 1/2 and n + 1/2 (m/s, grid axes),
     /// the two ghost rows of every y plane of block 1.
-    v_prev: Kept<3>,
-    v_now: Kept<3>,
+    v_prev: Kept,
+    v_now: Kept,
     /// The restricted stresses at n - 1, n and n + 1 (Pa).
-    s_prev: Kept<6>,
-    s_now: Kept<6>,
-    s_next: Kept<6>,
+    s_prev: Kept,
+    s_now: Kept,
+    s_next: Kept,
     /// The deeper blocks' receivers' velocities at n + 1/2 (m/s, grid
     /// axes), by receiver index (None for the top block's receivers).
     pub(super) mid: Vec<Option<[f64; 3]>>,
@@ -112,14 +130,17 @@ impl LowerRate {
             return None;
         }
         debug_assert!(q % 2 == 1, "the deeper blocks' substeps must be odd");
-        let len = ghost_len(geo1);
+        let (v, s) = (
+            || Kept::zeros(KEPT_VELOCITIES, geo1),
+            || Kept::zeros(KEPT_STRESSES, geo1),
+        );
         Some(LowerRate {
             q,
-            v_prev: Kept::zeros(len),
-            v_now: Kept::zeros(len),
-            s_prev: Kept::zeros(len),
-            s_now: Kept::zeros(len),
-            s_next: Kept::zeros(len),
+            v_prev: v(),
+            v_now: v(),
+            s_prev: s(),
+            s_now: s(),
+            s_next: s(),
             mid: vec![],
         })
     }
@@ -131,17 +152,14 @@ impl LowerRate {
 
     /// Bytes of the kept restrictions.
     pub(crate) fn field_bytes(&self) -> usize {
-        let k3 = [&self.v_prev, &self.v_now];
-        let k6 = [&self.s_prev, &self.s_now, &self.s_next];
-        let len = |k: &[Vec<f32>]| k.iter().map(Vec::len).sum::<usize>();
-        let n: usize = k3
-            .iter()
-            .map(|k| len(&k.plain) + len(&k.own))
-            .sum::<usize>()
-            + k6.iter()
-                .map(|k| len(&k.plain) + len(&k.own))
-                .sum::<usize>();
-        4 * n
+        let kept = [
+            &self.v_prev,
+            &self.v_now,
+            &self.s_prev,
+            &self.s_now,
+            &self.s_next,
+        ];
+        4 * kept.iter().map(|k| k.values()).sum::<usize>()
     }
 
     /// Back to rest.
@@ -279,7 +297,7 @@ fn stresses(s: &mut State) -> &mut [Vec<f32>; 6] {
 fn couple<const N: usize>(
     top: &mut Simulation,
     field: fn(&mut State) -> &mut [Vec<f32>; N],
-    (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
+    (a, b, wa, wb): (&Kept, &Kept, f32, f32),
     full: bool,
 ) {
     let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
@@ -288,10 +306,14 @@ fn couple<const N: usize>(
     top.exec.install(|par| {
         // the top block's ghost rows read block 1's unfiltered ghost rows,
         // as with one step for all
-        set_ghosts((lg, ls), lf, &a.plain, &b.plain, wa, wb);
+        set_ghosts((lg, ls), lf, a.fields, (&a.plain, &b.plain, wa, wb), 0);
+        // the tests step with the ghost rows not kept poisoned: a read of
+        // one would blow every multirate test up
+        #[cfg(test)]
+        poison_unkept((lg, ls), lf, a.fields);
         exchange(ls, lg, lf);
         iface.to_upper(uf, (ug, us), lf, lg, !full, par);
-        set_ghosts((lg, ls), lf, &a.own, &b.own, wa, wb);
+        set_ghosts((lg, ls), lf, a.fields, (&a.own, &b.own, wa, wb), 1);
         if iface.filtered() {
             exchange(us, ug, uf);
             iface.add_ghost_taps(uf, ug, lf, (lg, ls), par);
@@ -299,22 +321,24 @@ fn couple<const N: usize>(
     });
 }
 
-/// Floats in the two ghost rows above row 0 over the y planes the block's
+/// Floats in `rows` rows per y plane (the last `rows` of the two ghost
+/// rows above row 0, every padded column) over the y planes the block's
 /// arrays hold ([`Geometry::stored`]; plane j's at j - first).
-fn ghost_len(g: &Geometry) -> usize {
+fn ghost_len(g: &Geometry, rows: usize) -> usize {
     let (first, end) = g.stored();
-    (end - first) * HALO * g.padded().0
+    (end - first) * rows * g.padded().0
 }
 
 /// Floats of the top block's restrictions a model at `q` steps per top
-/// step keeps for its block 1 of geometry `geo1` ([`LowerRate`]): the
-/// velocities at two times and the stresses at three, unfiltered and with
-/// the filter's own taps (none for q = 1).
+/// step keeps for its block 1 of geometry `geo1` ([`LowerRate`]): the 3
+/// kept velocities at two times and the 3 kept stresses at three, both
+/// ghost rows unfiltered and the filtered row with the filter's own taps
+/// (none for q = 1).
 pub(crate) fn kept_values(q: usize, geo1: &Geometry) -> usize {
     if q <= 1 {
         0
     } else {
-        2 * (2 * 3 + 3 * 6) * ghost_len(geo1)
+        (2 + 3) * 3 * (ghost_len(geo1, HALO) + ghost_len(geo1, 1))
     }
 }
 
@@ -328,7 +352,7 @@ fn ghost_start(g: &Geometry, j: usize) -> usize {
 fn restrict<const N: usize>(
     top: &mut Simulation,
     field: fn(&mut State) -> &mut [Vec<f32>; N],
-    out: &mut Kept<N>,
+    out: &mut Kept,
 ) {
     let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
     let ((uf, ug, us), (lf, lg, ls)) = ((field(up.0), up.1, up.2), (field(low.0), low.1, low.2));
@@ -337,42 +361,64 @@ fn restrict<const N: usize>(
     let iface = &top.ifaces[0];
     top.exec.install(|par| {
         iface.to_lower(uf, ug, lf, (lg, ls), false, par);
-        save_ghosts((lg, ls), lf, &mut out.plain);
+        save_ghosts((lg, ls), lf, out.fields, &mut out.plain, 0);
         iface.to_lower(uf, ug, lf, (lg, ls), true, par);
-        save_ghosts((lg, ls), lf, &mut out.own);
+        save_ghosts((lg, ls), lf, out.fields, &mut out.own, 1);
     });
 }
 
-/// Copy the ghost rows of every field of block `g` into `out`.
+/// Copy the ghost rows from row `skip` - HALO on (0: both, 1: the one next
+/// to the interface) of the fields `fields` of block `g` into `out`.
 fn save_ghosts<const N: usize>(
     (g, slab): (&Geometry, &Option<Slab>),
     f: &[Vec<f32>; N],
-    out: &mut [Vec<f32>; N],
+    fields: [usize; 3],
+    out: &mut [Vec<f32>; 3],
+    skip: usize,
 ) {
-    let (n, first) = (HALO * g.padded().0, g.stored().0);
-    for (o, f) in out.iter_mut().zip(f) {
+    let px = g.padded().0;
+    let (n, first) = ((HALO - skip) * px, g.stored().0);
+    for (o, &c) in out.iter_mut().zip(&fields) {
         for j in planes(slab, g) {
-            o[(j - first) * n..][..n].copy_from_slice(&f[ghost_start(g, j)..][..n]);
+            o[(j - first) * n..][..n].copy_from_slice(&f[c][ghost_start(g, j) + skip * px..][..n]);
         }
     }
 }
 
-/// Set the ghost rows of every field of block `g` to wa a + wb b.
+/// Set the ghost rows from row `skip` - HALO on of the fields `fields` of
+/// block `g` to wa a + wb b.
 fn set_ghosts<const N: usize>(
     (g, slab): (&Geometry, &Option<Slab>),
     f: &mut [Vec<f32>; N],
-    a: &[Vec<f32>; N],
-    b: &[Vec<f32>; N],
-    wa: f32,
-    wb: f32,
+    fields: [usize; 3],
+    (a, b, wa, wb): (&[Vec<f32>; 3], &[Vec<f32>; 3], f32, f32),
+    skip: usize,
 ) {
-    let (n, first) = (HALO * g.padded().0, g.stored().0);
-    for ((f, a), b) in f.iter_mut().zip(a).zip(b) {
+    let px = g.padded().0;
+    let (n, first) = ((HALO - skip) * px, g.stored().0);
+    for ((&c, a), b) in fields.iter().zip(a).zip(b) {
         for j in planes(slab, g) {
-            let dst = &mut f[ghost_start(g, j)..][..n];
+            let dst = &mut f[c][ghost_start(g, j) + skip * px..][..n];
             let q = (j - first) * n;
             for ((d, &x), &y) in dst.iter_mut().zip(&a[q..][..n]).zip(&b[q..][..n]) {
                 *d = wa * x + wb * y;
+            }
+        }
+    }
+}
+
+/// Fill the ghost rows of the fields of block `g` not in `kept` with NaN.
+#[cfg(test)]
+fn poison_unkept<const N: usize>(
+    (g, slab): (&Geometry, &Option<Slab>),
+    f: &mut [Vec<f32>; N],
+    kept: [usize; 3],
+) {
+    let n = HALO * g.padded().0;
+    for (c, f) in f.iter_mut().enumerate() {
+        if !kept.contains(&c) {
+            for j in planes(slab, g) {
+                f[ghost_start(g, j)..][..n].fill(f32::NAN);
             }
         }
     }
