@@ -69,12 +69,7 @@ impl Simulation {
         window_s: f64,
         par: Parallelism,
     ) -> Result<Self, BuildError> {
-        spec.validate()?;
-        validate_receivers(spec, receivers)?;
-        let ground = GroundProfile::from_spec(spec)?;
-        let blocks = layout::block_specs(spec, &ground)?;
-        let geos = layout::geometries(spec, &blocks);
-        Self::from_geometries(spec, geos, &ground, receivers, window_s, par)
+        Self::build_stored(spec, receivers, window_s, par, &[])
     }
 
     /// The model as [`Self::build`] whose arrays hold only the y planes
