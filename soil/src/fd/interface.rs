@@ -740,54 +740,67 @@ impl Interface {
         self.fill(upper, ug, lower, lg, par);
     }
 
-    /// The lower block's ghost rows from the upper block's own rows alone:
-    /// all of them unfiltered in depth, or (`own_taps`) only the filtered
-    /// row, with only the filter's taps on those rows;
-    /// [`Self::add_ghost_taps`] completes it.
+    /// The lower block's ghost rows of the fields `only` from the upper
+    /// block's own rows alone: all of them unfiltered in depth, or
+    /// (`own_taps`) only the filtered row, with only the filter's taps on
+    /// those rows; [`Self::add_ghost_taps`] completes it.
     pub(crate) fn to_lower<const N: usize>(
         &self,
         upper: &[Vec<f32>; N],
         ug: &Geometry,
         lower: &mut [Vec<f32>; N],
         lg: (&Geometry, &Option<Slab>),
-        own_taps: bool,
+        (only, own_taps): (&[usize], bool),
         par: bool,
     ) {
         let f = self.set::<N>();
-        if own_taps {
-            run(&f.low8_own, lower, lg, upper, ug, par, false);
-        } else {
-            run(&f.low, lower, lg, upper, ug, par, false);
-        }
+        let fills = if own_taps { &f.low8_own } else { &f.low };
+        run(of(fills, only), lower, lg, upper, ug, par, false);
     }
 
-    /// The upper block's ghost rows from the lower block's rows, its ghost
-    /// rows included (unfiltered: fill them first); with `filtered_only`,
-    /// only the fields that the filtered row reads.
+    /// The upper block's ghost rows of the fields `only` from the lower
+    /// block's rows, its ghost rows included (unfiltered: fill them first);
+    /// with `filtered_only`, only the fields that the filtered row reads.
     pub(crate) fn to_upper<const N: usize>(
         &self,
         upper: &mut [Vec<f32>; N],
         ug: (&Geometry, &Option<Slab>),
         lower: &[Vec<f32>; N],
         lg: &Geometry,
-        filtered_only: bool,
+        (only, filtered_only): (&[usize], bool),
         par: bool,
     ) {
         let f = self.set::<N>();
         let read = |u: &&Fill| !filtered_only || f.low8.iter().any(|g| g.field == u.field);
-        run(f.up.iter().filter(read), upper, ug, lower, lg, par, false);
+        run(
+            of(&f.up, only).filter(read),
+            upper,
+            ug,
+            lower,
+            lg,
+            par,
+            false,
+        );
     }
 
     /// Add the filter's taps on the upper block's ghost rows (filled from
-    /// the lower block) to the lower block's filtered row.
+    /// the lower block) to the lower block's filtered row, of the fields
+    /// `only`.
     pub(crate) fn add_ghost_taps<const N: usize>(
         &self,
         upper: &[Vec<f32>; N],
         ug: &Geometry,
         lower: &mut [Vec<f32>; N],
         lg: (&Geometry, &Option<Slab>),
+        only: &[usize],
         par: bool,
     ) {
-        run(&self.set::<N>().low8_ghost, lower, lg, upper, ug, par, true);
+        let fills = of(&self.set::<N>().low8_ghost, only);
+        run(fills, lower, lg, upper, ug, par, true);
     }
+}
+
+/// The fills of `fills` that write one of the fields `only`.
+fn of<'f>(fills: &'f [Fill], only: &'f [usize]) -> impl Iterator<Item = &'f Fill> {
+    fills.iter().filter(move |f| only.contains(&f.field))
 }

@@ -66,28 +66,41 @@ use crate::model::{Geometry, HALO};
 /// The fields of each kind whose ghost rows in block 1 a deeper block's
 /// update reads: those differentiated in depth (the velocity update takes
 /// the depth derivatives of szz, sxz and syz, the stress update those of
-/// every velocity). The ghost rows of sxx, syy and sxy feed only their own
-/// fields' ghost rows (no fill or filter mixes fields), which no update
-/// reads, so their restrictions are not kept.
+/// every velocity). The ghost rows of sxx, syy and sxy would feed only
+/// their own fields' ghost rows (no fill or filter mixes fields), which no
+/// update reads: while the deeper blocks take their own steps, neither
+/// block's ghost rows of those three are filled across the interface, and
+/// they hold no meaningful value.
 const KEPT_VELOCITIES: [usize; 3] = [0, 1, 2];
 const KEPT_STRESSES: [usize; 3] = [2, 4, 5];
 
-/// The top block's field restricted to block 1's ghost rows at one time,
-/// for the fields of [`KEPT_VELOCITIES`] or [`KEPT_STRESSES`]: unfiltered
-/// (`plain`, both ghost rows), and the filtered row (row -1, next to the
-/// interface) taking only the filter's taps on the top block's own rows
-/// (`own`; its row -2 would be `plain`'s).
-struct Kept {
-    fields: [usize; 3],
+/// The fields kept of the kind with `n` fields (3 velocities, 6 stresses).
+const fn kept_fields(n: usize) -> [usize; 3] {
+    if n == 3 {
+        KEPT_VELOCITIES
+    } else {
+        KEPT_STRESSES
+    }
+}
+
+/// The top block's field of the kind with N fields (3 velocities, 6
+/// stresses) restricted to block 1's ghost rows at one time, for the
+/// fields of [`kept_fields`]: unfiltered (`plain`, both ghost rows), and
+/// the filtered row (row -1, next to the interface) taking only the
+/// filter's taps on the top block's own rows (`own`; its row -2 would be
+/// `plain`'s).
+struct Kept<const N: usize> {
     plain: [Vec<f32>; 3],
     own: [Vec<f32>; 3],
 }
 
-impl Kept {
-    fn zeros(fields: [usize; 3], g: &Geometry) -> Self {
+impl<const N: usize> Kept<N> {
+    /// The fields kept, as indices of the kind's N.
+    const FIELDS: [usize; 3] = kept_fields(N);
+
+    fn zeros(g: &Geometry) -> Self {
         let rows = |n: usize| std::array::from_fn(|_| vec![0.0f32; ghost_len(g, n)]);
         Kept {
-            fields,
             plain: rows(HALO),
             own: rows(1),
         }
@@ -110,13 +123,13 @@ pub(crate) struct LowerRate {
     /// Steps of the deeper blocks per step of the top one (odd).
     q: usize,
     /// The restricted velocities at n - 1/2 and n + 1/2 (m/s, grid axes),
-    /// the two ghost rows of every y plane of block 1.
-    v_prev: Kept,
-    v_now: Kept,
+    /// on the ghost rows of every y plane of block 1 ([`Kept`]).
+    v_prev: Kept<3>,
+    v_now: Kept<3>,
     /// The restricted stresses at n - 1, n and n + 1 (Pa).
-    s_prev: Kept,
-    s_now: Kept,
-    s_next: Kept,
+    s_prev: Kept<6>,
+    s_now: Kept<6>,
+    s_next: Kept<6>,
     /// The deeper blocks' receivers' velocities at n + 1/2 (m/s, grid
     /// axes), by receiver index (None for the top block's receivers).
     pub(super) mid: Vec<Option<[f64; 3]>>,
@@ -130,17 +143,13 @@ impl LowerRate {
             return None;
         }
         debug_assert!(q % 2 == 1, "the deeper blocks' substeps must be odd");
-        let (v, s) = (
-            || Kept::zeros(KEPT_VELOCITIES, geo1),
-            || Kept::zeros(KEPT_STRESSES, geo1),
-        );
         Some(LowerRate {
             q,
-            v_prev: v(),
-            v_now: v(),
-            s_prev: s(),
-            s_now: s(),
-            s_next: s(),
+            v_prev: Kept::zeros(geo1),
+            v_now: Kept::zeros(geo1),
+            s_prev: Kept::zeros(geo1),
+            s_now: Kept::zeros(geo1),
+            s_next: Kept::zeros(geo1),
             mid: vec![],
         })
     }
@@ -152,14 +161,9 @@ impl LowerRate {
 
     /// Bytes of the kept restrictions.
     pub(crate) fn field_bytes(&self) -> usize {
-        let kept = [
-            &self.v_prev,
-            &self.v_now,
-            &self.s_prev,
-            &self.s_now,
-            &self.s_next,
-        ];
-        4 * kept.iter().map(|k| k.values()).sum::<usize>()
+        let v = [&self.v_prev, &self.v_now].map(Kept::values);
+        let s = [&self.s_prev, &self.s_now, &self.s_next].map(Kept::values);
+        4 * v.iter().chain(&s).sum::<usize>()
     }
 
     /// Back to rest.
@@ -297,26 +301,27 @@ fn stresses(s: &mut State) -> &mut [Vec<f32>; 6] {
 fn couple<const N: usize>(
     top: &mut Simulation,
     field: fn(&mut State) -> &mut [Vec<f32>; N],
-    (a, b, wa, wb): (&Kept, &Kept, f32, f32),
+    (a, b, wa, wb): (&Kept<N>, &Kept<N>, f32, f32),
     full: bool,
 ) {
     let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
     let ((uf, ug, us), (lf, lg, ls)) = ((field(up.0), up.1, up.2), (field(low.0), low.1, low.2));
     let iface = &top.ifaces[0];
+    let kept = &Kept::<N>::FIELDS;
     top.exec.install(|par| {
         // the top block's ghost rows read block 1's unfiltered ghost rows,
         // as with one step for all
-        set_ghosts((lg, ls), lf, a.fields, (&a.plain, &b.plain, wa, wb), 0);
+        set_ghosts((lg, ls), lf, kept, (&a.plain, &b.plain, wa, wb), 0);
         // the tests step with the ghost rows not kept poisoned: a read of
         // one would blow every multirate test up
         #[cfg(test)]
-        poison_unkept((lg, ls), lf, a.fields);
+        poison_unkept((lg, ls), lf, (ug, us), uf, kept);
         exchange(ls, lg, lf);
-        iface.to_upper(uf, (ug, us), lf, lg, !full, par);
-        set_ghosts((lg, ls), lf, a.fields, (&a.own, &b.own, wa, wb), 1);
+        iface.to_upper(uf, (ug, us), lf, lg, (kept, !full), par);
+        set_ghosts((lg, ls), lf, kept, (&a.own, &b.own, wa, wb), 1);
         if iface.filtered() {
             exchange(us, ug, uf);
-            iface.add_ghost_taps(uf, ug, lf, (lg, ls), par);
+            iface.add_ghost_taps(uf, ug, lf, (lg, ls), kept, par);
         }
     });
 }
@@ -352,18 +357,19 @@ fn ghost_start(g: &Geometry, j: usize) -> usize {
 fn restrict<const N: usize>(
     top: &mut Simulation,
     field: fn(&mut State) -> &mut [Vec<f32>; N],
-    out: &mut Kept,
+    out: &mut Kept<N>,
 ) {
     let (up, low) = pair(&mut top.st, &top.geo, &top.slab, &mut top.lower, 0);
     let ((uf, ug, us), (lf, lg, ls)) = ((field(up.0), up.1, up.2), (field(low.0), low.1, low.2));
     exchange(us, ug, uf);
     let uf = &*uf;
     let iface = &top.ifaces[0];
+    let kept = &Kept::<N>::FIELDS;
     top.exec.install(|par| {
-        iface.to_lower(uf, ug, lf, (lg, ls), false, par);
-        save_ghosts((lg, ls), lf, out.fields, &mut out.plain, 0);
-        iface.to_lower(uf, ug, lf, (lg, ls), true, par);
-        save_ghosts((lg, ls), lf, out.fields, &mut out.own, 1);
+        iface.to_lower(uf, ug, lf, (lg, ls), (kept, false), par);
+        save_ghosts((lg, ls), lf, kept, &mut out.plain, 0);
+        iface.to_lower(uf, ug, lf, (lg, ls), (kept, true), par);
+        save_ghosts((lg, ls), lf, kept, &mut out.own, 1);
     });
 }
 
@@ -372,13 +378,13 @@ fn restrict<const N: usize>(
 fn save_ghosts<const N: usize>(
     (g, slab): (&Geometry, &Option<Slab>),
     f: &[Vec<f32>; N],
-    fields: [usize; 3],
+    fields: &[usize; 3],
     out: &mut [Vec<f32>; 3],
     skip: usize,
 ) {
     let px = g.padded().0;
     let (n, first) = ((HALO - skip) * px, g.stored().0);
-    for (o, &c) in out.iter_mut().zip(&fields) {
+    for (o, &c) in out.iter_mut().zip(fields) {
         for j in planes(slab, g) {
             o[(j - first) * n..][..n].copy_from_slice(&f[c][ghost_start(g, j) + skip * px..][..n]);
         }
@@ -390,7 +396,7 @@ fn save_ghosts<const N: usize>(
 fn set_ghosts<const N: usize>(
     (g, slab): (&Geometry, &Option<Slab>),
     f: &mut [Vec<f32>; N],
-    fields: [usize; 3],
+    fields: &[usize; 3],
     (a, b, wa, wb): (&[Vec<f32>; 3], &[Vec<f32>; 3], f32, f32),
     skip: usize,
 ) {
@@ -407,19 +413,24 @@ fn set_ghosts<const N: usize>(
     }
 }
 
-/// Fill the ghost rows of the fields of block `g` not in `kept` with NaN.
+/// Fill the ghost rows of the fields not in `kept` with NaN: block 1's
+/// above it (`g`, `f`) and the top block's below it (`ug`, `uf`).
 #[cfg(test)]
 fn poison_unkept<const N: usize>(
     (g, slab): (&Geometry, &Option<Slab>),
     f: &mut [Vec<f32>; N],
-    kept: [usize; 3],
+    (ug, us): (&Geometry, &Option<Slab>),
+    uf: &mut [Vec<f32>; N],
+    kept: &[usize; 3],
 ) {
-    let n = HALO * g.padded().0;
-    for (c, f) in f.iter_mut().enumerate() {
-        if !kept.contains(&c) {
-            for j in planes(slab, g) {
-                f[ghost_start(g, j)..][..n].fill(f32::NAN);
-            }
+    let (n, un) = (HALO * g.padded().0, HALO * ug.padded().0);
+    for c in (0..N).filter(|c| !kept.contains(c)) {
+        for j in planes(slab, g) {
+            f[c][ghost_start(g, j)..][..n].fill(f32::NAN);
+        }
+        for j in planes(us, ug) {
+            let below = ug.idx(-(HALO as isize), j as isize, ug.nz as isize);
+            uf[c][below..][..un].fill(f32::NAN);
         }
     }
 }

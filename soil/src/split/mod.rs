@@ -465,7 +465,7 @@ impl SoilEngine for SplitEngine {
             }
         });
         let n = self.lead().substeps_per_window();
-        let mine = self.lead_mut().advance_window(start, end, n);
+        let mine = self.lead_mut().advance_window_of(start, end, n, travel_m);
         let replies = self.replies()?;
         let mut blown: Vec<BlowUp> = mine.err().into_iter().collect();
         let mut tails = vec![];
