@@ -46,8 +46,14 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Runs `roadvib` with `args` in the repository root and returns its output.
 pub fn roadvib(bin: &str, args: &[&str]) -> Output {
+    roadvib_env(bin, args, &[])
+}
+
+/// [`roadvib`] with the environment variables `env` (name, value) set.
+pub fn roadvib_env(bin: &str, args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(bin)
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(repo_root())
         .output()
         .expect("spawn roadvib")
@@ -64,11 +70,22 @@ pub fn write_scenario(name: &str, text: &str) -> (PathBuf, PathBuf) {
 
 /// `roadvib run <scn> --out <out> [extra...]` with the binary `bin`.
 pub fn run_scenario(bin: &str, scn: &Path, out: &Path, extra: &[&str]) -> Output {
+    run_scenario_env(bin, scn, out, extra, &[])
+}
+
+/// [`run_scenario`] with the environment variables `env` (name, value) set.
+pub fn run_scenario_env(
+    bin: &str,
+    scn: &Path,
+    out: &Path,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> Output {
     let s = scn.to_string_lossy().into_owned();
     let o = out.to_string_lossy().into_owned();
     let mut args = vec!["run", &s, "--out", &o];
     args.extend_from_slice(extra);
-    roadvib(bin, &args)
+    roadvib_env(bin, &args, env)
 }
 
 /// `roadvib run <scn> --out <out> [extra...]` with the binary `bin`, which

@@ -220,16 +220,8 @@ fn the_launcher_from_the_environment_starts_the_ranks_on_the_hosts_it_names() {
         host.trim()
     );
     let scn = "scenarios/quick.toml";
-    let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["run", scn, "--out", out.to_str().expect("a UTF-8 path")];
-        args.extend_from_slice(extra);
-        Command::new(BIN)
-            .args(&args)
-            .env("ROADVIB_MPIRUN", &line)
-            .current_dir(repo_root())
-            .output()
-            .expect("spawn roadvib")
-    };
+    let env = [("ROADVIB_MPIRUN", line.as_str())];
+    let run = |out: &Path, extra: &[&str]| run_scenario_env(BIN, Path::new(scn), out, extra, &env);
     let dir = scratch("mpi-launcher");
     let dry = run(&dir.join("dry"), &["--soil-ranks", "3", "--dry-run"]);
     let want = line.replace("{ranks}", "3");
