@@ -340,6 +340,28 @@ pub fn alive(pid: u32) -> bool {
     }
 }
 
+/// `bin run scn --out out` started in the background (output piped),
+/// returned once its soil server runs and so does the vehicle process whose
+/// command line contains `vehicle`: (the run, the soil's id, the vehicle's).
+pub fn start_run(bin: &str, scn: &Path, out: &Path, vehicle: &str) -> (Child, u32, u32) {
+    let child = spawn_run(bin, scn, out, true);
+    let orch = child.id();
+    let soil = wait_child(orch, "soil serve");
+    let vehicle = wait_child(orch, vehicle);
+    (child, soil, vehicle)
+}
+
+/// A run of one 30 s truck pass in the scratch folder `name`, started as
+/// [`start_run`] does and left running for 300 ms more: (the run, its output
+/// folder, the soil's id, the vehicle's).
+pub fn start_long_run(bin: &str, name: &str) -> (Child, PathBuf, u32, u32) {
+    let long = truck_pass("long", "duration_s = 30.0");
+    let (scn, out) = write_scenario(name, &tiny_scenario(&long, 0.5, "half"));
+    let (child, soil, vehicle) = start_run(bin, &scn, &out, "vehicle run");
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    (child, out, soil, vehicle)
+}
+
 /// Sends `signal` ("-9", "-INT", ...) to process `pid` with kill(1).
 pub fn kill(pid: u32, signal: &str) {
     let _ = Command::new("kill")
