@@ -190,14 +190,6 @@ pub(crate) fn plan_stored(
     let ground = model::GroundProfile::from_spec(spec)?;
     let blocks = fd::layout::block_specs(spec, &ground)?;
     let mut geos = fd::layout::geometries(spec, &blocks);
-    // the parts: the top block, the pavement region, the deeper blocks
-    // (the region's planes are the top block's)
-    let region = usize::from(whole.lts.is_some());
-    for (b, g) in geos.iter_mut().enumerate() {
-        g.store = stores
-            .get(if b == 0 { 0 } else { b + region })
-            .copied()
-            .flatten();
-    }
+    model::assign_stores(&mut geos, stores, whole.lts.is_some());
     Ok(model::stack_plan(spec, &geos, &ground, window_s)?.0)
 }

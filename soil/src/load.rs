@@ -89,14 +89,22 @@ fn hat_cdf(u: f64) -> f64 {
     }
 }
 
+/// The first and last node (at `origin + (n + offset) h`) that
+/// [`weights_1d`] considers for the interval [c - w/2, c + w/2]: every node
+/// it can give a weight lies in between.
+pub fn node_span(c: f64, w: f64, origin: f64, offset: f64, h: f64) -> (i64, i64) {
+    let u = (c - origin) / h - offset;
+    let half = 0.5 * w / h;
+    ((u - half).floor() as i64 - 1, (u + half).ceil() as i64 + 1)
+}
+
 /// 1D weights of nodes at `origin + (n + offset) h` for the interval
 /// [c - w/2, c + w/2] (w = 0: point, bilinear). Returns (node n, weight),
 /// n possibly negative or beyond the grid (the caller maps or drops).
 pub fn weights_1d(c: f64, w: f64, origin: f64, offset: f64, h: f64) -> Vec<(i64, f64)> {
     let u = (c - origin) / h - offset; // position in node units
     let half = 0.5 * w / h;
-    let lo = (u - half).floor() as i64 - 1;
-    let hi = (u + half).ceil() as i64 + 1;
+    let (lo, hi) = node_span(c, w, origin, offset, h);
     let mut out = Vec::with_capacity((hi - lo + 1) as usize);
     for n in lo..=hi {
         let wgt = if half < 1e-12 {

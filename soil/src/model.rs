@@ -228,6 +228,24 @@ impl Geometry {
     }
 }
 
+/// Sets each block's stored y planes ([`Geometry::store`]) from `stores`,
+/// given per part: the top block, then the pavement region when `region`
+/// (its planes are the top block's), then the deeper blocks; a part past
+/// the list's end holds every plane.
+pub(crate) fn assign_stores(
+    geos: &mut [Geometry],
+    stores: &[Option<(usize, usize)>],
+    region: bool,
+) {
+    let region = usize::from(region);
+    for (b, g) in geos.iter_mut().enumerate() {
+        g.store = stores
+            .get(if b == 0 { 0 } else { b + region })
+            .copied()
+            .flatten();
+    }
+}
+
 /// Layered ground description used for sampling.
 #[derive(Debug, Clone)]
 pub(crate) struct GroundProfile {

@@ -16,7 +16,7 @@ use super::record::{Receiver, interp_taps, stored_taps};
 #[cfg(test)]
 use super::step::pair;
 use crate::kernel::{self, Tuning};
-use crate::model::{Geometry, GroundProfile, HALO, Plan, stack_plan};
+use crate::model::{Geometry, GroundProfile, HALO, Plan, assign_stores, stack_plan};
 use crate::output::Trace;
 use crate::spec::{ReceiverSpec, SoilSpec, validate_receivers};
 use crate::{BuildError, Parallelism};
@@ -129,12 +129,8 @@ impl Simulation {
         stores: &[Option<(usize, usize)>],
     ) -> Result<Self, BuildError> {
         let (whole, plans) = stack_plan(spec, &geos, ground, window_s)?;
-        // the parts: the top block, the pavement region, the deeper blocks
-        let region = usize::from(whole.lts.is_some());
+        assign_stores(&mut geos, stores, whole.lts.is_some());
         let store = |part: usize| stores.get(part).copied().flatten();
-        for (b, g) in geos.iter_mut().enumerate() {
-            g.store = store(if b == 0 { 0 } else { b + region });
-        }
         let chunks = match par {
             Parallelism::Sequential => 1,
             Parallelism::Rayon(0) => 4 * rayon::current_num_threads(),

@@ -309,20 +309,32 @@ impl Simulation {
     /// the planes that need none of its neighbours' while they travel, and
     /// the planes next to its faces once they have arrived.
     pub(super) fn stage_velocity(&mut self) {
+        self.overlapped(|st| &mut st.s, Self::velocity_on);
+    }
+
+    /// Runs `update` over the planes that need none of the neighbours'
+    /// halo while the fields `sent` picks (the ones `update` reads) travel
+    /// to them, then over the planes next to the slab's faces once they
+    /// have arrived; a block that is no slab updates every plane at once.
+    fn overlapped<const N: usize>(
+        &mut self,
+        sent: fn(&mut State) -> &mut [Vec<f32>; N],
+        update: fn(&mut Self, &dyn Fn(usize) -> bool, Option<&mut Flight>),
+    ) {
         // the update reads no slab: the flight holds it meanwhile
         let slab = self.slab.take();
         let inner = inner_planes(&slab, &self.geo);
         {
-            let mut flight = begin(&slab, &self.geo, &self.st.s);
-            self.velocity_on(&|j| inner.contains(&j), flight.as_mut());
+            let mut flight = begin(&slab, &self.geo, sent(&mut self.st));
+            update(self, &|j| inner.contains(&j), flight.as_mut());
             if let Some(f) = flight {
-                f.end(&self.geo, &mut self.st.s);
+                f.end(&self.geo, sent(&mut self.st));
             }
         }
         self.slab = slab;
         if self.slab.is_some() {
             let own = self.own_planes();
-            self.velocity_on(&|j| own.contains(&j) && !inner.contains(&j), None);
+            update(self, &|j| own.contains(&j) && !inner.contains(&j), None);
         }
     }
 
@@ -372,21 +384,7 @@ impl Simulation {
     /// CPML corrections, fused per row; a slab's velocities next to its
     /// faces travel meanwhile, as in [`Self::stage_velocity`].
     pub(super) fn stage_stress(&mut self) {
-        // the update reads no slab: the flight holds it meanwhile
-        let slab = self.slab.take();
-        let inner = inner_planes(&slab, &self.geo);
-        {
-            let mut flight = begin(&slab, &self.geo, &self.st.v);
-            self.stress_on(&|j| inner.contains(&j), flight.as_mut());
-            if let Some(f) = flight {
-                f.end(&self.geo, &mut self.st.v);
-            }
-        }
-        self.slab = slab;
-        if self.slab.is_some() {
-            let own = self.own_planes();
-            self.stress_on(&|j| own.contains(&j) && !inner.contains(&j), None);
-        }
+        self.overlapped(|st| &mut st.v, Self::stress_on);
     }
 
     /// The stress update of the planes j with `keep(j)`, in pieces as

@@ -30,6 +30,7 @@ use thiserror::Error;
 use crate::decomp::{DecompError, Decomposition, YGrid, decompose};
 use crate::engine::{EngineError, SoilEngine};
 use crate::halo::{Halo, Loopback, SlabError};
+use crate::load::node_span;
 use crate::output::{FootprintMotion, SurfaceField, SurfacePeaks, Trace};
 use crate::spec::{Engine, ReceiverSpec, SoilSpec};
 use crate::{BlowUp, BuildError, Parallelism, Plan, Simulation, WheelLoad, max_travel_m};
@@ -185,7 +186,7 @@ pub struct SplitEngine {
     y0_m: f64,
     h_m: f64,
     /// The top block's y planes [first, end) each rank's arrays hold.
-    pub(crate) planes: Vec<(usize, usize)>,
+    planes: Vec<(usize, usize)>,
 }
 
 impl SplitEngine {
@@ -353,13 +354,14 @@ impl SplitEngine {
             .iter()
             .zip(end)
             .filter(|(a, b)| {
-                // the nodes load::weights_1d gives a weight, over the whole
-                // path; one node more each way against rounding
-                let u = |l: &WheelLoad| (l.y_m - self.y0_m) / self.h_m;
-                let half = 0.5 * a.footprint_y_m.max(b.footprint_y_m) / self.h_m;
-                let lo = (u(a).min(u(b)) - half).floor() - 2.0;
-                let hi = (u(a).max(u(b)) + half).ceil() + 2.0;
-                hi >= first as f64 && lo < last as f64
+                // a wheel's path runs from a to b: the nodes weights_1d
+                // considers at its two ends, and those between, one node
+                // more each way against rounding
+                let w = a.footprint_y_m.max(b.footprint_y_m);
+                let span = |l: &WheelLoad| node_span(l.y_m, w, self.y0_m, 0.0, self.h_m);
+                let ((lo_a, hi_a), (lo_b, hi_b)) = (span(a), span(b));
+                let (lo, hi) = (lo_a.min(lo_b) - 1, hi_a.max(hi_b) + 1);
+                hi >= first as i64 && lo < last as i64
             })
             .map(|(a, b)| (*a, *b))
             .unzip()

@@ -683,10 +683,7 @@ fn each_rank_is_sent_only_the_loads_that_reach_it() {
     let faces: Vec<f64> = (many.decomposition().slabs.iter())
         .map(|sl| sl.y_min_m)
         .collect();
-    println!(
-        "slabs from y = {faces:?} m, top block planes held {:?}",
-        many.planes
-    );
+    println!("slabs from y = {faces:?} m");
     let wheels = |w: usize| {
         let t = w as f64 * WINDOW_S;
         let fast = WheelLoad {
