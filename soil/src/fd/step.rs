@@ -131,21 +131,27 @@ impl Simulation {
             return Ok(());
         }
         let src = self.window_sources(start, end, n_substeps, travel_m);
-        let mut now = src.at(0, n_substeps);
-        for s in 0..n_substeps {
-            if self.lts.is_some() {
-                // the pavement's substeps see the load move inside the step
-                let next = src.at(s + 1, n_substeps);
-                self.step_between(&now, &next)?;
-                now = next;
-            } else {
-                self.step_with(&now)?;
-                if s + 1 < n_substeps {
-                    now = src.at(s + 1, n_substeps);
+        // The whole window on one of the pool's threads: each stage's
+        // parallel work then starts from inside the pool, instead of being
+        // handed to it (and waited for) from outside at every stage.
+        let exec = self.exec.clone();
+        exec.install(|_| {
+            let mut now = src.at(0, n_substeps);
+            for s in 0..n_substeps {
+                if self.lts.is_some() {
+                    // the pavement's substeps see the load move inside the step
+                    let next = src.at(s + 1, n_substeps);
+                    self.step_between(&now, &next)?;
+                    now = next;
+                } else {
+                    self.step_with(&now)?;
+                    if s + 1 < n_substeps {
+                        now = src.at(s + 1, n_substeps);
+                    }
                 }
             }
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// One time step with the given point sources (N, pushing down).
