@@ -175,13 +175,23 @@ fn a_killed_orchestrator_leaves_no_rank_behind() {
     kill(child.id(), "-9");
     let _ = child.wait();
     let mut all = ranks.clone();
-    all.extend([launcher, vehicle]);
+    all.push(vehicle);
     // rank 0 sees the orchestrator gone within 0.2 s and aborts the job:
     // the launcher stops the other ranks and exits
     wait_gone(&all, Duration::from_secs(10));
     for p in &all {
         assert!(!alive(*p), "process {p} ({}) left behind", cmdline(*p));
     }
+    // The launcher's own teardown once its ranks are gone is Open MPI's:
+    // with the other MPI tests' ranks spinning beside it (9 ranks and the
+    // lint on 2 cores in CI) it once took more than 10 s after the kill,
+    // the ranks long gone. It must still end, not linger as an orphan.
+    wait_gone(&[launcher], Duration::from_secs(60));
+    assert!(
+        !alive(launcher),
+        "the launcher {launcher} ({}) left behind",
+        cmdline(launcher)
+    );
     // the dead run's shared memory is cleaned by the next run
     let p = car_pass("p", "");
     let (scn, out) = write_scenario("mpi-after-kill", &tiny_scenario(&p, 0.1, "half"));
