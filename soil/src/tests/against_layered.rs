@@ -837,3 +837,94 @@ fn vx_on_the_validation_grid_against_the_top_block() {
         }
     }
 }
+
+/// Long-time stability of a thick CPML under the pavement layers: the
+/// coarse case's ground and pass ([`COARSE`]) at h = 0.25 m with 24-cell
+/// (6 m) absorbing layers, the pavement spread over the whole surface and
+/// so through every lateral layer and their corners. The pass (2.28 s),
+/// then free motion to 10 s: once the load is off (1.68 s) and its last
+/// waves have had 0.6 s to reach the layers, the discrete energy never
+/// grows (by more than 1e-3 per 0.05 s) and ends below 1e-3 of its value
+/// then. It fails today, the open defect it reproduces: with the default
+/// CPML (multiaxial ratio 0.1, CFS alpha = pi f_max / 2) this ground blows
+/// up in the x-y corner of the layers inside the crushed stone (0.375 m
+/// deep) at 1.52 s, about 3 minutes into the run. With the CFS alpha
+/// doubled (`FDCMP_PML="pml_f0_hz = 20.0"`, f0 = f_max) it passes
+/// (measured 2026-12-25, 18 minutes); a multiaxial ratio of 0.3 only
+/// delays the blow-up to 3.9 s. With the default's 12 cells
+/// (`FDCMP_PML_CELLS=12`) the energy grows too, from 3.6 s on, and the
+/// doubled alpha holds it. `FDCMP_PML` adds the `[soil]` keys it holds;
+/// the settings tried are in soil/PERFORMANCE.md.
+#[test]
+#[ignore = "reproduces an open defect (fails at 1.52 s); about 18 minutes on 2 cores once it holds"]
+fn a_thick_cpml_is_stable_under_the_pavement_layers() {
+    let c = Case {
+        name: "thick CPML",
+        h_m: 0.25,
+        // FDCMP_PML_CELLS: another thickness (cells of 0.25 m)
+        pml_cells: std::env::var("FDCMP_PML_CELLS")
+            .map(|v| v.parse().expect("FDCMP_PML_CELLS: a number of cells"))
+            .unwrap_or(24),
+        receivers_x_m: &CONVERGENCE_X,
+        // FDCMP_PML: [soil] keys to try against the defect, for example
+        // "pml_f0_hz = 20.0" (top-level keys go before the grid's table)
+        grid: Box::leak(
+            format!(
+                "{}\n{}",
+                std::env::var("FDCMP_PML").unwrap_or_default(),
+                COARSE.grid
+            )
+            .into_boxed_str(),
+        ),
+        ..COARSE
+    };
+    let spec: SoilSpec = toml::from_str(&spec_toml(&c)).expect("spec parses");
+    let (y, force) = pass_history(&c);
+    let mut sim = Simulation::build(&spec, &[], DT, Parallelism::Rayon(0)).expect("FD build");
+    let load = |i: usize| WheelLoad {
+        wheel: crate::WheelId::default(),
+        x_m: 0.0,
+        y_m: y[i],
+        force_n: force[i],
+        footprint_x_m: spec.footprint_x_m,
+        footprint_y_m: spec.footprint_y_m,
+    };
+    let sub = sim.substeps_per_window();
+    for i in 0..y.len() - 1 {
+        sim.advance_window(&[load(i)], &[load(i + 1)], sub)
+            .expect("the pass stays bounded");
+    }
+    let (dt, t_pass) = (sim.dt_s(), (y.len() - 1) as f64 * DT);
+    let every = (0.05 / dt).round() as usize;
+    let free = sim.discretise(&[]);
+    let mut energy = vec![];
+    for step in 0..((10.0 - t_pass) / dt) as usize {
+        let t = t_pass + step as f64 * dt;
+        if step % every == 0 {
+            let e = sim
+                .step_energy_all(&free)
+                .expect("free motion stays bounded");
+            println!("t {t:.2} s: E {e:.4e} J");
+            energy.push((t, e));
+        } else {
+            sim.step_with(&free).expect("free motion stays bounded");
+        }
+    }
+    let e0 = energy[0].1;
+    assert!(e0.is_finite() && e0 > 0.0, "E({t_pass:.2} s) = {e0}");
+    for w in energy.windows(2) {
+        assert!(
+            w[1].1 <= w[0].1 * (1.0 + 1e-3),
+            "the energy grew from {:.3e} to {:.3e} J at t = {:.2} s",
+            w[0].1,
+            w[1].1,
+            w[1].0
+        );
+    }
+    let e_end = energy.last().expect("energy samples").1;
+    assert!(
+        e_end < 1e-3 * e0,
+        "E(10 s) / E({t_pass:.2} s) = {:.3e}",
+        e_end / e0
+    );
+}

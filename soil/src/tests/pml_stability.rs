@@ -179,3 +179,94 @@ fn the_decay_check_rejects_a_growing_energy() {
         .collect();
     check_decays("synthetic", &e, 0.45);
 }
+
+/// The smallest of sin(theta) V_y (m/s) over directions theta from the
+/// vertical in a vertical plane, for the qP, qSV and SH waves of a medium
+/// transversely isotropic about the vertical (`h`: the horizontal modulus
+/// C22, `v`: C33, `c`: C23, `s`: C44 the vertical shear, `sh`: C66 the
+/// horizontal shear, all Pa; density `rho`), V_y being the group
+/// velocity's horizontal component: the geometric stability condition of
+/// a layer normal to the horizontal axis (Bécache, Fauqueux and Joly 2003,
+/// J. Comput. Phys. 188, 399): the PML's slowness and group velocity
+/// along its normal must not point opposite ways. In such a medium every
+/// vertical plane is alike, so this plane decides for every direction.
+fn lateral_condition(h: f64, v: f64, c: f64, s: f64, sh: f64, rho: f64) -> f64 {
+    // phase speeds of the three waves at theta (Christoffel's equation)
+    let speeds = |t: f64| {
+        let (sn, cs) = t.sin_cos();
+        let (a, d, b) = (
+            h * sn * sn + s * cs * cs,
+            s * sn * sn + v * cs * cs,
+            (c + s) * sn * cs,
+        );
+        let (half, det) = (0.5 * (a + d), a * d - b * b);
+        let disc = (half * half - det).max(0.0).sqrt();
+        [
+            ((half + disc) / rho).sqrt(),
+            ((half - disc) / rho).sqrt(),
+            ((sh * sn * sn + s * cs * cs) / rho).sqrt(),
+        ]
+    };
+    let dt = 1e-6;
+    let mut worst = f64::INFINITY;
+    for n in 1..2000 {
+        let t = n as f64 / 2000.0 * std::f64::consts::FRAC_PI_2;
+        let (p, m, q) = (speeds(t), speeds(t - dt), speeds(t + dt));
+        for w in 0..3 {
+            let dv = (q[w] - m[w]) / (2.0 * dt);
+            let vy = p[w] * t.sin() + dv * t.cos();
+            worst = worst.min(t.sin() * vy);
+        }
+    }
+    worst
+}
+
+/// Every cell of the validation ground's pavement layers (spread over the
+/// surface, as in the grounds above) as the grid averages it (Backus,
+/// transversely isotropic: the thin stiff asphalt far stiffer along the
+/// layers than across them) meets the geometric stability condition of a
+/// lateral layer, at h = 0.5, 0.25 and 0.125 m, on the normal-stress and
+/// the shear depths of the top 1.5 m. So the growing modes that a thick
+/// CPML still shows there
+/// (`against_layered::a_thick_cpml_is_stable_under_the_pavement_layers`)
+/// are not those of an anisotropic cell, but of the layered stack.
+#[test]
+fn the_pavement_cells_meet_the_geometric_stability_condition_of_lateral_layers() {
+    let spec = ground(true, 6.0, 0.1, CI_HALF_M);
+    let profile = crate::model::GroundProfile::from_spec(&spec).expect("ground");
+    let mut anisotropic = 0;
+    for h in [0.5f64, 0.25, 0.125] {
+        for n in 0..=(1.5 / h * 2.0).round() as usize {
+            let d = 0.5 * h * n as f64;
+            let e = profile.average(0.0, d, h);
+            let c = e.c;
+            if (c.c22 / c.c33 - 1.0).abs() > 0.05 {
+                anisotropic += 1;
+            }
+            let scale = c.c22 / e.rho;
+            let w = lateral_condition(c.c22, c.c33, c.c23, c.c44, c.c66, e.rho);
+            assert!(
+                w >= -1e-9 * scale.sqrt(),
+                "h {h} m, depth {d} m: sin(theta) V_y down to {w} m/s (C22 {:.3e}, C33 {:.3e}, C23 {:.3e}, C44 {:.3e} Pa)",
+                c.c22,
+                c.c33,
+                c.c23,
+                c.c44
+            );
+        }
+    }
+    // the check saw the anisotropic cells it is about
+    assert!(anisotropic >= 6, "{anisotropic} anisotropic cells");
+}
+
+/// The check above flags an orthotropic medium that Bécache, Fauqueux and
+/// Joly show to make every PML unstable (C11 4, C22 20, C12 7.5, C66 2,
+/// density 1, in their units; here the horizontal modulus 4, the vertical
+/// 20): its qS wave's slowness and group velocity point opposite ways.
+#[test]
+fn the_geometric_condition_rejects_a_medium_with_backward_waves() {
+    assert!(lateral_condition(4.0, 20.0, 7.5, 2.0, 2.0, 1.0) < -0.1);
+    assert!(lateral_condition(20.0, 4.0, 7.5, 2.0, 2.0, 1.0) < -0.1);
+    // an isotropic medium meets it
+    assert!(lateral_condition(6.0, 6.0, 2.0, 2.0, 2.0, 1.0) > 0.0);
+}
