@@ -259,10 +259,11 @@ fn the_pavement_cells_meet_the_geometric_stability_condition_of_lateral_layers()
     assert!(anisotropic >= 6, "{anisotropic} anisotropic cells");
 }
 
-/// The check above flags an orthotropic medium that Bécache, Fauqueux and
-/// Joly show to make every PML unstable (C11 4, C22 20, C12 7.5, C66 2,
-/// density 1, in their units; here the horizontal modulus 4, the vertical
-/// 20): its qS wave's slowness and group velocity point opposite ways.
+/// The check above flags an orthotropic medium with backward qS waves
+/// (moduli 4 and 20 along and across the layer, coupling 7.5, shear 2,
+/// density 1): slowness and group velocity along the layer's normal point
+/// opposite ways, the kind of medium that Bécache, Fauqueux and Joly show
+/// makes every PML unstable.
 #[test]
 fn the_geometric_condition_rejects_a_medium_with_backward_waves() {
     assert!(lateral_condition(4.0, 20.0, 7.5, 2.0, 2.0, 1.0) < -0.1);
