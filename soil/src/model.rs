@@ -1215,6 +1215,10 @@ fn odd_at_least(x: f64) -> usize {
     ((x - 1e-9).ceil().max(1.0) as usize) | 1
 }
 
+/// The most top-block step counts per window [`rates`] tries beyond the
+/// top block's own.
+const MAX_RATES_TRIED: usize = 4096;
+
 /// Local time stepping of a stack of blocks: the top block's steps per
 /// window n and the deeper blocks' steps per top step q (odd), the
 /// cheapest in cell updates (the pavement region's substeps included, when
@@ -1236,14 +1240,21 @@ fn rates(
     let n_top = steps_per_window(window_s, own[0].dt_max_s);
     let n_lock = steps_per_window(window_s, own[0].dt_max_s.min(lower_dt));
     let mut best: Option<(f64, usize, usize)> = None;
-    for n in n_top..=n_lock {
+    let mut at = own[0].clone();
+    // the top block's step counts tried: all of them up to a bound, and
+    // the deeper blocks' own (q = 1); past the bound the deeper blocks
+    // would need thousands of times the top block's steps, which only a
+    // nonsensical ground asks for (a mutated scenario of the fuzz tests
+    // kept `roadvib check` in this loop for minutes)
+    let tried = (n_top..=n_lock.min(n_top + MAX_RATES_TRIED))
+        .chain((n_lock > n_top + MAX_RATES_TRIED).then_some(n_lock));
+    for n in tried {
         let dt = window_s / n as f64;
         let q = if n == n_lock {
             1
         } else {
             odd_at_least(dt / lower_dt)
         };
-        let mut at = own[0].clone();
         at.dt_s = dt;
         // a region the top block cannot carry makes the whole plan go
         // without it ([`stack_plan`]), whatever the rate
